@@ -1,0 +1,201 @@
+//! The JSON interface of contract.md over the core: parse, validate, plan or fly, answer. HTTP, zenoh
+//! and the command line all call [`Engine`]; none of them plans on its own.
+
+mod cache;
+pub mod error;
+pub mod types;
+pub mod validate;
+
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+pub use cache::{CacheStats, Map, MapCache};
+pub use error::{ApiError, parse};
+pub use types::*;
+
+use crate::objective::Objective;
+use crate::planner::{Plan, Planner};
+use crate::sim::{self, StallRule};
+use crate::vehicle::State;
+use crate::world::{ClearanceField, Obstacle, World};
+
+/// What one request may cost. Every cap has a safe default and is configurable on `hdwa serve`.
+#[derive(Clone, Debug)]
+pub struct Limits {
+    pub max_obstacles: usize,
+    pub max_polygon_vertices: usize,
+    pub max_candidates: usize,
+    pub max_rollout_steps: usize,
+    pub max_sim_time: f64,
+    pub max_sim_steps: usize,
+    pub min_dt: f64,
+    /// Largest clearance scale (m) a request may ask for; it sizes the field's reach.
+    pub max_clearance_horizon: f64,
+    /// Finest clearance-field spacing (m) and the most nodes one field may have.
+    pub field_spacing: f64,
+    pub field_nodes: usize,
+    /// Memory for cached maps, bytes.
+    pub cache_bytes: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_obstacles: 5_000,
+            max_polygon_vertices: 512,
+            max_candidates: 40_000,
+            max_rollout_steps: 200,
+            max_sim_time: 1_200.0,
+            max_sim_steps: 20_000,
+            min_dt: 0.01,
+            max_clearance_horizon: 100.0,
+            field_spacing: 0.25,
+            field_nodes: 4_000_000,
+            cache_bytes: 256 << 20,
+        }
+    }
+}
+
+pub struct Engine {
+    pub limits: Limits,
+    cache: MapCache,
+}
+
+impl Default for Engine {
+    fn default() -> Self {
+        Engine::new(Limits::default())
+    }
+}
+
+impl Engine {
+    pub fn new(limits: Limits) -> Self {
+        let cache = MapCache::new(limits.cache_bytes);
+        Engine { limits, cache }
+    }
+
+    pub fn cache_stats(&self) -> CacheStats {
+        self.cache.stats()
+    }
+
+    /// The map for a world, from the cache or built. The field reaches as far as `reach` metres.
+    pub fn map(&self, spec: &WorldSpec, reach: f64) -> Result<Arc<Map>, ApiError> {
+        validate::world(spec, &self.limits)?;
+        // The field's reach is rounded up so that nearby settings share one map.
+        let reach = (reach.max(10.0) / 10.0).ceil() * 10.0;
+        let mut key = serde_json::to_vec(spec).expect("world serialises");
+        key.extend_from_slice(&reach.to_le_bytes());
+        let mut failure = None;
+        let limits = &self.limits;
+        let map = self.cache.get_or_build(key, || {
+            let mut obstacles = Vec::with_capacity(spec.obstacles.len());
+            for (i, o) in spec.obstacles.iter().enumerate() {
+                match Obstacle::new(o.clone()) {
+                    Ok(o) => obstacles.push(o),
+                    Err(e) => failure = Some(ApiError::invalid(format!("world.obstacles.{i}"), e)),
+                }
+            }
+            let world = World::new(obstacles, spec.bounds);
+            let field = ClearanceField::build(&world, reach, limits.field_spacing, limits.field_nodes);
+            Map { world, field }
+        });
+        match failure {
+            Some(e) => Err(e),
+            None => Ok(map),
+        }
+    }
+
+    fn prepare(&self, vehicle: &crate::vehicle::Vehicle, planner: &crate::planner::PlannerParams, world: &WorldSpec) -> Result<Arc<Map>, ApiError> {
+        validate::vehicle(vehicle)?;
+        validate::planner(planner, vehicle, &self.limits)?;
+        self.map(world, planner.clearance_horizon() + vehicle.radius)
+    }
+
+    /// POST /v1/plan.
+    pub fn plan(&self, req: &PlanRequest) -> Result<PlanReply, ApiError> {
+        let map = self.prepare(&req.vehicle, &req.planner, &req.world)?;
+        validate::state("state", &req.state, &req.vehicle, &map.world)?;
+        validate::goal(&req.goal, &map.world)?;
+        let mut planner = Planner::new(&req.vehicle, &req.planner);
+        let plan = planner.plan(&State::from(&req.state), &req.goal, &map.field, req.evaluation);
+        Ok(plan_reply(&planner.objective, plan))
+    }
+
+    /// POST /v1/simulate. `cancel` ends the flight early (client gone, deadline).
+    pub fn simulate(&self, req: &SimulateRequest, cancel: Option<&AtomicBool>) -> Result<SimulateReply, ApiError> {
+        let map = self.prepare(&req.vehicle, &req.planner, &req.world)?;
+        validate::state("start", &req.start, &req.vehicle, &map.world)?;
+        validate::goal(&req.goal, &map.world)?;
+        validate::max_time(req.max_time, req.planner.dt, &self.limits)?;
+        let mut planner = Planner::new(&req.vehicle, &req.planner);
+        let flight = sim::simulate(
+            &mut planner,
+            &map.world,
+            &map.field,
+            &State::from(&req.start),
+            &req.goal,
+            req.max_time,
+            StallRule::default(),
+            cancel,
+        );
+        Ok(simulate_reply(&planner.objective, &flight))
+    }
+}
+
+fn score_map(objective: &Objective, terms: &[f64], total: f64) -> ScoreMap {
+    let mut m: ScoreMap = objective.names().zip(terms.iter().copied()).collect();
+    m.insert("total", total);
+    m
+}
+
+pub fn plan_reply(objective: &Objective, plan: Plan) -> PlanReply {
+    PlanReply {
+        command: plan.command,
+        status: plan.status,
+        score: score_map(objective, &plan.score.terms, plan.score.total),
+        predicted: plan
+            .predicted
+            .iter()
+            .map(|(t, s)| PredictedPoint { t: *t, position: [s.x, s.y], heading: s.heading, velocity: s.velocity })
+            .collect(),
+        candidates: CandidateCounts { evaluated: plan.evaluated, admissible: plan.admissible },
+        evaluation: plan.evaluation.map(|all| {
+            all.iter()
+                .map(|e| EvaluationEntry {
+                    command: e.command,
+                    admissible: e.admissible,
+                    score: score_map(objective, &e.score.terms, e.score.total),
+                })
+                .collect()
+        }),
+    }
+}
+
+pub fn simulate_reply(objective: &Objective, f: &sim::Flight) -> SimulateReply {
+    let (median, p99) = f.plan_time_us();
+    SimulateReply {
+        outcome: f.outcome,
+        time: f.time,
+        path_length: f.path_length,
+        min_clearance: f.min_clearance,
+        trajectory: f
+            .steps
+            .iter()
+            .map(|s| TrajectoryPoint {
+                t: s.t,
+                position: [s.state.x, s.state.y],
+                heading: s.state.heading,
+                velocity: s.state.velocity,
+                command: s.command,
+                clearance: s.clearance,
+                score: score_map(objective, &s.terms, s.total),
+            })
+            .collect(),
+        stats: SimStats {
+            steps: f.steps.len(),
+            plan_time_us: Percentiles { median, p99 },
+            mean_speed: f.mean_speed(),
+            max_speed: f.top_speed(),
+            max_lateral_speed: f.max_lateral_speed(),
+        },
+    }
+}

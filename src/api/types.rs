@@ -1,0 +1,181 @@
+//! Wire types of contract.md: /v1/plan and /v1/simulate requests and replies, and scenario files.
+//! Every optional field takes the paper's default (design.md); the core's own parameter structs
+//! (`Vehicle`, `PlannerParams`, `Goal`, `ObstacleShape`) are the wire shapes, so names cannot drift.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::planner::{PlanStatus, PlannerParams};
+use crate::rollout::Goal;
+use crate::sim::Outcome;
+use crate::vehicle::{State, Vehicle, Velocity};
+use crate::world::{Bounds, ObstacleShape};
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldSpec {
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleShape>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<Bounds>,
+}
+
+/// A vehicle state on the wire.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateSpec {
+    /// World position `[x, y]`, m.
+    pub position: [f64; 2],
+    /// rad, from north, clockwise.
+    #[serde(default)]
+    pub heading: f64,
+    /// Body velocity `[vx, vy, omega]`.
+    #[serde(default)]
+    pub velocity: Velocity,
+}
+
+impl From<&StateSpec> for State {
+    fn from(s: &StateSpec) -> State {
+        State { x: s.position[0], y: s.position[1], heading: s.heading, velocity: s.velocity }
+    }
+}
+
+impl From<&State> for StateSpec {
+    fn from(s: &State) -> StateSpec {
+        StateSpec { position: [s.x, s.y], heading: s.heading, velocity: s.velocity }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanRequest {
+    #[serde(default)]
+    pub vehicle: Vehicle,
+    #[serde(default)]
+    pub planner: PlannerParams,
+    pub world: WorldSpec,
+    pub state: StateSpec,
+    pub goal: Goal,
+    /// Return every candidate with its terms.
+    #[serde(default)]
+    pub evaluation: bool,
+}
+
+pub fn default_max_time() -> f64 {
+    300.0
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateRequest {
+    #[serde(default)]
+    pub vehicle: Vehicle,
+    #[serde(default)]
+    pub planner: PlannerParams,
+    pub world: WorldSpec,
+    pub start: StateSpec,
+    pub goal: Goal,
+    /// Simulated-time budget, s.
+    #[serde(default = "default_max_time")]
+    pub max_time: f64,
+}
+
+impl SimulateRequest {
+    /// The /v1/plan request for the first cycle of this flight.
+    pub fn plan_at_start(&self) -> PlanRequest {
+        PlanRequest {
+            vehicle: self.vehicle.clone(),
+            planner: self.planner.clone(),
+            world: self.world.clone(),
+            state: self.start,
+            goal: self.goal,
+            evaluation: false,
+        }
+    }
+}
+
+/// A scenario file: a named /v1/simulate request.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub request: SimulateRequest,
+}
+
+/// Term values by name (`heading`, `velocity`, `distance`, ...) and their weighted `total`.
+pub type ScoreMap = BTreeMap<&'static str, f64>;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct PredictedPoint {
+    pub t: f64,
+    pub position: [f64; 2],
+    pub heading: f64,
+    pub velocity: Velocity,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct CandidateCounts {
+    pub evaluated: usize,
+    /// Candidates that passed the admissibility check. Without `evaluation`, the braking check runs in
+    /// score order only until the first pass, so this counts the candidates clear over the horizon.
+    pub admissible: usize,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct EvaluationEntry {
+    pub command: Velocity,
+    pub admissible: bool,
+    #[serde(flatten)]
+    pub score: ScoreMap,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct PlanReply {
+    pub command: Velocity,
+    pub status: PlanStatus,
+    pub score: ScoreMap,
+    pub predicted: Vec<PredictedPoint>,
+    pub candidates: CandidateCounts,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evaluation: Option<Vec<EvaluationEntry>>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct TrajectoryPoint {
+    pub t: f64,
+    pub position: [f64; 2],
+    pub heading: f64,
+    pub velocity: Velocity,
+    pub command: Velocity,
+    /// Exact footprint clearance, m.
+    pub clearance: f64,
+    pub score: ScoreMap,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Percentiles {
+    pub median: u64,
+    pub p99: u64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct SimStats {
+    pub steps: usize,
+    pub plan_time_us: Percentiles,
+    pub mean_speed: f64,
+    pub max_speed: f64,
+    pub max_lateral_speed: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct SimulateReply {
+    pub outcome: Outcome,
+    pub time: f64,
+    pub path_length: f64,
+    pub min_clearance: f64,
+    pub trajectory: Vec<TrajectoryPoint>,
+    pub stats: SimStats,
+}

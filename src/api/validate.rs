@@ -1,0 +1,255 @@
+//! Validation at the edge: every number finite and in range, every cost under the caps, start and goal
+//! in free space. Each failure names the field by its dotted path and says what would be accepted.
+
+use super::error::ApiError;
+use super::types::{StateSpec, WorldSpec};
+use super::Limits;
+use crate::planner::PlannerParams;
+use crate::rollout::Goal;
+use crate::vehicle::{Response, Vehicle};
+use crate::window;
+use crate::world::{ObstacleShape, World};
+
+/// Coordinates beyond this many metres are refused: the geometry is stored in f32.
+const MAX_COORD: f64 = 1.0e6;
+
+type Check = Result<(), ApiError>;
+
+fn finite(field: &str, v: f64) -> Check {
+    if v.is_finite() { Ok(()) } else { Err(ApiError::invalid(field, "must be a finite number")) }
+}
+
+fn positive(field: &str, v: f64) -> Check {
+    finite(field, v)?;
+    if v > 0.0 { Ok(()) } else { Err(ApiError::invalid(field, format!("must be greater than 0, got {v}"))) }
+}
+
+fn non_negative(field: &str, v: f64) -> Check {
+    finite(field, v)?;
+    if v >= 0.0 { Ok(()) } else { Err(ApiError::invalid(field, format!("must be 0 or more, got {v}"))) }
+}
+
+fn point(field: &str, p: &[f64; 2]) -> Check {
+    for (i, v) in p.iter().enumerate() {
+        let f = format!("{field}.{i}");
+        finite(&f, *v)?;
+        if v.abs() > MAX_COORD {
+            return Err(ApiError::invalid(f, format!("must be within +-{MAX_COORD} m")));
+        }
+    }
+    Ok(())
+}
+
+pub fn vehicle(v: &Vehicle) -> Check {
+    positive("vehicle.vx_max", v.vx_max)?;
+    finite("vehicle.vx_min", v.vx_min)?;
+    if v.vx_min > 0.0 || v.vx_min < -v.vx_max {
+        return Err(ApiError::invalid(
+            "vehicle.vx_min",
+            "must be between -vx_max and 0: the safety check needs a vehicle that can stop",
+        ));
+    }
+    non_negative("vehicle.vy_max", v.vy_max)?;
+    positive("vehicle.ax_max", v.ax_max)?;
+    positive("vehicle.ay_max", v.ay_max)?;
+    positive("vehicle.omega_max", v.omega_max)?;
+    positive("vehicle.omega_dot_max", v.omega_dot_max)?;
+    positive("vehicle.bank_max", v.bank_max)?;
+    if v.bank_max >= std::f64::consts::FRAC_PI_2 {
+        return Err(ApiError::invalid("vehicle.bank_max", "must be below pi/2 rad (90 degrees)"));
+    }
+    non_negative("vehicle.transition_speed", v.transition_speed)?;
+    if v.transition_speed > v.vx_max {
+        return Err(ApiError::invalid("vehicle.transition_speed", "must not exceed vehicle.vx_max"));
+    }
+    positive("vehicle.radius", v.radius)?;
+    positive("vehicle.tau_x", v.tau_x)?;
+    positive("vehicle.tau_y", v.tau_y)?;
+    positive("vehicle.tau_omega", v.tau_omega)
+}
+
+pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
+    positive("planner.speed_resolution", p.speed_resolution)?;
+    positive("planner.turn_rate_resolution", p.turn_rate_resolution)?;
+    for (name, w) in [
+        ("heading", p.weights.heading),
+        ("velocity", p.weights.velocity),
+        ("distance", p.weights.distance),
+        ("hysteresis", p.weights.hysteresis),
+    ] {
+        non_negative(&format!("planner.weights.{name}"), w)?;
+    }
+    positive("planner.horizon", p.horizon)?;
+    positive("planner.dt", p.dt)?;
+    if p.dt > p.horizon {
+        return Err(ApiError::invalid("planner.dt", "must not exceed planner.horizon"));
+    }
+    if p.dt < limits.min_dt {
+        return Err(ApiError::invalid("planner.dt", format!("must be at least {} s", limits.min_dt)));
+    }
+    positive("planner.obstacle_influence", p.obstacle_influence)?;
+    positive("planner.clearance_scale", p.clearance_scale)?;
+    if p.clearance_horizon() > limits.max_clearance_horizon {
+        let field = match p.objective {
+            crate::objective::ObjectiveKind::Paper => "planner.obstacle_influence",
+            crate::objective::ObjectiveKind::Progress => "planner.clearance_scale",
+        };
+        return Err(ApiError::too_large(field, format!("must be at most {} m", limits.max_clearance_horizon)));
+    }
+    let steps = p.rollout_steps();
+    if steps > limits.max_rollout_steps {
+        return Err(ApiError::too_large(
+            "planner.horizon",
+            format!("horizon / dt = {steps} rollout steps, over the cap of {}: shorten the horizon or raise dt", limits.max_rollout_steps),
+        ));
+    }
+    // Count the grid before building it: a tiny resolution must be refused, not enumerated.
+    let coarse = |span: f64, res: f64| span / res;
+    let rough = coarse(v.vx_max - v.vx_min, p.speed_resolution)
+        * coarse(2.0 * v.vy_max, p.speed_resolution).max(1.0)
+        * coarse(2.0 * v.omega_max, p.turn_rate_resolution).max(1.0);
+    let count = if rough > 50.0 * limits.max_candidates as f64 {
+        rough as usize
+    } else {
+        window::max_candidates(p.mode, &Response::new(v, p.dt, p.envelope), p.resolution())
+    };
+    if count > limits.max_candidates {
+        return Err(ApiError::too_large(
+            "planner.turn_rate_resolution",
+            format!(
+                "the {} search space has {count} candidates per cycle, over the cap of {}: coarsen planner.turn_rate_resolution or planner.speed_resolution",
+                p.mode.name(),
+                limits.max_candidates
+            ),
+        ));
+    }
+    Ok(())
+}
+
+pub fn world(w: &WorldSpec, limits: &Limits) -> Check {
+    if w.obstacles.len() > limits.max_obstacles {
+        return Err(ApiError::too_large(
+            "world.obstacles",
+            format!("{} obstacles, over the cap of {}", w.obstacles.len(), limits.max_obstacles),
+        ));
+    }
+    if let Some(b) = &w.bounds {
+        point("world.bounds.min", &b.min)?;
+        point("world.bounds.max", &b.max)?;
+        if b.min[0] >= b.max[0] || b.min[1] >= b.max[1] {
+            return Err(ApiError::invalid("world.bounds", "min must be below max on both axes"));
+        }
+    }
+    for (i, o) in w.obstacles.iter().enumerate() {
+        let f = format!("world.obstacles.{i}");
+        match o {
+            ObstacleShape::Circle { center, radius } => {
+                point(&format!("{f}.center"), center)?;
+                positive(&format!("{f}.radius"), *radius)?;
+            }
+            ObstacleShape::Rectangle { center, size, rotation } => {
+                point(&format!("{f}.center"), center)?;
+                positive(&format!("{f}.size.0"), size[0])?;
+                positive(&format!("{f}.size.1"), size[1])?;
+                finite(&format!("{f}.rotation"), *rotation)?;
+            }
+            ObstacleShape::Polygon { vertices } => polygon(&f, vertices, limits)?,
+        }
+    }
+    Ok(())
+}
+
+fn polygon(f: &str, vertices: &[[f64; 2]], limits: &Limits) -> Check {
+    let field = format!("{f}.vertices");
+    if vertices.len() < 3 {
+        return Err(ApiError::invalid(field, "a polygon needs at least 3 vertices"));
+    }
+    if vertices.len() > limits.max_polygon_vertices {
+        return Err(ApiError::too_large(field, format!("at most {} vertices per polygon", limits.max_polygon_vertices)));
+    }
+    for (i, v) in vertices.iter().enumerate() {
+        point(&format!("{field}.{i}"), v)?;
+    }
+    let n = vertices.len();
+    let area2: f64 = (0..n).map(|i| {
+        let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+        a[0] * b[1] - b[0] * a[1]
+    }).sum();
+    if area2.abs() < 1e-6 {
+        return Err(ApiError::invalid(field, "the polygon has no area (degenerate)"));
+    }
+    for i in 0..n {
+        let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+        if a == b {
+            return Err(ApiError::invalid(format!("{field}.{}", (i + 1) % n), "repeats the previous vertex"));
+        }
+        // Non-adjacent edges must not touch.
+        for j in i + 2..n {
+            if i == 0 && j == n - 1 {
+                continue;
+            }
+            let (c, d) = (vertices[j], vertices[(j + 1) % n]);
+            if segments_touch(a, b, c, d) {
+                return Err(ApiError::invalid(field, format!("edges {i} and {j} cross: the polygon must be simple")));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+}
+
+fn on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> bool {
+    p[0] >= a[0].min(b[0]) && p[0] <= a[0].max(b[0]) && p[1] >= a[1].min(b[1]) && p[1] <= a[1].max(b[1])
+}
+
+fn segments_touch(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let (o1, o2, o3, o4) = (orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b));
+    if o1 * o2 < 0.0 && o3 * o4 < 0.0 {
+        return true;
+    }
+    (o1 == 0.0 && on_segment(a, b, c)) || (o2 == 0.0 && on_segment(a, b, d)) || (o3 == 0.0 && on_segment(c, d, a)) || (o4 == 0.0 && on_segment(c, d, b))
+}
+
+pub fn state(field: &str, s: &StateSpec, v: &Vehicle, world: &World) -> Check {
+    point(&format!("{field}.position"), &s.position)?;
+    finite(&format!("{field}.heading"), s.heading)?;
+    let speed_cap = 10.0 * v.vx_max.max(v.vy_max);
+    for (i, c) in [s.velocity.vx, s.velocity.vy, s.velocity.omega].iter().enumerate() {
+        let f = format!("{field}.velocity.{i}");
+        finite(&f, *c)?;
+        if c.abs() > speed_cap {
+            return Err(ApiError::invalid(f, format!("|{c}| is beyond any flyable speed of this vehicle")));
+        }
+    }
+    let clearance = world.distance(s.position[0], s.position[1]) - v.radius;
+    if clearance <= 0.0 {
+        return Err(ApiError::invalid(
+            format!("{field}.position"),
+            format!("the footprint (radius {} m) overlaps an obstacle or leaves the bounds (clearance {clearance:.2} m)", v.radius),
+        ));
+    }
+    Ok(())
+}
+
+pub fn goal(g: &Goal, world: &World) -> Check {
+    point("goal.position", &g.position)?;
+    positive("goal.radius", g.radius)?;
+    if world.distance(g.position[0], g.position[1]) <= 0.0 {
+        return Err(ApiError::invalid("goal.position", "lies inside an obstacle or outside the bounds"));
+    }
+    Ok(())
+}
+
+pub fn max_time(t: f64, dt: f64, limits: &Limits) -> Check {
+    positive("max_time", t)?;
+    if t > limits.max_sim_time {
+        return Err(ApiError::too_large("max_time", format!("must be at most {} s", limits.max_sim_time)));
+    }
+    if t / dt > limits.max_sim_steps as f64 {
+        return Err(ApiError::too_large("max_time", format!("max_time / dt is over the cap of {} steps", limits.max_sim_steps)));
+    }
+    Ok(())
+}

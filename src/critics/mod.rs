@@ -1,0 +1,56 @@
+//! Objective terms ("critics", after nav2's DWB controller). Each critic scores one rollout in [0, 1]
+//! for one reason; the planner only weights and adds them (paper Eq. 8) and knows none of them.
+//! A new term is a new file here and a line in `objective`.
+
+mod distance;
+mod heading;
+mod hysteresis;
+mod velocity;
+
+pub use distance::{Clearance, PaperDistance};
+pub use heading::{Heading, PaperHeading};
+pub use hysteresis::Hysteresis;
+pub use velocity::{PaperVelocity, Progress};
+
+use crate::rollout::{Goal, Rollout};
+use crate::vehicle::{State, Vehicle};
+
+/// What a critic may look at besides the rollout: the cycle's starting point and the task.
+pub struct CycleContext<'a> {
+    pub state: &'a State,
+    pub goal: &'a Goal,
+    pub vehicle: &'a Vehicle,
+    /// Prediction horizon, s.
+    pub horizon: f64,
+    /// Distance from the current position to the target, m.
+    pub distance_to_goal: f64,
+}
+
+pub trait Critic: Send + Sync {
+    /// The term's name on the wire (`score` and `evaluation` entries) and in weights.
+    fn name(&self) -> &'static str;
+    /// The term's value for one rollout, in [0, 1], higher is better.
+    fn score(&self, cx: &CycleContext, rollout: &Rollout) -> f64;
+}
+
+/// Bearing (rad, from north, clockwise) from one point to another.
+pub fn bearing(from: (f64, f64), to: [f64; 2]) -> f64 {
+    (to[1] - from.1).atan2(to[0] - from.0)
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use crate::rollout::{Goal, Rollout};
+    use crate::vehicle::{Pose, State, Vehicle, Velocity};
+
+    /// Vehicle at the origin heading north, target 100 m north.
+    pub fn context() -> (State, Goal, Vehicle) {
+        let state = State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::ZERO };
+        (state, Goal { position: [100.0, 0.0], radius: 5.0 }, Vehicle::default())
+    }
+
+    pub fn rollout_ending_at(x: f64, y: f64, heading: f64) -> Rollout {
+        let end = State { x, y, heading, velocity: Velocity::ZERO };
+        Rollout { command: Velocity::ZERO, end, first: Pose::new(end), min_clearance: 10.0, arrival: None }
+    }
+}

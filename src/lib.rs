@@ -1,0 +1,19 @@
+//! hybrid-dwa: the hybrid dynamic window approach for VTOL UAVs (see the paper in `shared/paper` and
+//! design.md), as a pure library with no I/O. Every front end — the `hdwa` command line, the HTTP
+//! service, zenoh, the web page — is a thin adapter over [`api`], which speaks the JSON of contract.md.
+//!
+//! Frames and units everywhere: x north, y east (m); heading from north, clockwise (rad); body
+//! velocity `[vx, vy, omega]` (m/s, m/s, rad/s).
+
+pub mod critics;
+pub mod envelope;
+pub mod objective;
+pub mod planner;
+pub mod rollout;
+pub mod sim;
+pub mod vehicle;
+pub mod window;
+pub mod world;
+pub mod api;
+pub mod scenarios;
+pub mod svg;

@@ -1,0 +1,223 @@
+//! One planning cycle of the hybrid DWA: candidates of the mode's search space, a rollout of each,
+//! the objective, and the admissibility (braking) check in score order.
+//!
+//! Safety: a candidate is admissible when its rollout keeps the footprint clear over the horizon and,
+//! after holding it for one control period, the vehicle can still brake to rest without contact. The
+//! stop command is always a candidate, and after an admissible choice it is admissible at the next
+//! cycle (its path is the tail of the braking path just checked), so a flight that starts safe never
+//! touches an obstacle.
+
+use std::cmp::Ordering;
+
+use serde::{Deserialize, Serialize};
+
+use crate::critics::CycleContext;
+use crate::envelope::EnvelopeReading;
+use crate::objective::{Objective, ObjectiveKind, Score, Weights};
+use crate::rollout::{Goal, Rollout, RolloutSetup};
+use crate::vehicle::{Command, Pose, Response, State, Vehicle, Velocity};
+use crate::window::{self, Mode, Resolution, WindowReading};
+use crate::world::ClearanceField;
+
+/// Planner settings. Missing fields take the paper's Table 2 (and design.md's readings).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerParams {
+    pub mode: Mode,
+    /// Grid step of vx and vy, m/s.
+    pub speed_resolution: f64,
+    /// Grid step of omega, rad/s.
+    pub turn_rate_resolution: f64,
+    pub weights: Weights,
+    /// Prediction horizon ΔT, s.
+    pub horizon: f64,
+    /// Sampling time Δt: the rollout step and the control period, s.
+    pub dt: f64,
+    /// R_max of Eq. 11, m: the `paper` objective's clearance scale.
+    pub obstacle_influence: f64,
+    /// The `progress` objective's clearance scale, m: about a corridor's usable half-width.
+    pub clearance_scale: f64,
+    pub objective: ObjectiveKind,
+    pub window: WindowReading,
+    pub envelope: EnvelopeReading,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        PlannerParams {
+            mode: Mode::Hybrid,
+            speed_resolution: 1.0,
+            turn_rate_resolution: 1f64.to_radians(),
+            weights: Weights::default(),
+            horizon: 5.0,
+            dt: 0.2,
+            obstacle_influence: 30.0,
+            clearance_scale: 4.0,
+            objective: ObjectiveKind::Progress,
+            window: WindowReading::Horizon,
+            envelope: EnvelopeReading::Coordinated,
+        }
+    }
+}
+
+impl PlannerParams {
+    pub fn rollout_steps(&self) -> usize {
+        (self.horizon / self.dt).round().max(1.0) as usize
+    }
+    pub fn resolution(&self) -> Resolution {
+        Resolution { speed: self.speed_resolution, turn_rate: self.turn_rate_resolution }
+    }
+    /// The farthest clearance (m) any term of the objective looks at.
+    pub fn clearance_horizon(&self) -> f64 {
+        match self.objective {
+            ObjectiveKind::Paper => self.obstacle_influence,
+            ObjectiveKind::Progress => self.clearance_scale,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanStatus {
+    Ok,
+    /// Nothing was admissible (only possible from an unsafe state): the command is the stop command.
+    NoAdmissibleCommand,
+}
+
+/// One candidate as the evaluation map shows it.
+#[derive(Clone, Copy, Debug)]
+pub struct Evaluated {
+    pub command: Command,
+    pub admissible: bool,
+    pub score: Score,
+}
+
+/// The result of one planning cycle.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub command: Command,
+    pub status: PlanStatus,
+    pub score: Score,
+    /// The chosen rollout, one state per step.
+    pub predicted: Vec<(f64, State)>,
+    pub evaluated: usize,
+    pub admissible: usize,
+    /// Every candidate, admissible or not, when asked for.
+    pub evaluation: Option<Vec<Evaluated>>,
+}
+
+/// A planner for one vehicle and one set of settings; reusable across cycles and maps.
+pub struct Planner {
+    pub params: PlannerParams,
+    pub response: Response,
+    pub objective: Objective,
+    candidates: Vec<Command>,
+    rollouts: Vec<(Rollout, Score)>,
+    order: Vec<usize>,
+}
+
+/// Deterministic order of candidates: higher total first; on an exact tie, less lateral speed, then
+/// less turn rate, then more forward speed, then the lower vy and omega.
+fn rank(a: &(Rollout, Score), b: &(Rollout, Score)) -> Ordering {
+    let (ca, cb) = (&a.0.command, &b.0.command);
+    b.1.total
+        .total_cmp(&a.1.total)
+        .then(ca.vy.abs().total_cmp(&cb.vy.abs()))
+        .then(ca.omega.abs().total_cmp(&cb.omega.abs()))
+        .then(cb.vx.total_cmp(&ca.vx))
+        .then(ca.vy.total_cmp(&cb.vy))
+        .then(ca.omega.total_cmp(&cb.omega))
+}
+
+impl Planner {
+    pub fn new(vehicle: &Vehicle, params: &PlannerParams) -> Self {
+        Planner {
+            params: params.clone(),
+            response: Response::new(vehicle, params.dt, params.envelope),
+            objective: Objective::new(params),
+            candidates: Vec::new(),
+            rollouts: Vec::new(),
+            order: Vec::new(),
+        }
+    }
+
+    pub fn vehicle(&self) -> &Vehicle {
+        &self.response.vehicle
+    }
+
+    /// Plan one cycle from `state` toward `goal` on `field`. `evaluation` asks for every candidate.
+    pub fn plan(&mut self, state: &State, goal: &Goal, field: &ClearanceField, evaluation: bool) -> Plan {
+        let p = &self.params;
+        let window_time = match p.window {
+            WindowReading::Horizon => p.horizon,
+            WindowReading::ControlPeriod => p.dt,
+        };
+        window::candidates(p.mode, &self.response, &state.velocity, p.resolution(), window_time, &mut self.candidates);
+
+        let setup = RolloutSetup {
+            response: &self.response,
+            field,
+            goal,
+            steps: p.rollout_steps(),
+            enough: p.clearance_horizon(),
+            stop_at_goal: p.objective == ObjectiveKind::Progress,
+        };
+        let cx = CycleContext {
+            state,
+            goal,
+            vehicle: &self.response.vehicle,
+            horizon: p.horizon,
+            distance_to_goal: goal.distance(state.x, state.y),
+        };
+        let start = Pose::new(*state);
+        let start_lb = field.lower_bound(state.x, state.y);
+        self.rollouts.clear();
+        for c in &self.candidates {
+            let r = setup.run(&start, start_lb, c, |_| {});
+            let s = self.objective.score(&cx, &r);
+            self.rollouts.push((r, s));
+        }
+        let rollouts = &self.rollouts;
+        self.order.clear();
+        self.order.extend((0..rollouts.len()).filter(|&i| rollouts[i].0.min_clearance > 0.0));
+        self.order.sort_unstable_by(|&a, &b| rank(&rollouts[a], &rollouts[b]));
+
+        // Admissibility in score order: the first candidate that can still stop is the choice.
+        let mut admissible = vec![false; rollouts.len()];
+        let mut chosen = None;
+        for &i in &self.order {
+            if setup.can_stop(&rollouts[i].0.first) {
+                admissible[i] = true;
+                if chosen.is_none() {
+                    chosen = Some(i);
+                    if !evaluation {
+                        break;
+                    }
+                }
+            }
+        }
+        let admissible_count = if evaluation { admissible.iter().filter(|a| **a).count() } else { self.order.len() };
+
+        let (command, status, score) = match chosen {
+            Some(i) => (rollouts[i].0.command, PlanStatus::Ok, rollouts[i].1),
+            None => {
+                let stop = rollouts.iter().find(|r| r.0.command == Velocity::ZERO).map(|r| r.1).unwrap_or_default();
+                (Velocity::ZERO, PlanStatus::NoAdmissibleCommand, stop)
+            }
+        };
+        let mut predicted = Vec::with_capacity(setup.steps);
+        let mut k = 0;
+        setup.run(&start, start_lb, &command, |s| {
+            k += 1;
+            predicted.push((k as f64 * p.dt, *s));
+        });
+        let evaluation = evaluation.then(|| {
+            rollouts
+                .iter()
+                .zip(&admissible)
+                .map(|((r, s), &a)| Evaluated { command: r.command, admissible: a, score: *s })
+                .collect()
+        });
+        Plan { command, status, score, predicted, evaluated: rollouts.len(), admissible: admissible_count, evaluation }
+    }
+}

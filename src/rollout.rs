@@ -1,0 +1,132 @@
+//! Rollouts: a candidate command held over the prediction horizon through the vehicle's response
+//! model, and the braking check that decides whether a candidate is admissible.
+
+use crate::vehicle::{Command, Pose, Response, State, Velocity, braking_distance_bound};
+use crate::world::{ClearanceField, segment_clearance};
+
+/// Clearance answers are refined to within this (m) where they matter.
+const CLEARANCE_TOL: f64 = 0.05;
+/// Braking is given up on (inadmissible) after this long without coming to rest, s.
+const MAX_BRAKING_TIME: f64 = 60.0;
+
+/// Where a target is and how close counts as reached.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Goal {
+    /// World position, m.
+    pub position: [f64; 2],
+    /// Reached when the vehicle's centre is within this distance, m (the paper's R_t).
+    #[serde(default = "default_goal_radius")]
+    pub radius: f64,
+}
+
+fn default_goal_radius() -> f64 {
+    5.0
+}
+
+impl Goal {
+    pub fn distance(&self, x: f64, y: f64) -> f64 {
+        (self.position[0] - x).hypot(self.position[1] - y)
+    }
+}
+
+/// What the objective needs to know about one held command.
+#[derive(Clone, Copy, Debug)]
+pub struct Rollout {
+    pub command: Command,
+    /// State at the end of the horizon, or where the rollout entered the goal radius.
+    pub end: State,
+    /// State after one control period: where the braking check starts.
+    pub first: Pose,
+    /// Smallest footprint clearance along the rollout, m (a lower bound; negative = contact).
+    pub min_clearance: f64,
+    /// Time (s) at which the rollout entered the goal radius, if it did.
+    pub arrival: Option<f64>,
+}
+
+/// Everything a rollout needs that does not change between candidates of one cycle.
+pub struct RolloutSetup<'a> {
+    pub response: &'a Response,
+    pub field: &'a ClearanceField,
+    pub goal: &'a Goal,
+    pub steps: usize,
+    /// Clearances at or above this (m, footprint to surface) are not refined: no term looks farther.
+    pub enough: f64,
+    /// End the rollout where it enters the goal radius (the flight would end there).
+    pub stop_at_goal: bool,
+}
+
+impl RolloutSetup<'_> {
+    /// Hold `command` from `start` for the horizon. `record` receives every predicted state.
+    pub fn run(&self, start: &Pose, start_lb: f64, command: &Command, mut record: impl FnMut(&State)) -> Rollout {
+        let radius = self.response.vehicle.radius;
+        let field = self.field;
+        let lb = |x: f64, y: f64| field.lower_bound(x, y);
+        let mut pose = *start;
+        let mut first = *start;
+        let mut prev_lb = start_lb;
+        let mut min_clearance = f64::INFINITY;
+        let mut arrival = None;
+        for k in 1..=self.steps {
+            let next = self.response.step(&pose, command);
+            let (a, b) = ((pose.state.x, pose.state.y), (next.state.x, next.state.y));
+            let next_lb = lb(b.0, b.1);
+            let seg = segment_clearance(&lb, a, b, prev_lb, next_lb, self.enough + radius, CLEARANCE_TOL);
+            min_clearance = min_clearance.min(seg - radius);
+            record(&next.state);
+            if k == 1 {
+                first = next;
+            }
+            pose = next;
+            prev_lb = next_lb;
+            if min_clearance <= 0.0 {
+                break;
+            }
+            if self.goal.distance(b.0, b.1) <= self.goal.radius {
+                arrival = Some(k as f64 * self.response.dt);
+                if self.stop_at_goal {
+                    break;
+                }
+            }
+        }
+        Rollout { command: *command, end: pose.state, first, min_clearance, arrival }
+    }
+
+    /// Can the vehicle, from `from`, brake to rest with the stop command without its footprint touching
+    /// anything? Exact for the response model (it is the model, stepped), with an early "yes" once the
+    /// clearance exceeds a bound on the remaining braking distance.
+    pub fn can_stop(&self, from: &Pose) -> bool {
+        let radius = self.response.vehicle.radius;
+        let field = self.field;
+        let lb = |x: f64, y: f64| field.lower_bound(x, y);
+        let max_steps = (MAX_BRAKING_TIME / self.response.dt).ceil() as usize;
+        let mut pose = *from;
+        let mut here = lb(pose.state.x, pose.state.y);
+        for _ in 0..max_steps {
+            if here - radius <= 0.0 {
+                return false;
+            }
+            let v = &pose.state.velocity;
+            if *v == Velocity::ZERO || here - radius > braking_distance_bound(&self.response.vehicle, v, self.response.dt) {
+                return true;
+            }
+            let next = self.response.step(&pose, &Velocity::ZERO);
+            let there = lb(next.state.x, next.state.y);
+            let seg = segment_clearance(
+                &lb,
+                (pose.state.x, pose.state.y),
+                (next.state.x, next.state.y),
+                here,
+                there,
+                radius + 1e-6,
+                CLEARANCE_TOL,
+            );
+            if seg - radius <= 0.0 {
+                return false;
+            }
+            pose = next;
+            here = there;
+        }
+        false
+    }
+}

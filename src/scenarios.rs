@@ -1,0 +1,18 @@
+//! The built-in scenarios: the paper-like maps of `web/scenarios/`, embedded in the binary.
+
+use crate::api::{Scenario, parse};
+
+const FILES: [&str; 3] = [
+    include_str!("../web/scenarios/aligned.json"),
+    include_str!("../web/scenarios/narrow-passage.json"),
+    include_str!("../web/scenarios/wall-before-target.json"),
+];
+
+/// Every built-in scenario, in a fixed order.
+pub fn builtin() -> Vec<Scenario> {
+    FILES.iter().map(|f| parse(f.as_bytes()).expect("built-in scenarios are valid")).collect()
+}
+
+pub fn by_name(name: &str) -> Option<Scenario> {
+    builtin().into_iter().find(|s| s.name == name)
+}

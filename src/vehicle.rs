@@ -1,0 +1,330 @@
+//! The simulated VTOL aircraft: its limits (paper Table 1 plus ours) and its response to a command.
+//!
+//! Frames and units: world frame is local NED in the plane, `x` north and `y` east in metres;
+//! `heading` is radians from north, positive clockwise. Body velocity is `[vx, vy, omega]`: forward
+//! and starboard speed in m/s and turn rate (d heading/dt) in rad/s.
+//!
+//! The response model is design.md's: each channel follows its command through a first-order lag whose
+//! rate is clipped by that channel's acceleration limit. Two couplings make it a VTOL: the turn rate is
+//! held inside the coordinated-turn envelope (Eq. 13), and there is no lateral speed above the
+//! transition speed (the autopilot stays in TRC, capping forward speed at `transition_speed`, until the
+//! lateral speed has died out; above it the lateral command is zero).
+
+use serde::{Deserialize, Serialize};
+
+use crate::envelope::{self, EnvelopeReading};
+
+/// Standard gravity, m/s^2.
+pub const G: f64 = 9.80665;
+
+/// Vehicle limits and response constants. Missing fields take the paper's Table 1 (and design.md).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Vehicle {
+    /// Maximum forward speed, m/s.
+    pub vx_max: f64,
+    /// Minimum forward speed, m/s (must be <= 0: the vehicle has to be able to stop).
+    pub vx_min: f64,
+    /// Maximum lateral speed magnitude, m/s.
+    pub vy_max: f64,
+    /// Maximum forward acceleration, m/s^2.
+    pub ax_max: f64,
+    /// Maximum lateral acceleration, m/s^2.
+    pub ay_max: f64,
+    /// Maximum turn rate, rad/s.
+    pub omega_max: f64,
+    /// Maximum turn acceleration, rad/s^2.
+    pub omega_dot_max: f64,
+    /// Maximum bank angle used by the lateral controller, rad.
+    pub bank_max: f64,
+    /// Speed (m/s) above which the vehicle flies like an aircraft: coordinated turns, no lateral speed.
+    pub transition_speed: f64,
+    /// Footprint radius, m: clearance is measured from this circle.
+    pub radius: f64,
+    /// Time constants of the response lags, s (ours, not the paper's).
+    pub tau_x: f64,
+    pub tau_y: f64,
+    pub tau_omega: f64,
+}
+
+impl Default for Vehicle {
+    fn default() -> Self {
+        Vehicle {
+            vx_max: 30.0,
+            vx_min: 0.0,
+            vy_max: 5.0,
+            ax_max: 4.0,
+            ay_max: 4.0,
+            omega_max: 20f64.to_radians(),
+            omega_dot_max: 60f64.to_radians(),
+            bank_max: 20f64.to_radians(),
+            transition_speed: 15.0,
+            radius: 1.5,
+            tau_x: 1.0,
+            tau_y: 2.0,
+            tau_omega: 0.5,
+        }
+    }
+}
+
+/// Body-frame velocity or velocity command `[vx, vy, omega]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "[f64; 3]", into = "[f64; 3]")]
+pub struct Velocity {
+    pub vx: f64,
+    pub vy: f64,
+    pub omega: f64,
+}
+
+impl Velocity {
+    pub const ZERO: Velocity = Velocity { vx: 0.0, vy: 0.0, omega: 0.0 };
+    pub fn new(vx: f64, vy: f64, omega: f64) -> Self {
+        Velocity { vx, vy, omega }
+    }
+    /// Translational speed, m/s.
+    pub fn speed(&self) -> f64 {
+        self.vx.hypot(self.vy)
+    }
+}
+
+impl From<[f64; 3]> for Velocity {
+    fn from(v: [f64; 3]) -> Self {
+        Velocity::new(v[0], v[1], v[2])
+    }
+}
+impl From<Velocity> for [f64; 3] {
+    fn from(v: Velocity) -> Self {
+        [v.vx, v.vy, v.omega]
+    }
+}
+
+/// A command is a velocity the autopilot is asked to hold.
+pub type Command = Velocity;
+
+/// Where the vehicle is and how it moves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    pub x: f64,
+    pub y: f64,
+    pub heading: f64,
+    pub velocity: Velocity,
+}
+
+/// A state with the cosine and sine of its heading carried along, so that rollouts rotate the heading
+/// with a cheap small-angle update instead of calling `sin_cos` every step.
+#[derive(Clone, Copy, Debug)]
+pub struct Pose {
+    pub state: State,
+    cos: f64,
+    sin: f64,
+}
+
+impl Pose {
+    pub fn new(state: State) -> Self {
+        let (sin, cos) = state.heading.sin_cos();
+        Pose { state, cos, sin }
+    }
+}
+
+/// Speeds closer than this to their command are snapped onto it, so that braking ends in a finite
+/// number of steps (a pure lag only approaches zero).
+const SNAP_SPEED: f64 = 0.01;
+const SNAP_RATE: f64 = 0.0005;
+
+/// The response model discretised at one step `dt`; built once per (vehicle, dt).
+#[derive(Clone, Debug)]
+pub struct Response {
+    pub vehicle: Vehicle,
+    pub dt: f64,
+    pub envelope: EnvelopeReading,
+    alpha_x: f64,
+    alpha_y: f64,
+    alpha_omega: f64,
+}
+
+impl Response {
+    pub fn new(vehicle: &Vehicle, dt: f64, envelope: EnvelopeReading) -> Self {
+        let alpha = |tau: f64| 1.0 - (-dt / tau).exp();
+        Response {
+            vehicle: vehicle.clone(),
+            dt,
+            envelope,
+            alpha_x: alpha(vehicle.tau_x),
+            alpha_y: alpha(vehicle.tau_y),
+            alpha_omega: alpha(vehicle.tau_omega),
+        }
+    }
+
+    /// Turn-rate limit at forward speed `vx`, rad/s.
+    pub fn turn_limit(&self, vx: f64) -> f64 {
+        envelope::turn_limit(&self.vehicle, vx, self.envelope)
+    }
+
+    /// Advance one step of `dt` holding `command`. Position moves along a straight segment with the
+    /// velocity and heading at the end of the step (semi-implicit Euler); the planner's rollouts and
+    /// the simulator both use this, so a prediction is exactly what the simulator then flies.
+    pub fn step(&self, pose: &Pose, command: &Command) -> Pose {
+        let v = &self.vehicle;
+        let s = &pose.state;
+        let dt = self.dt;
+        let vc = v.transition_speed;
+
+        let mut vx_cmd = command.vx.clamp(v.vx_min, v.vx_max);
+        if s.velocity.vy != 0.0 {
+            vx_cmd = vx_cmd.min(vc);
+        }
+        let vx = lag(s.velocity.vx, vx_cmd, self.alpha_x, v.ax_max * dt, SNAP_SPEED);
+
+        let vy_cmd = if vx > vc { 0.0 } else { command.vy.clamp(-v.vy_max, v.vy_max) };
+        let vy = lag(s.velocity.vy, vy_cmd, self.alpha_y, v.ay_max * dt, SNAP_SPEED);
+
+        let limit = self.turn_limit(vx);
+        let omega_cmd = command.omega.clamp(-limit, limit);
+        let omega = lag(s.velocity.omega, omega_cmd, self.alpha_omega, v.omega_dot_max * dt, SNAP_RATE)
+            .clamp(-limit, limit);
+
+        let delta = omega * dt;
+        let (sd, cd) = small_angle_sin_cos(delta);
+        let cos = pose.cos * cd - pose.sin * sd;
+        let sin = pose.sin * cd + pose.cos * sd;
+        let heading = wrap_angle(s.heading + delta);
+
+        let xdot = vx * cos - vy * sin;
+        let ydot = vx * sin + vy * cos;
+        Pose {
+            state: State {
+                x: s.x + xdot * dt,
+                y: s.y + ydot * dt,
+                heading,
+                velocity: Velocity { vx, vy, omega },
+            },
+            cos,
+            sin,
+        }
+    }
+}
+
+/// One step of a rate-limited first-order lag from `v` toward `target`.
+fn lag(v: f64, target: f64, alpha: f64, max_delta: f64, snap: f64) -> f64 {
+    let next = v + ((target - v) * alpha).clamp(-max_delta, max_delta);
+    if (target - next).abs() <= snap { target } else { next }
+}
+
+/// sin and cos of a small angle by Taylor series; exact to ~1e-12 for |a| <= 0.1 rad, and falls back
+/// to the library call beyond that.
+fn small_angle_sin_cos(a: f64) -> (f64, f64) {
+    if a.abs() > 0.1 {
+        return a.sin_cos();
+    }
+    let a2 = a * a;
+    let sin = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0)));
+    let cos = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0));
+    (sin, cos)
+}
+
+/// Wrap an angle into (-pi, pi].
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let mut w = a % TAU;
+    if w <= -PI {
+        w += TAU;
+    } else if w > PI {
+        w -= TAU;
+    }
+    w
+}
+
+/// Upper bound on the distance (m) flown while braking from body speed `velocity` to rest with the
+/// stop command: per channel, v*tau + v^2/(2a) (lag then rate limit) plus one step of discretisation.
+pub fn braking_distance_bound(vehicle: &Vehicle, velocity: &Velocity, dt: f64) -> f64 {
+    let channel = |v: f64, tau: f64, a: f64| {
+        let v = v.abs();
+        v * tau + v * v / (2.0 * a) + v * dt
+    };
+    channel(velocity.vx, vehicle.tau_x, vehicle.ax_max) + channel(velocity.vy, vehicle.tau_y, vehicle.ay_max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hover() -> Pose {
+        Pose::new(State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::ZERO })
+    }
+
+    #[test]
+    fn forward_lag_is_rate_limited_then_first_order() {
+        let r = Response::new(&Vehicle::default(), 0.2, EnvelopeReading::Coordinated);
+        // From hover toward 30 m/s: (30-0)*(1-e^-0.2)=5.44 > 4*0.2, so the rate limit 0.8 m/s applies.
+        let p = r.step(&hover(), &Velocity::new(30.0, 0.0, 0.0));
+        assert!((p.state.velocity.vx - 0.8).abs() < 1e-12);
+        // Close to the command the lag governs: from 29 toward 30 the step is (1)(1-e^-0.2)=0.1813.
+        let mut s = p.state;
+        s.velocity.vx = 29.0;
+        let p = r.step(&Pose::new(s), &Velocity::new(30.0, 0.0, 0.0));
+        assert!((p.state.velocity.vx - (29.0 + (1.0 - (-0.2f64).exp()))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn moves_north_at_heading_zero_and_east_at_ninety_degrees() {
+        let r = Response::new(&Vehicle::default(), 0.2, EnvelopeReading::Coordinated);
+        let p = r.step(&hover(), &Velocity::new(10.0, 0.0, 0.0));
+        assert!(p.state.x > 0.0 && p.state.y.abs() < 1e-12);
+        let s = State { x: 0.0, y: 0.0, heading: std::f64::consts::FRAC_PI_2, velocity: Velocity::ZERO };
+        let p = r.step(&Pose::new(s), &Velocity::new(10.0, 0.0, 0.0));
+        assert!(p.state.y > 0.0 && p.state.x.abs() < 1e-9);
+        // Starboard side-step at heading 0 goes east.
+        let p = r.step(&hover(), &Velocity::new(0.0, 5.0, 0.0));
+        assert!(p.state.y > 0.0 && p.state.x.abs() < 1e-12);
+    }
+
+    #[test]
+    fn no_lateral_speed_above_transition_speed() {
+        let r = Response::new(&Vehicle::default(), 0.2, EnvelopeReading::Coordinated);
+        let mut p = Pose::new(State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(14.0, 3.0, 0.0) });
+        for _ in 0..200 {
+            p = r.step(&p, &Velocity::new(30.0, 3.0, 0.0));
+            let v = p.state.velocity;
+            assert!(v.vx <= 15.0 || v.vy == 0.0, "vx {} with vy {}", v.vx, v.vy);
+        }
+        // Holding a lateral command keeps the aircraft in TRC at the transition speed.
+        assert!((p.state.velocity.vx - 15.0).abs() < 1e-9);
+        // Dropping the lateral command lets it accelerate once vy has died out.
+        for _ in 0..200 {
+            p = r.step(&p, &Velocity::new(30.0, 0.0, 0.0));
+        }
+        assert_eq!(p.state.velocity.vy, 0.0);
+        assert!(p.state.velocity.vx > 29.9);
+    }
+
+    #[test]
+    fn braking_reaches_exact_rest_within_the_bound() {
+        let v = Vehicle::default();
+        let r = Response::new(&v, 0.2, EnvelopeReading::Coordinated);
+        let start = State { x: 0.0, y: 0.0, heading: 0.3, velocity: Velocity::new(30.0, 0.0, 0.1) };
+        let bound = braking_distance_bound(&v, &start.velocity, 0.2);
+        let mut p = Pose::new(start);
+        let mut path = 0.0;
+        let mut steps = 0;
+        while p.state.velocity != Velocity::ZERO {
+            let q = r.step(&p, &Velocity::ZERO);
+            path += (q.state.x - p.state.x).hypot(q.state.y - p.state.y);
+            p = q;
+            steps += 1;
+            assert!(steps < 1000);
+        }
+        assert!(path <= bound, "path {path} bound {bound}");
+        // 30 m/s at 4 m/s^2 is 112.5 m of continuous deceleration; stepping with the end-of-step speed
+        // flies one step's worth (30 * 0.2 / 2 = 3 m) less, and the lag's tail adds a little back.
+        assert!(path > 112.5 - 3.0, "path {path}");
+    }
+
+    #[test]
+    fn wrap_angle_range() {
+        use std::f64::consts::PI;
+        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(0.5) - 0.5).abs() < 1e-15);
+        assert!((wrap_angle(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,162 @@
+//! A sampled distance field: exact signed distances at the nodes of a regular grid, read back by
+//! bilinear interpolation minus a slack that makes the answer a guaranteed lower bound.
+//!
+//! Why a lower bound: the true distance d is 1-Lipschitz, so at a point p inside a cell with corners
+//! c_i and bilinear weights w_i, d(p) >= sum w_i (d(c_i) - |p - c_i|) >= bilinear(p) - h/sqrt(2).
+//! The planner only ever proves safety with numbers that are never larger than the truth.
+//! Values are capped at `cap` metres (the farthest distance any objective term looks at), which keeps
+//! the build local to each obstacle and is still a lower bound of the capped distance.
+
+use super::{Bounds, World};
+
+#[derive(Clone, Debug)]
+pub struct ClearanceField {
+    origin: [f64; 2],
+    h: f64,
+    inv_h: f64,
+    nx: usize,
+    ny: usize,
+    values: Vec<f32>,
+    slack: f64,
+    cap: f64,
+    /// Where the grid ends: outside it, bounds (if any) decide, else the obstacles' extent.
+    bounds: Option<Bounds>,
+    extent: Option<Bounds>,
+}
+
+impl ClearanceField {
+    /// Builds the field for `world` over its bounds, or over the obstacles' extent widened by `cap`
+    /// when the map has no bounds (beyond that, the distance to the extent is the bound). The grid
+    /// spacing is the finest from `h_min` metres up that keeps the node count under `max_nodes`.
+    pub fn build(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> Self {
+        let domain = match (&world.bounds, world.extent()) {
+            (Some(b), _) => *b,
+            (None, Some(e)) => e.expanded(cap),
+            (None, None) => Bounds { min: [-1.0, -1.0], max: [1.0, 1.0] },
+        };
+        let w = domain.max[0] - domain.min[0];
+        let hgt = domain.max[1] - domain.min[1];
+        let h = h_min.max((w * hgt / max_nodes as f64).sqrt() * 1.01);
+        let nx = (w / h).ceil() as usize + 1;
+        let ny = (hgt / h).ceil() as usize + 1;
+        let mut values = vec![cap as f32; nx * ny];
+        let node = |i: usize, j: usize| (domain.min[0] + i as f64 * h, domain.min[1] + j as f64 * h);
+
+        if let Some(b) = &world.bounds {
+            for i in 0..nx {
+                for j in 0..ny {
+                    let (x, y) = node(i, j);
+                    values[i * ny + j] = b.inside_distance(x, y).min(cap) as f32;
+                }
+            }
+        }
+        // Splat each obstacle onto the nodes within `cap` of its box: no node farther away can change.
+        for o in &world.obstacles {
+            let a = o.aabb().expanded(cap + h);
+            let i0 = (((a.min[0] - domain.min[0]) / h).floor().max(0.0)) as usize;
+            let j0 = (((a.min[1] - domain.min[1]) / h).floor().max(0.0)) as usize;
+            let i1 = (((a.max[0] - domain.min[0]) / h).ceil().max(0.0) as usize).min(nx - 1);
+            let j1 = (((a.max[1] - domain.min[1]) / h).ceil().max(0.0) as usize).min(ny - 1);
+            for i in i0..=i1 {
+                for j in j0..=j1 {
+                    let (x, y) = node(i, j);
+                    let v = &mut values[i * ny + j];
+                    if (*v as f64) > o.aabb().outside_distance(x, y) {
+                        *v = v.min(o.signed_distance(x, y) as f32);
+                    }
+                }
+            }
+        }
+        ClearanceField {
+            origin: domain.min,
+            h,
+            inv_h: 1.0 / h,
+            nx,
+            ny,
+            values,
+            // f32 storage rounds by ~1e-5 m at these magnitudes; 1 mm covers it.
+            slack: h * std::f64::consts::FRAC_1_SQRT_2 + 1e-3,
+            cap,
+            bounds: world.bounds,
+            extent: world.extent().copied(),
+        }
+    }
+
+    /// Grid spacing, m.
+    pub fn spacing(&self) -> f64 {
+        self.h
+    }
+
+    /// The largest distance the field resolves; answers at or above it mean "at least this".
+    pub fn cap(&self) -> f64 {
+        self.cap
+    }
+
+    /// Memory held by the grid, bytes.
+    pub fn bytes(&self) -> usize {
+        self.values.len() * std::mem::size_of::<f32>()
+    }
+
+    /// A lower bound (m) of the signed distance from `(x, y)` to the nearest obstacle or bound.
+    #[inline]
+    pub fn lower_bound(&self, x: f64, y: f64) -> f64 {
+        let gx = (x - self.origin[0]) * self.inv_h;
+        let gy = (y - self.origin[1]) * self.inv_h;
+        if gx >= 0.0 && gy >= 0.0 {
+            let (i, j) = (gx as usize, gy as usize);
+            if i + 1 < self.nx && j + 1 < self.ny {
+                let (fx, fy) = (gx - i as f64, gy - j as f64);
+                let k = i * self.ny + j;
+                let v00 = self.values[k] as f64;
+                let v01 = self.values[k + 1] as f64;
+                let v10 = self.values[k + self.ny] as f64;
+                let v11 = self.values[k + self.ny + 1] as f64;
+                let v0 = v00 + (v01 - v00) * fy;
+                let v1 = v10 + (v11 - v10) * fy;
+                return v0 + (v1 - v0) * fx - self.slack;
+            }
+        }
+        self.outside(x, y)
+    }
+
+    #[cold]
+    fn outside(&self, x: f64, y: f64) -> f64 {
+        match (&self.bounds, &self.extent) {
+            // Outside the fence (the grid covers exactly the bounds): exact.
+            (Some(b), _) => b.inside_distance(x, y).min(self.cap),
+            // No fence: every obstacle lies in the extent, and the grid covers it widened by `cap`.
+            (None, Some(e)) => e.outside_distance(x, y).min(self.cap),
+            (None, None) => self.cap,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{Obstacle, ObstacleShape};
+
+    #[test]
+    fn field_never_exceeds_the_exact_distance_and_stays_close_to_it() {
+        let obstacles = vec![
+            Obstacle::new(ObstacleShape::Circle { center: [10.0, 5.0], radius: 3.0 }).unwrap(),
+            Obstacle::new(ObstacleShape::Rectangle { center: [-8.0, 0.0], size: [6.0, 2.0], rotation: 0.7 }).unwrap(),
+            Obstacle::new(ObstacleShape::Polygon { vertices: vec![[0.0, -20.0], [6.0, -20.0], [6.0, -10.0], [3.0, -14.0], [0.0, -10.0]] })
+                .unwrap(),
+        ];
+        let world = World::new(obstacles, Some(Bounds { min: [-30.0, -30.0], max: [30.0, 30.0] }));
+        let field = ClearanceField::build(&world, 10.0, 0.25, 1_000_000);
+        let mut worst: f64 = 0.0;
+        for k in 0..20_000 {
+            // A cheap deterministic scatter over (and a little beyond) the map.
+            let x = -32.0 + 64.0 * ((k as f64 * 0.618_033_988_75) % 1.0);
+            let y = -32.0 + 64.0 * ((k as f64 * 0.414_213_562_37) % 1.0);
+            let exact = world.distance(x, y).min(10.0);
+            let lb = field.lower_bound(x, y);
+            assert!(lb <= exact + 1e-9, "at ({x}, {y}) field {lb} > exact {exact}");
+            worst = worst.max(exact - lb);
+        }
+        // The slack is h/sqrt(2) = 0.177 m; interpolation error adds a little near corners.
+        assert!(worst < 0.5, "field too pessimistic: {worst}");
+    }
+}

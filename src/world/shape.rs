@@ -1,0 +1,133 @@
+//! One obstacle: its wire description and the parry2d shape that answers distance queries.
+
+use parry2d::math::{Isometry, Point, Vector};
+use parry2d::query::PointQuery;
+use parry2d::shape::{Cuboid, Polyline};
+use parry2d::utils::point_in_poly2d;
+use serde::{Deserialize, Serialize};
+
+/// An obstacle as it appears on the wire.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ObstacleShape {
+    Circle { center: [f64; 2], radius: f64 },
+    /// `size` is `[length along x, width along y]` before `rotation` (rad, clockwise like heading).
+    Rectangle { center: [f64; 2], size: [f64; 2], #[serde(default)] rotation: f64 },
+    /// A simple polygon (not self-intersecting), convex or concave, vertices in either order.
+    Polygon { vertices: Vec<[f64; 2]> },
+}
+
+/// Axis-aligned rectangle in world metres; as map bounds, a fence the footprint must stay inside.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+}
+
+impl Bounds {
+    pub fn union(&self, o: &Bounds) -> Bounds {
+        Bounds {
+            min: [self.min[0].min(o.min[0]), self.min[1].min(o.min[1])],
+            max: [self.max[0].max(o.max[0]), self.max[1].max(o.max[1])],
+        }
+    }
+    pub fn expanded(&self, m: f64) -> Bounds {
+        Bounds { min: [self.min[0] - m, self.min[1] - m], max: [self.max[0] + m, self.max[1] + m] }
+    }
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        x >= self.min[0] && x <= self.max[0] && y >= self.min[1] && y <= self.max[1]
+    }
+    /// Distance from a point to this box, 0 inside.
+    pub fn outside_distance(&self, x: f64, y: f64) -> f64 {
+        let dx = (self.min[0] - x).max(x - self.max[0]).max(0.0);
+        let dy = (self.min[1] - y).max(y - self.max[1]).max(0.0);
+        dx.hypot(dy)
+    }
+    /// Signed distance to the fence: positive inside the box, negative outside.
+    pub fn inside_distance(&self, x: f64, y: f64) -> f64 {
+        if self.contains(x, y) {
+            (x - self.min[0]).min(self.max[0] - x).min(y - self.min[1]).min(self.max[1] - y)
+        } else {
+            -self.outside_distance(x, y)
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+enum Geometry {
+    Circle { center: [f64; 2], radius: f64 },
+    Rectangle { iso: Isometry<f32>, cuboid: Cuboid },
+    Polygon { outline: Polyline, vertices: Vec<Point<f32>> },
+}
+
+/// An obstacle ready for distance queries.
+#[derive(Clone, Debug)]
+pub struct Obstacle {
+    pub shape: ObstacleShape,
+    geometry: Geometry,
+    aabb: Bounds,
+}
+
+impl Obstacle {
+    /// Builds the query shape. Validation (finite numbers, positive sizes, simple polygons) happens at
+    /// the edge, in `wire::validate`; this only refuses what would make the geometry meaningless.
+    pub fn new(shape: ObstacleShape) -> Result<Self, String> {
+        let (geometry, aabb) = match &shape {
+            ObstacleShape::Circle { center, radius } => (
+                Geometry::Circle { center: *center, radius: *radius },
+                Bounds { min: [center[0] - radius, center[1] - radius], max: [center[0] + radius, center[1] + radius] },
+            ),
+            ObstacleShape::Rectangle { center, size, rotation } => {
+                // A positive parry angle takes +x toward +y: in our (north, east) frame that is
+                // clockwise seen from above, the sense of heading.
+                let iso = Isometry::new(Vector::new(center[0] as f32, center[1] as f32), *rotation as f32);
+                let cuboid = Cuboid::new(Vector::new(size[0] as f32 / 2.0, size[1] as f32 / 2.0));
+                let (c, s) = (rotation.cos(), rotation.sin());
+                let hx = 0.5 * (size[0] * c.abs() + size[1] * s.abs());
+                let hy = 0.5 * (size[0] * s.abs() + size[1] * c.abs());
+                (
+                    Geometry::Rectangle { iso, cuboid },
+                    Bounds { min: [center[0] - hx, center[1] - hy], max: [center[0] + hx, center[1] + hy] },
+                )
+            }
+            ObstacleShape::Polygon { vertices } => {
+                if vertices.len() < 3 {
+                    return Err("a polygon needs at least 3 vertices".into());
+                }
+                let pts: Vec<Point<f32>> = vertices.iter().map(|v| Point::new(v[0] as f32, v[1] as f32)).collect();
+                let n = pts.len() as u32;
+                let indices = (0..n).map(|i| [i, (i + 1) % n]).collect();
+                let outline = Polyline::new(pts.clone(), Some(indices));
+                let mut b = Bounds { min: vertices[0], max: vertices[0] };
+                for v in vertices {
+                    b = b.union(&Bounds { min: *v, max: *v });
+                }
+                (Geometry::Polygon { outline, vertices: pts }, b)
+            }
+        };
+        Ok(Obstacle { shape, geometry, aabb })
+    }
+
+    pub fn aabb(&self) -> Bounds {
+        self.aabb
+    }
+
+    /// Signed distance (m) from a point to this obstacle's surface, negative inside.
+    pub fn signed_distance(&self, x: f64, y: f64) -> f64 {
+        match &self.geometry {
+            Geometry::Circle { center, radius } => (x - center[0]).hypot(y - center[1]) - radius,
+            Geometry::Rectangle { iso, cuboid } => {
+                let p = Point::new(x as f32, y as f32);
+                let proj = cuboid.project_point(iso, &p, false);
+                let d = (proj.point - p).norm() as f64;
+                if proj.is_inside { -d } else { d }
+            }
+            Geometry::Polygon { outline, vertices } => {
+                let p = Point::new(x as f32, y as f32);
+                let d = outline.distance_to_point(&Isometry::identity(), &p, false) as f64;
+                if point_in_poly2d(&p, vertices) { -d } else { d }
+            }
+        }
+    }
+}
