@@ -17,3 +17,4 @@ pub mod world;
 pub mod api;
 pub mod scenarios;
 pub mod svg;
+pub mod server;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use hybrid_dwa::api::{ApiError, Engine, PlanRequest, Scenario, SimulateReply, SimulateRequest, parse};
+use hybrid_dwa::api::{ApiError, Engine, Limits, PlanRequest, Scenario, SimulateReply, SimulateRequest, parse};
 use hybrid_dwa::window::Mode;
 
 #[derive(Parser)]
@@ -32,6 +32,66 @@ enum Cmd {
     Compare { file: String },
     /// List the built-in scenarios.
     Scenarios,
+    /// Run the planning service: HTTP (and the web page) and zenoh.
+    Serve(ServeArgs),
+}
+
+#[derive(clap::Args)]
+struct ServeArgs {
+    /// HTTP listen address (loopback by default; port 0 picks a free one).
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    http: std::net::SocketAddr,
+    /// Require `Authorization: Bearer TOKEN` on /v1/*.
+    #[arg(long, env = "HDWA_TOKEN", hide_env_values = true)]
+    token: Option<String>,
+    /// Allow cross-origin requests from this origin (`*` for any); off by default.
+    #[arg(long)]
+    cors: Option<String>,
+    /// Planning threads (default: one per core).
+    #[arg(long)]
+    workers: Option<usize>,
+    /// Planning jobs that may wait for a thread before requests get 503.
+    #[arg(long)]
+    queue: Option<usize>,
+    /// Largest request body, bytes (413 past it).
+    #[arg(long, default_value_t = 4 << 20)]
+    max_body: usize,
+    /// Per-request deadline, seconds (504 past it; a simulation is stopped).
+    #[arg(long, default_value_t = 60.0)]
+    deadline: f64,
+    #[arg(long, default_value_t = Limits::default().max_obstacles)]
+    max_obstacles: usize,
+    #[arg(long, default_value_t = Limits::default().max_candidates)]
+    max_candidates: usize,
+    #[arg(long, default_value_t = Limits::default().max_rollout_steps)]
+    max_rollout_steps: usize,
+    /// Largest simulated time per /v1/simulate, seconds.
+    #[arg(long, default_value_t = Limits::default().max_sim_time)]
+    max_sim_time: f64,
+    /// Memory for cached maps (clearance fields), MiB.
+    #[arg(long, default_value_t = Limits::default().cache_bytes >> 20)]
+    cache_mib: usize,
+    #[command(flatten)]
+    zenoh: ZenohArgs,
+}
+
+#[derive(clap::Args)]
+struct ZenohArgs {
+    /// zenoh's own JSON5 configuration file.
+    #[arg(long)]
+    zenoh_config: Option<PathBuf>,
+    /// zenoh endpoint to listen on (e.g. tcp/127.0.0.1:7447); repeatable.
+    #[arg(long)]
+    zenoh_listen: Vec<String>,
+    /// zenoh endpoint to connect to (e.g. a zenohd router); repeatable.
+    #[arg(long)]
+    zenoh_connect: Vec<String>,
+    /// Key-expression prefix of the queryables and streams.
+    #[arg(long, default_value = "hdwa")]
+    zenoh_prefix: String,
+    /// Do not start the zenoh transport.
+    #[arg(long)]
+    no_zenoh: bool,
 }
 
 fn parse_mode(s: &str) -> Result<Mode, String> {
@@ -77,9 +137,54 @@ fn summary(label: &str, r: &SimulateReply) -> String {
     )
 }
 
+fn serve(args: ServeArgs) -> Result<(), ApiError> {
+    use hybrid_dwa::server::{self, Config, Service};
+    let limits = Limits {
+        max_obstacles: args.max_obstacles,
+        max_candidates: args.max_candidates,
+        max_rollout_steps: args.max_rollout_steps,
+        max_sim_time: args.max_sim_time,
+        cache_bytes: args.cache_mib << 20,
+        ..Limits::default()
+    };
+    let mut config = Config { max_body_bytes: args.max_body, token: args.token, cors_origin: args.cors, ..Config::default() };
+    if !(args.deadline > 0.0 && args.deadline.is_finite()) {
+        return Err(ApiError::invalid("--deadline", "must be a positive number of seconds"));
+    }
+    config.deadline = std::time::Duration::from_secs_f64(args.deadline);
+    if let Some(w) = args.workers {
+        config.workers = w.max(1);
+        config.queue = 4 * config.workers;
+    }
+    if let Some(q) = args.queue {
+        config.queue = q;
+    }
+    if let Some(origin) = &config.cors_origin {
+        if origin != "*" && axum::http::HeaderValue::from_str(origin).is_err() {
+            return Err(ApiError::invalid("--cors", "must be an origin like http://127.0.0.1:3000 or *"));
+        }
+    }
+    let svc = Service::new(Engine::new(limits), config);
+    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build().map_err(|e| ApiError::new("io", e.to_string()))?;
+    rt.block_on(async move {
+        let _zenoh = start_zenoh(&svc, &args.zenoh).await?;
+        server::http::serve(svc, args.http, server::http::shutdown_signal())
+            .await
+            .map_err(|e| ApiError::new("io", format!("cannot serve on {}: {e}", args.http)))
+    })
+}
+
+async fn start_zenoh(_svc: &std::sync::Arc<hybrid_dwa::server::Service>, args: &ZenohArgs) -> Result<(), ApiError> {
+    if !args.no_zenoh {
+        tracing::warn!(prefix = %args.zenoh_prefix, "zenoh transport is not in this build yet");
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<(), ApiError> {
     let engine = Engine::default();
     match cli.command {
+        Cmd::Serve(args) => return serve(args),
         Cmd::Simulate { file, mode, svg } => {
             let mut req = simulate_request(&file)?;
             if let Some(m) = mode {
@@ -133,6 +238,10 @@ fn run(cli: Cli) -> Result<(), ApiError> {
 }
 
 fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info,zenoh=warn".into()))
+        .init();
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -1,0 +1,32 @@
+//! Embeds every file under web/ in the binary, so `hdwa serve` works from any folder.
+
+use std::fmt::Write;
+use std::path::Path;
+
+fn walk(dir: &Path, root: &Path, out: &mut Vec<String>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let mut entries: Vec<_> = entries.flatten().collect();
+    entries.sort_by_key(|e| e.path());
+    for e in entries {
+        let p = e.path();
+        if p.is_dir() {
+            walk(&p, root, out);
+        } else {
+            out.push(p.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/"));
+        }
+    }
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("web");
+    println!("cargo:rerun-if-changed=web");
+    let mut files = Vec::new();
+    walk(&root, &root, &mut files);
+    let mut code = String::from("pub static FILES: &[(&str, &[u8])] = &[\n");
+    for f in &files {
+        println!("cargo:rerun-if-changed=web/{f}");
+        let _ = writeln!(code, "    ({f:?}, include_bytes!({:?})),", root.join(f).display().to_string());
+    }
+    code.push_str("];\n");
+    std::fs::write(Path::new(&std::env::var("OUT_DIR").unwrap()).join("web_files.rs"), code).unwrap();
+}

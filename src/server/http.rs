@@ -1,0 +1,208 @@
+//! The HTTP adapter (axum 0.8): routes of contract.md, the embedded web page, bearer token, CORS,
+//! body cap, one log line per request, graceful shutdown.
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::time::Instant;
+
+use axum::body::{Body, Bytes};
+use axum::extract::{DefaultBodyLimit, Request, State};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::Router;
+
+use super::Service;
+use super::pool::Source;
+use crate::api::{ApiError, PlanRequest, SimulateRequest, parse};
+
+mod web {
+    include!(concat!(env!("OUT_DIR"), "/web_files.rs"));
+}
+
+fn json(status: StatusCode, body: String) -> Response {
+    ([(header::CONTENT_TYPE, "application/json")], body).into_response().with_status(status)
+}
+
+trait WithStatus {
+    fn with_status(self, s: StatusCode) -> Self;
+}
+impl WithStatus for Response {
+    fn with_status(mut self, s: StatusCode) -> Self {
+        *self.status_mut() = s;
+        self
+    }
+}
+
+/// The contract's error body with its status; 503 carries Retry-After.
+pub fn error_response(e: &ApiError) -> Response {
+    let status = StatusCode::from_u16(e.status()).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+    let mut r = json(status, e.to_json());
+    if status == StatusCode::SERVICE_UNAVAILABLE {
+        r.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+    }
+    r
+}
+
+fn reply<T: serde::Serialize>(r: Result<T, ApiError>) -> Response {
+    match r {
+        Ok(v) => json(StatusCode::OK, serde_json::to_string(&v).expect("reply serialises")),
+        Err(e) => error_response(&e),
+    }
+}
+
+/// Body bytes, or the contract's 413 past the cap.
+fn body_or_error(body: Result<Bytes, axum::extract::rejection::BytesRejection>) -> Result<Bytes, ApiError> {
+    body.map_err(|e| {
+        if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
+            ApiError::too_large("body", "the request body is over the size cap")
+        } else {
+            ApiError::new("invalid_request", format!("cannot read the body: {e}"))
+        }
+    })
+}
+
+async fn plan(State(svc): State<Arc<Service>>, body: Result<Bytes, axum::extract::rejection::BytesRejection>) -> Response {
+    let r = async {
+        let body = body_or_error(body)?;
+        let req: PlanRequest = parse(&body)?;
+        svc.run(Source::Http, "/v1/plan", move |engine, _| engine.plan(&req)).await
+    };
+    reply(r.await)
+}
+
+async fn simulate(State(svc): State<Arc<Service>>, body: Result<Bytes, axum::extract::rejection::BytesRejection>) -> Response {
+    let r = async {
+        let body = body_or_error(body)?;
+        let req: SimulateRequest = parse(&body)?;
+        svc.run(Source::Http, "/v1/simulate", move |engine, cancel| engine.simulate(&req, Some(cancel))).await
+    };
+    reply(r.await)
+}
+
+async fn scenarios() -> Response {
+    reply::<_>(Ok(crate::scenarios::builtin()))
+}
+
+async fn healthz() -> Response {
+    json(StatusCode::OK, r#"{"status":"ok"}"#.into())
+}
+
+async fn metrics(State(svc): State<Arc<Service>>) -> Response {
+    let text = svc.metrics.render(&svc.pool, svc.engine.cache_stats());
+    ([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], text).into_response()
+}
+
+fn content_type(path: &str) -> &'static str {
+    match path.rsplit('.').next() {
+        Some("html") => "text/html; charset=utf-8",
+        Some("js") | Some("mjs") => "text/javascript; charset=utf-8",
+        Some("css") => "text/css; charset=utf-8",
+        Some("json") => "application/json",
+        Some("png") => "image/png",
+        Some("svg") => "image/svg+xml",
+        _ => "application/octet-stream",
+    }
+}
+
+async fn static_file(req: Request) -> Response {
+    let path = req.uri().path().trim_start_matches('/');
+    let path = if path.is_empty() { "index.html" } else { path };
+    match web::FILES.iter().find(|(p, _)| *p == path) {
+        Some((p, bytes)) => ([(header::CONTENT_TYPE, content_type(p))], Body::from(*bytes)).into_response(),
+        None => error_response(&ApiError { code: "not_found", message: format!("no such route or file: /{path}"), field: None })
+            .with_status(StatusCode::NOT_FOUND),
+    }
+}
+
+/// One log line and one metrics count per request.
+async fn observe(State(svc): State<Arc<Service>>, req: Request, next: Next) -> Response {
+    let began = Instant::now();
+    let method = req.method().clone();
+    let path = req.uri().path().to_string();
+    let route = match path.as_str() {
+        "/v1/plan" | "/v1/simulate" | "/v1/scenarios" | "/healthz" | "/metrics" => path.clone(),
+        p if p.starts_with("/v1/") => "/v1/other".into(),
+        _ => "static".into(),
+    };
+    let res = next.run(req).await;
+    let status = res.status().as_u16();
+    svc.metrics.request(&route, status);
+    tracing::info!(%method, path, status, ms = began.elapsed().as_secs_f64() * 1e3, "request");
+    res
+}
+
+/// `/v1/*` needs `Authorization: Bearer <token>` when a token is set.
+async fn authorize(State(svc): State<Arc<Service>>, req: Request, next: Next) -> Response {
+    if let Some(token) = &svc.config.token {
+        let given = req.headers().get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|v| v.strip_prefix("Bearer "));
+        if given != Some(token.as_str()) {
+            let e = ApiError { code: "unauthorized", message: "send Authorization: Bearer <token> (hdwa serve --token)".into(), field: None };
+            let mut r = error_response(&e).with_status(StatusCode::UNAUTHORIZED);
+            r.headers_mut().insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
+            return r;
+        }
+    }
+    next.run(req).await
+}
+
+async fn method_not_allowed() -> Response {
+    error_response(&ApiError { code: "method_not_allowed", message: "use POST with a JSON body".into(), field: None })
+        .with_status(StatusCode::METHOD_NOT_ALLOWED)
+}
+
+pub fn router(svc: Arc<Service>) -> Router {
+    let api = Router::new()
+        .route("/v1/plan", post(plan).fallback(method_not_allowed))
+        .route("/v1/simulate", post(simulate).fallback(method_not_allowed))
+        .route("/v1/scenarios", get(scenarios))
+        .route_layer(middleware::from_fn_with_state(svc.clone(), authorize));
+    let mut app = Router::new()
+        .merge(api)
+        .route("/healthz", get(healthz))
+        .route("/metrics", get(metrics))
+        .fallback(static_file)
+        .layer(DefaultBodyLimit::max(svc.config.max_body_bytes))
+        .layer(tower_http::catch_panic::CatchPanicLayer::custom(|_| {
+            error_response(&ApiError::new("internal", "the service failed on this request"))
+        }));
+    if let Some(origin) = &svc.config.cors_origin {
+        let cors = tower_http::cors::CorsLayer::new()
+            .allow_methods([axum::http::Method::GET, axum::http::Method::POST])
+            .allow_headers([header::CONTENT_TYPE, header::AUTHORIZATION]);
+        let cors = if origin == "*" { cors.allow_origin(tower_http::cors::Any) } else { cors.allow_origin(origin.parse::<HeaderValue>().expect("validated origin")) };
+        app = app.layer(cors);
+    }
+    app.layer(middleware::from_fn_with_state(svc.clone(), observe)).with_state(svc)
+}
+
+/// Serve until `shutdown` resolves, then finish what is in flight. Prints `listening on http://ADDR`
+/// on standard output once the socket is bound.
+pub async fn serve(svc: Arc<Service>, addr: SocketAddr, shutdown: impl std::future::Future<Output = ()> + Send + 'static) -> std::io::Result<()> {
+    let listener = tokio::net::TcpListener::bind(addr).await?;
+    let local = listener.local_addr()?;
+    println!("listening on http://{local}");
+    tracing::info!(%local, "http listening");
+    axum::serve(listener, router(svc)).with_graceful_shutdown(shutdown).await
+}
+
+/// Resolves on SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        if let Ok(mut s) = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            s.recv().await;
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+    tracing::info!("shutting down: finishing requests in flight");
+}

@@ -1,0 +1,83 @@
+//! `hdwa serve`: the HTTP service (axum) and, beside it, the zenoh transport; both thin adapters over
+//! [`crate::api::Engine`] that share one bounded planning pool.
+
+pub mod http;
+pub mod metrics;
+pub mod pool;
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use crate::api::{ApiError, Engine};
+use metrics::Metrics;
+use pool::{CancelOnDrop, Pool, Source};
+
+/// Service settings with safe defaults; every one is a flag of `hdwa serve`.
+#[derive(Clone, Debug)]
+pub struct Config {
+    pub workers: usize,
+    pub queue: usize,
+    /// Largest share of the pool one transport may hold, 0..=1.
+    pub source_share: f64,
+    pub max_body_bytes: usize,
+    pub deadline: Duration,
+    pub token: Option<String>,
+    pub cors_origin: Option<String>,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        let workers = std::thread::available_parallelism().map_or(2, |n| n.get());
+        Config {
+            workers,
+            queue: 4 * workers,
+            source_share: 0.75,
+            max_body_bytes: 4 << 20,
+            deadline: Duration::from_secs(60),
+            token: None,
+            cors_origin: None,
+        }
+    }
+}
+
+/// What every transport shares.
+pub struct Service {
+    pub engine: Engine,
+    pub pool: Arc<Pool>,
+    pub metrics: Metrics,
+    pub config: Config,
+}
+
+impl Service {
+    pub fn new(engine: Engine, config: Config) -> Arc<Service> {
+        let pool = Pool::new(config.workers, config.queue, config.source_share);
+        Arc::new(Service { engine, pool, metrics: Metrics::default(), config })
+    }
+
+    /// Run `work` on the pool with the deadline; the flag handed to `work` is set if the caller gives up.
+    pub async fn run<T: Send + 'static>(
+        self: &Arc<Self>,
+        source: Source,
+        route: &'static str,
+        work: impl FnOnce(&Engine, &std::sync::atomic::AtomicBool) -> Result<T, ApiError> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let cancel = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let _guard = CancelOnDrop(cancel.clone());
+        let me = self.clone();
+        let began = std::time::Instant::now();
+        let rx = self
+            .pool
+            .submit(source, move || {
+                let r = work(&me.engine, &cancel);
+                me.metrics.work(route, began.elapsed().as_secs_f64());
+                r
+            })
+            .map_err(|_| ApiError::new("overloaded", "every planning worker is busy: retry shortly"))?;
+        match tokio::time::timeout(self.config.deadline, rx).await {
+            Ok(Ok(Ok(r))) => r,
+            Ok(Ok(Err(panic))) => Err(ApiError::new("internal", format!("the planner failed on this request: {panic}"))),
+            Ok(Err(_)) => Err(ApiError::new("internal", "the planning worker went away")),
+            Err(_) => Err(ApiError::new("timeout", format!("the request took longer than the deadline of {:?}", self.config.deadline))),
+        }
+    }
+}

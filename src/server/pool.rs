@@ -1,0 +1,113 @@
+//! A bounded pool of planning threads. Planning is CPU-bound and must never run on the async reactor;
+//! when every worker is busy and the queue is full, work is refused at once (the caller answers 503
+//! with Retry-After) instead of queueing without bound. Each source (HTTP, zenoh) may hold at most a
+//! share of the capacity, so a flood on one transport cannot starve the other.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex};
+
+type Job = Box<dyn FnOnce() + Send>;
+
+/// Who submits work; each has its own share of the pool.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Source {
+    Http = 0,
+    Zenoh = 1,
+}
+
+pub struct Pool {
+    queue: SyncSender<Job>,
+    in_flight: [AtomicUsize; 2],
+    rejected: [AtomicUsize; 2],
+    /// Largest number of jobs (running + queued) one source may hold.
+    share: usize,
+    pub workers: usize,
+    pub capacity: usize,
+}
+
+/// Refused: the pool (or this source's share of it) is full.
+#[derive(Debug)]
+pub struct Full;
+
+/// Sets the flag when dropped: a request whose client went away (its future dropped) or whose
+/// deadline passed tells its simulation to stop.
+pub struct CancelOnDrop(pub Arc<AtomicBool>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+impl Pool {
+    /// `workers` threads and room for `queue` waiting jobs; a source may hold `share` (0..=1) of it all.
+    pub fn new(workers: usize, queue: usize, share: f64) -> Arc<Pool> {
+        let (tx, rx) = sync_channel::<Job>(queue);
+        let rx = Arc::new(Mutex::new(rx));
+        for i in 0..workers {
+            let rx = rx.clone();
+            std::thread::Builder::new()
+                .name(format!("hdwa-plan-{i}"))
+                .spawn(move || {
+                    loop {
+                        let job = match rx.lock().unwrap_or_else(|p| p.into_inner()).recv() {
+                            Ok(job) => job,
+                            Err(_) => return,
+                        };
+                        job();
+                    }
+                })
+                .expect("spawn planning thread");
+        }
+        let capacity = workers + queue;
+        Arc::new(Pool {
+            queue: tx,
+            in_flight: Default::default(),
+            rejected: Default::default(),
+            share: ((capacity as f64 * share).ceil() as usize).max(1),
+            workers,
+            capacity,
+        })
+    }
+
+    /// Run `work` on a planning thread; its result arrives on the returned channel. A panic inside
+    /// `work` is caught and reported as `Err` with the panic message, never taking the thread down.
+    pub fn submit<T: Send + 'static>(
+        self: &Arc<Self>,
+        source: Source,
+        work: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<tokio::sync::oneshot::Receiver<Result<T, String>>, Full> {
+        let s = source as usize;
+        if self.in_flight[s].fetch_add(1, Ordering::SeqCst) >= self.share {
+            self.in_flight[s].fetch_sub(1, Ordering::SeqCst);
+            self.rejected[s].fetch_add(1, Ordering::Relaxed);
+            return Err(Full);
+        }
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        let pool = self.clone();
+        let job: Job = Box::new(move || {
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)).map_err(|p| {
+                p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_else(|| "panic".into())
+            });
+            pool.in_flight[s].fetch_sub(1, Ordering::SeqCst);
+            let _ = tx.send(result);
+        });
+        match self.queue.try_send(job) {
+            Ok(()) => Ok(rx),
+            Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
+                self.in_flight[s].fetch_sub(1, Ordering::SeqCst);
+                self.rejected[s].fetch_add(1, Ordering::Relaxed);
+                Err(Full)
+            }
+        }
+    }
+
+    pub fn in_flight(&self, source: Source) -> usize {
+        self.in_flight[source as usize].load(Ordering::Relaxed)
+    }
+
+    pub fn rejected(&self, source: Source) -> usize {
+        self.rejected[source as usize].load(Ordering::Relaxed)
+    }
+}
