@@ -11,7 +11,8 @@ fn walk(dir: &Path, root: &Path, out: &mut Vec<String>) {
         let p = e.path();
         if p.is_dir() {
             walk(&p, root, out);
-        } else {
+        } else if matches!(p.extension().and_then(|e| e.to_str()), Some("html" | "js" | "css" | "json" | "svg")) {
+            // Docs and the README's screenshot live beside the page but are not part of it.
             out.push(p.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/"));
         }
     }

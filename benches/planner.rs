@@ -1,1 +1,58 @@
-fn main(){}
+//! Planning speed: one cycle per mode at the paper's resolution on the narrow-passage map (299
+//! obstacles), from hover at the start and from a cruise state mid-flight, and each whole scenario.
+//! Throughput is candidate rollout steps (candidates x horizon/dt) per second.
+//!
+//! cargo bench --bench planner
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use hybrid_dwa::api::Engine;
+use hybrid_dwa::planner::Planner;
+use hybrid_dwa::scenarios;
+use hybrid_dwa::sim::{self, StallRule};
+use hybrid_dwa::vehicle::State;
+use hybrid_dwa::window::Mode;
+
+fn cycles(c: &mut Criterion) {
+    let engine = Engine::default();
+    let sc = scenarios::by_name("narrow-passage").expect("built-in");
+    let req = &sc.request;
+    let map = engine.map(&req.world, req.planner.clearance_horizon() + req.vehicle.radius).expect("valid map");
+    let start = State::from(&req.start);
+    // A cruise state: where the hybrid flight is after 8 s.
+    let mut hybrid = Planner::new(&req.vehicle, &req.planner);
+    let flight = sim::simulate(&mut hybrid, &map.world, &map.field, &start, &req.goal, 8.0, StallRule::default(), None);
+    let cruise = flight.steps.last().expect("steps").state;
+
+    let mut group = c.benchmark_group("plan_cycle");
+    for (label, state) in [("hover", start), ("cruise", cruise)] {
+        for mode in Mode::ALL {
+            let mut params = req.planner.clone();
+            params.mode = mode;
+            let mut planner = Planner::new(&req.vehicle, &params);
+            let n = planner.plan(&state, &req.goal, &map.field, false).evaluated;
+            group.throughput(Throughput::Elements((n * params.rollout_steps()) as u64));
+            group.bench_function(BenchmarkId::new(label, mode.name()), |b| {
+                b.iter(|| planner.plan(std::hint::black_box(&state), &req.goal, &map.field, false))
+            });
+        }
+    }
+    group.finish();
+}
+
+fn flights(c: &mut Criterion) {
+    let engine = Engine::default();
+    let mut group = c.benchmark_group("simulate");
+    group.sample_size(10);
+    for sc in scenarios::builtin() {
+        for mode in Mode::ALL {
+            let mut req = sc.request.clone();
+            req.planner.mode = mode;
+            engine.simulate(&req, None).expect("valid scenario");
+            group.bench_function(BenchmarkId::new(&sc.name, mode.name()), |b| b.iter(|| engine.simulate(&req, None)));
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, cycles, flights);
+criterion_main!(benches);

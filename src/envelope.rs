@@ -19,14 +19,37 @@ pub enum EnvelopeReading {
 
 /// Largest |omega| (rad/s) the vehicle can fly at forward speed `vx` (m/s).
 pub fn turn_limit(v: &Vehicle, vx: f64, reading: EnvelopeReading) -> f64 {
-    if vx <= v.transition_speed {
-        return v.omega_max;
+    TurnEnvelope::new(v, reading).limit(vx)
+}
+
+/// Eq. 13 with its constants worked out once, for the rollout loop.
+#[derive(Clone, Copy, Debug)]
+pub struct TurnEnvelope {
+    transition_speed: f64,
+    omega_max: f64,
+    /// g tan(bank_max), m/s^2: the lateral acceleration of a turn at the bank limit.
+    g_tan_bank: f64,
+    /// The paper's reading replaces vx by vx_max.
+    fixed_speed: Option<f64>,
+}
+
+impl TurnEnvelope {
+    pub fn new(v: &Vehicle, reading: EnvelopeReading) -> Self {
+        TurnEnvelope {
+            transition_speed: v.transition_speed,
+            omega_max: v.omega_max,
+            g_tan_bank: G * v.bank_max.tan(),
+            fixed_speed: (reading == EnvelopeReading::Paper).then_some(v.vx_max),
+        }
     }
-    let speed = match reading {
-        EnvelopeReading::Coordinated => vx,
-        EnvelopeReading::Paper => v.vx_max,
-    };
-    (G * v.bank_max.tan() / speed).min(v.omega_max)
+
+    #[inline]
+    pub fn limit(&self, vx: f64) -> f64 {
+        if vx <= self.transition_speed {
+            return self.omega_max;
+        }
+        (self.g_tan_bank / self.fixed_speed.unwrap_or(vx)).min(self.omega_max)
+    }
 }
 
 #[cfg(test)]

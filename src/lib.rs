@@ -18,3 +18,4 @@ pub mod api;
 pub mod scenarios;
 pub mod svg;
 pub mod server;
+pub mod suite;

@@ -114,6 +114,7 @@ pub struct Planner {
     candidates: Vec<Command>,
     rollouts: Vec<(Rollout, Score)>,
     order: Vec<usize>,
+    scratch: Vec<[f64; 3]>,
 }
 
 /// Deterministic order of candidates: higher total first; on an exact tie, less lateral speed, then
@@ -138,6 +139,7 @@ impl Planner {
             candidates: Vec::new(),
             rollouts: Vec::new(),
             order: Vec::new(),
+            scratch: Vec::new(),
         }
     }
 
@@ -173,7 +175,7 @@ impl Planner {
         let start_lb = field.lower_bound(state.x, state.y);
         self.rollouts.clear();
         for c in &self.candidates {
-            let r = setup.run(&start, start_lb, c, |_| {});
+            let r = setup.run(&start, start_lb, c, &mut self.scratch, |_| {});
             let s = self.objective.score(&cx, &r);
             self.rollouts.push((r, s));
         }
@@ -207,7 +209,7 @@ impl Planner {
         };
         let mut predicted = Vec::with_capacity(setup.steps);
         let mut k = 0;
-        setup.run(&start, start_lb, &command, |s| {
+        setup.run(&start, start_lb, &command, &mut self.scratch, |s| {
             k += 1;
             predicted.push((k as f64 * p.dt, *s));
         });

@@ -26,7 +26,11 @@ fn default_goal_radius() -> f64 {
 
 impl Goal {
     pub fn distance(&self, x: f64, y: f64) -> f64 {
-        (self.position[0] - x).hypot(self.position[1] - y)
+        self.distance_squared(x, y).sqrt()
+    }
+    pub fn distance_squared(&self, x: f64, y: f64) -> f64 {
+        let (dx, dy) = (self.position[0] - x, self.position[1] - y);
+        dx * dx + dy * dy
     }
 }
 
@@ -57,39 +61,66 @@ pub struct RolloutSetup<'a> {
 }
 
 impl RolloutSetup<'_> {
-    /// Hold `command` from `start` for the horizon. `record` receives every predicted state.
-    pub fn run(&self, start: &Pose, start_lb: f64, command: &Command, mut record: impl FnMut(&State)) -> Rollout {
+    /// Hold `command` from `start` for the horizon. `record` receives every predicted state;
+    /// `scratch` is reused between calls to keep the hot loop off the allocator.
+    ///
+    /// The smallest clearance is found by branch and bound: the field at every step's end gives an
+    /// upper bound of the minimum, and only segments whose Lipschitz lower bound falls below it are
+    /// bisected, so the refinement costs a few lookups at the closest approach instead of many on every
+    /// segment.
+    pub fn run(
+        &self,
+        start: &Pose,
+        start_lb: f64,
+        command: &Command,
+        scratch: &mut Vec<[f64; 3]>,
+        mut record: impl FnMut(&State),
+    ) -> Rollout {
         let radius = self.response.vehicle.radius;
         let field = self.field;
-        let lb = |x: f64, y: f64| field.lower_bound(x, y);
         let mut pose = *start;
         let mut first = *start;
-        let mut prev_lb = start_lb;
-        let mut min_clearance = f64::INFINITY;
         let mut arrival = None;
+        // Smallest centre distance at a step end so far: an upper bound of the rollout's minimum.
+        let mut best = start_lb;
+        scratch.clear();
+        scratch.push([start.state.x, start.state.y, start_lb]);
         for k in 1..=self.steps {
             let next = self.response.step(&pose, command);
-            let (a, b) = ((pose.state.x, pose.state.y), (next.state.x, next.state.y));
-            let next_lb = lb(b.0, b.1);
-            let seg = segment_clearance(&lb, a, b, prev_lb, next_lb, self.enough + radius, CLEARANCE_TOL);
-            min_clearance = min_clearance.min(seg - radius);
+            let here = field.lower_bound(next.state.x, next.state.y);
+            scratch.push([next.state.x, next.state.y, here]);
+            best = best.min(here);
             record(&next.state);
             if k == 1 {
                 first = next;
             }
             pose = next;
-            prev_lb = next_lb;
-            if min_clearance <= 0.0 {
+            if here <= radius {
                 break;
             }
-            if self.goal.distance(b.0, b.1) <= self.goal.radius {
+            if self.goal.distance_squared(next.state.x, next.state.y) <= self.goal.radius * self.goal.radius {
                 arrival = Some(k as f64 * self.response.dt);
                 if self.stop_at_goal {
                     break;
                 }
             }
         }
-        Rollout { command: *command, end: pose.state, first, min_clearance, arrival }
+        let lb = |x: f64, y: f64| field.lower_bound(x, y);
+        let cap = self.enough + radius;
+        if best > radius {
+            for w in scratch.windows(2) {
+                let ([ax, ay, da], [bx, by, db]) = (w[0], w[1]);
+                let enough = best.min(cap);
+                if da.min(db) - 0.5 * (((bx - ax) * (bx - ax) + (by - ay) * (by - ay)).sqrt()) >= enough {
+                    continue;
+                }
+                best = best.min(segment_clearance(&lb, (ax, ay), (bx, by), da, db, enough, CLEARANCE_TOL));
+                if best <= radius {
+                    break;
+                }
+            }
+        }
+        Rollout { command: *command, end: pose.state, first, min_clearance: best - radius, arrival }
     }
 
     /// Can the vehicle, from `from`, brake to rest with the stop command without its footprint touching

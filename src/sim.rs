@@ -167,7 +167,9 @@ pub fn simulate(
 
             let next = planner.response.step(&pose, &plan.command);
             let there = exact(next.state.x, next.state.y);
-            let seg = segment_clearance(&exact, (s.x, s.y), (next.state.x, next.state.y), here, there, f64::INFINITY, 0.01);
+            // Refine only where this segment could lower the flight's minimum (or touch).
+            let enough = (min_clearance + radius).max(radius);
+            let seg = segment_clearance(&exact, (s.x, s.y), (next.state.x, next.state.y), here, there, enough, 0.01);
             min_clearance = min_clearance.min(seg - radius);
             path_length += (next.state.x - s.x).hypot(next.state.y - s.y);
             let nd = goal.distance(next.state.x, next.state.y);

@@ -12,7 +12,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::envelope::{self, EnvelopeReading};
+use crate::envelope::{EnvelopeReading, TurnEnvelope};
 
 /// Standard gravity, m/s^2.
 pub const G: f64 = 9.80665;
@@ -137,6 +137,7 @@ pub struct Response {
     pub vehicle: Vehicle,
     pub dt: f64,
     pub envelope: EnvelopeReading,
+    turn: TurnEnvelope,
     alpha_x: f64,
     alpha_y: f64,
     alpha_omega: f64,
@@ -149,6 +150,7 @@ impl Response {
             vehicle: vehicle.clone(),
             dt,
             envelope,
+            turn: TurnEnvelope::new(vehicle, envelope),
             alpha_x: alpha(vehicle.tau_x),
             alpha_y: alpha(vehicle.tau_y),
             alpha_omega: alpha(vehicle.tau_omega),
@@ -156,11 +158,12 @@ impl Response {
     }
 
     /// Turn-rate limit at forward speed `vx`, rad/s.
+    #[inline]
     pub fn turn_limit(&self, vx: f64) -> f64 {
-        envelope::turn_limit(&self.vehicle, vx, self.envelope)
+        self.turn.limit(vx)
     }
 
-    /// Advance one step of `dt` holding `command`. Position moves along a straight segment with the
+    /// Advance one step of `dt` holding `command` (heading of `pose` within (-pi, pi]). Position moves along a straight segment with the
     /// velocity and heading at the end of the step (semi-implicit Euler); the planner's rollouts and
     /// the simulator both use this, so a prediction is exactly what the simulator then flies.
     pub fn step(&self, pose: &Pose, command: &Command) -> Pose {
@@ -187,7 +190,13 @@ impl Response {
         let (sd, cd) = small_angle_sin_cos(delta);
         let cos = pose.cos * cd - pose.sin * sd;
         let sin = pose.sin * cd + pose.cos * sd;
-        let heading = wrap_angle(s.heading + delta);
+        // |delta| < pi, so one correction wraps it (no fmod in the hot loop).
+        let mut heading = s.heading + delta;
+        if heading > std::f64::consts::PI {
+            heading -= std::f64::consts::TAU;
+        } else if heading <= -std::f64::consts::PI {
+            heading += std::f64::consts::TAU;
+        }
 
         let xdot = vx * cos - vy * sin;
         let ydot = vx * sin + vy * cos;

@@ -141,6 +141,10 @@ impl Engine {
     }
 }
 
+/// Clearances are reported up to this many metres: a map with no obstacle and no bounds is this
+/// clear everywhere (JSON has no infinity).
+pub const MAX_REPORTED_CLEARANCE: f64 = 1.0e6;
+
 fn score_map(objective: &Objective, terms: &[f64], total: f64) -> ScoreMap {
     let mut m: ScoreMap = objective.names().zip(terms.iter().copied()).collect();
     m.insert("total", total);
@@ -176,7 +180,7 @@ pub fn simulate_reply(objective: &Objective, f: &sim::Flight) -> SimulateReply {
         outcome: f.outcome,
         time: f.time,
         path_length: f.path_length,
-        min_clearance: f.min_clearance,
+        min_clearance: f.min_clearance.min(MAX_REPORTED_CLEARANCE),
         trajectory: f
             .steps
             .iter()
@@ -186,7 +190,7 @@ pub fn simulate_reply(objective: &Objective, f: &sim::Flight) -> SimulateReply {
                 heading: s.state.heading,
                 velocity: s.state.velocity,
                 command: s.command,
-                clearance: s.clearance,
+                clearance: s.clearance.min(MAX_REPORTED_CLEARANCE),
                 score: score_map(objective, &s.terms, s.total),
             })
             .collect(),

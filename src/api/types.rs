@@ -37,7 +37,7 @@ pub struct StateSpec {
 
 impl From<&StateSpec> for State {
     fn from(s: &StateSpec) -> State {
-        State { x: s.position[0], y: s.position[1], heading: s.heading, velocity: s.velocity }
+        State { x: s.position[0], y: s.position[1], heading: crate::vehicle::wrap_angle(s.heading), velocity: s.velocity }
     }
 }
 

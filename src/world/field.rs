@@ -107,10 +107,11 @@ impl ClearanceField {
             if i + 1 < self.nx && j + 1 < self.ny {
                 let (fx, fy) = (gx - i as f64, gy - j as f64);
                 let k = i * self.ny + j;
-                let v00 = self.values[k] as f64;
-                let v01 = self.values[k + 1] as f64;
-                let v10 = self.values[k + self.ny] as f64;
-                let v11 = self.values[k + self.ny + 1] as f64;
+                let cell = &self.values[k..k + self.ny + 2];
+                let v00 = cell[0] as f64;
+                let v01 = cell[1] as f64;
+                let v10 = cell[self.ny] as f64;
+                let v11 = cell[self.ny + 1] as f64;
                 let v0 = v00 + (v01 - v00) * fy;
                 let v1 = v10 + (v11 - v10) * fy;
                 return v0 + (v1 - v0) * fx - self.slack;

@@ -61,7 +61,7 @@ pub fn segment_clearance(
     tol: f64,
 ) -> f64 {
     let ends = da.min(db);
-    let len = (b.0 - a.0).hypot(b.1 - a.1);
+    let len = ((b.0 - a.0) * (b.0 - a.0) + (b.1 - a.1) * (b.1 - a.1)).sqrt();
     let bound = ends.min(0.5 * (da + db - len));
     if bound >= enough || ends - bound <= tol {
         return bound;

@@ -42,7 +42,7 @@ impl Bounds {
     pub fn outside_distance(&self, x: f64, y: f64) -> f64 {
         let dx = (self.min[0] - x).max(x - self.max[0]).max(0.0);
         let dy = (self.min[1] - y).max(y - self.max[1]).max(0.0);
-        dx.hypot(dy)
+        (dx * dx + dy * dy).sqrt()
     }
     /// Signed distance to the fence: positive inside the box, negative outside.
     pub fn inside_distance(&self, x: f64, y: f64) -> f64 {
@@ -116,7 +116,10 @@ impl Obstacle {
     /// Signed distance (m) from a point to this obstacle's surface, negative inside.
     pub fn signed_distance(&self, x: f64, y: f64) -> f64 {
         match &self.geometry {
-            Geometry::Circle { center, radius } => (x - center[0]).hypot(y - center[1]) - radius,
+            Geometry::Circle { center, radius } => {
+                let (dx, dy) = (x - center[0], y - center[1]);
+                (dx * dx + dy * dy).sqrt() - radius
+            }
             Geometry::Rectangle { iso, cuboid } => {
                 let p = Point::new(x as f32, y as f32);
                 let proj = cuboid.project_point(iso, &p, false);

@@ -1,0 +1,97 @@
+// Import and export of the map as the contract's /v1/simulate request JSON: a file download
+// and upload, the clipboard, and a text box to paste into.
+
+export class JsonDialog {
+  constructor(els, { getRequest, loadRequest }) {
+    this.els = els; // { dialog, text, error, curl, copy, download, upload, file, load, close }
+    this.getRequest = getRequest;
+    this.loadRequest = loadRequest;
+    els.copy.addEventListener('click', () => this.copy());
+    els.download.addEventListener('click', () => this.download());
+    els.upload.addEventListener('click', () => els.file.click());
+    els.file.addEventListener('change', () => this.upload());
+    els.load.addEventListener('click', () => this.loadText(els.text.value));
+    els.close.addEventListener('click', () => els.dialog.close());
+  }
+
+  open() {
+    this.els.text.value = JSON.stringify(this.getRequest(), null, 2);
+    this.els.error.textContent = '';
+    this.els.curl.textContent = `curl -s -X POST ${location.origin}/v1/simulate -H 'content-type: application/json' -d @hdwa-request.json`;
+    this.els.dialog.showModal();
+  }
+
+  say(text, isError) {
+    this.els.error.textContent = text;
+    this.els.error.className = isError ? 'error' : 'ok';
+  }
+
+  async copy() {
+    const text = JSON.stringify(this.getRequest(), null, 2);
+    this.els.text.value = text;
+    try {
+      await navigator.clipboard.writeText(text);
+      this.say('Copied to the clipboard.', false);
+    } catch {
+      this.els.text.select();
+      this.say('The browser did not allow the clipboard: the text is selected, press Ctrl+C.', true);
+    }
+  }
+
+  download() {
+    const text = JSON.stringify(this.getRequest(), null, 2);
+    this.els.text.value = text;
+    const url = URL.createObjectURL(new Blob([`${text}\n`], { type: 'application/json' }));
+    const a = document.createElement('a');
+    a.href = url;
+    a.download = 'hdwa-request.json';
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 5000);
+    this.say('Saved as hdwa-request.json.', false);
+  }
+
+  async upload() {
+    const f = this.els.file.files[0];
+    if (!f) return;
+    const text = await f.text();
+    this.els.text.value = text;
+    this.els.file.value = '';
+    this.loadText(text);
+  }
+
+  loadText(text) {
+    let v;
+    try {
+      v = JSON.parse(text);
+    } catch (e) {
+      this.say(`That is not JSON: ${e.message}`, true);
+      return;
+    }
+    const problem = this.loadRequest(v);
+    if (problem) this.say(problem, true);
+    else {
+      this.say('Loaded.', false);
+      this.els.dialog.close();
+    }
+  }
+}
+
+/**
+ * A request for the page from any of: a /v1/simulate request, a scenario file
+ * ({ name, description, request }) or a /v1/plan request (state instead of start).
+ * Returns { request } or { problem }.
+ */
+export function normaliseRequest(v) {
+  if (!v || typeof v !== 'object' || Array.isArray(v)) return { problem: 'Expected a JSON object.' };
+  const r = v.request && typeof v.request === 'object' ? v.request : v;
+  const start = r.start || r.state;
+  if (!r.world || !Array.isArray(r.world.obstacles)) return { problem: 'The request has no world.obstacles list.' };
+  if (!start || !Array.isArray(start.position)) return { problem: 'The request has no start (position, heading, velocity).' };
+  if (!r.goal || !Array.isArray(r.goal.position)) return { problem: 'The request has no goal (position, radius).' };
+  for (const [i, o] of r.world.obstacles.entries()) {
+    if (!['circle', 'rectangle', 'polygon'].includes(o && o.type)) return { problem: `Obstacle #${i + 1} has an unknown type.` };
+  }
+  return { request: { ...r, start } };
+}

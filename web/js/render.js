@@ -1,0 +1,280 @@
+// Draws the map: grid, bounds, obstacles, start, goal, flown trajectories, the vehicles at the
+// playback time, the "why" rollout, the shape being drawn and the selection's handles.
+
+import { dirOf, rectCorners } from './geom.js';
+import { MODES, MODE_COLOR } from './modes.js';
+import { drawGrid } from './view.js';
+import { arrowLength, handlesFor } from './tools.js';
+import { stateAt } from './playback.js';
+
+export function render(app) {
+  const { ctx, cam } = app;
+  const dpr = window.devicePixelRatio || 1;
+  ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+  ctx.fillStyle = '#fbfcfd';
+  ctx.fillRect(0, 0, cam.width, cam.height);
+  drawGrid(ctx, cam);
+  drawBounds(ctx, cam, app.doc.world.bounds);
+  const sel = app.sel;
+  app.doc.world.obstacles.forEach((o, i) => {
+    const selected = sel && sel.kind === 'obstacle' && sel.index === i;
+    const bad = app.errorTarget && app.errorTarget.kind === 'obstacle' && app.errorTarget.index === i;
+    drawObstacle(ctx, cam, o, selected, bad);
+  });
+  drawGoal(ctx, cam, app.doc.goal, sel && sel.kind === 'goal');
+  drawTrajectories(app);
+  drawWhy(app);
+  drawStart(app, sel && sel.kind === 'start');
+  drawVehicles(app);
+  if (app.draft) drawDraft(app);
+  drawHandles(app);
+}
+
+function pathOf(ctx, cam, pts, close) {
+  ctx.beginPath();
+  pts.forEach((p, i) => {
+    const s = cam.toScreen(p);
+    if (i === 0) ctx.moveTo(s[0], s[1]);
+    else ctx.lineTo(s[0], s[1]);
+  });
+  if (close) ctx.closePath();
+}
+
+function drawBounds(ctx, cam, b) {
+  if (!b) return;
+  const a = cam.toScreen([b.max[0], b.min[1]]); // north-west corner: top-left on screen
+  const c = cam.toScreen([b.min[0], b.max[1]]);
+  ctx.save();
+  ctx.fillStyle = 'rgba(40, 50, 60, 0.06)';
+  ctx.beginPath();
+  ctx.rect(0, 0, cam.width, cam.height);
+  ctx.rect(a[0], a[1], c[0] - a[0], c[1] - a[1]);
+  ctx.fill('evenodd');
+  ctx.setLineDash([6, 4]);
+  ctx.strokeStyle = '#8a96a3';
+  ctx.strokeRect(a[0], a[1], c[0] - a[0], c[1] - a[1]);
+  ctx.restore();
+}
+
+function drawObstacle(ctx, cam, o, selected, bad) {
+  ctx.save();
+  if (o.type === 'circle') {
+    const c = cam.toScreen(o.center);
+    ctx.beginPath();
+    ctx.arc(c[0], c[1], Math.max(1, o.radius * cam.scale), 0, 2 * Math.PI);
+  } else {
+    pathOf(ctx, cam, o.type === 'rectangle' ? rectCorners(o) : o.vertices, true);
+  }
+  ctx.fillStyle = bad ? 'rgba(214, 40, 40, 0.55)' : 'rgba(70, 82, 96, 0.75)';
+  ctx.fill();
+  ctx.lineWidth = selected || bad ? 2.5 : 1;
+  ctx.strokeStyle = bad ? '#c00' : selected ? '#c2185b' : '#2f3842';
+  ctx.stroke();
+  ctx.restore();
+}
+
+function drawGoal(ctx, cam, g, selected) {
+  const c = cam.toScreen(g.position);
+  const r = Math.max(4, g.radius * cam.scale);
+  ctx.save();
+  ctx.beginPath();
+  ctx.arc(c[0], c[1], r, 0, 2 * Math.PI);
+  ctx.fillStyle = 'rgba(26, 154, 75, 0.15)';
+  ctx.fill();
+  ctx.lineWidth = selected ? 2.5 : 1.5;
+  ctx.strokeStyle = selected ? '#c2185b' : '#14753a';
+  ctx.stroke();
+  ctx.beginPath();
+  ctx.moveTo(c[0] - 6, c[1]);
+  ctx.lineTo(c[0] + 6, c[1]);
+  ctx.moveTo(c[0], c[1] - 6);
+  ctx.lineTo(c[0], c[1] + 6);
+  ctx.stroke();
+  ctx.fillStyle = '#14753a';
+  ctx.font = '12px system-ui, sans-serif';
+  ctx.fillText('goal', c[0] + r + 4, c[1] - 4);
+  ctx.restore();
+}
+
+/** A vehicle symbol: its footprint to scale and a triangle pointing along the heading. */
+export function drawVehicle(ctx, cam, position, heading, radius, colour) {
+  const c = cam.toScreen(position);
+  const f = [Math.sin(heading), -Math.cos(heading)]; // heading on screen
+  const r = [-f[1], f[0]];
+  ctx.save();
+  ctx.beginPath();
+  ctx.arc(c[0], c[1], Math.max(2, radius * cam.scale), 0, 2 * Math.PI);
+  ctx.fillStyle = `${colour}33`;
+  ctx.fill();
+  ctx.strokeStyle = colour;
+  ctx.lineWidth = 1.5;
+  ctx.stroke();
+  ctx.beginPath();
+  ctx.moveTo(c[0] + f[0] * 11, c[1] + f[1] * 11);
+  ctx.lineTo(c[0] - f[0] * 6 + r[0] * 6, c[1] - f[1] * 6 + r[1] * 6);
+  ctx.lineTo(c[0] - f[0] * 3, c[1] - f[1] * 3);
+  ctx.lineTo(c[0] - f[0] * 6 - r[0] * 6, c[1] - f[1] * 6 - r[1] * 6);
+  ctx.closePath();
+  ctx.fillStyle = colour;
+  ctx.fill();
+  ctx.strokeStyle = '#fff';
+  ctx.lineWidth = 1;
+  ctx.stroke();
+  ctx.restore();
+}
+
+function drawStart(app, selected) {
+  const { ctx, cam } = app;
+  const st = app.doc.start;
+  const c = cam.toScreen(st.position);
+  const d = dirOf(st.heading);
+  const L = arrowLength(app);
+  const tip = cam.toScreen([st.position[0] + d[0] * L, st.position[1] + d[1] * L]);
+  ctx.save();
+  ctx.strokeStyle = selected ? '#c2185b' : '#6a1b9a';
+  ctx.fillStyle = ctx.strokeStyle;
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  ctx.moveTo(c[0], c[1]);
+  ctx.lineTo(tip[0], tip[1]);
+  ctx.stroke();
+  const f = [(tip[0] - c[0]) / Math.hypot(tip[0] - c[0], tip[1] - c[1]), (tip[1] - c[1]) / Math.hypot(tip[0] - c[0], tip[1] - c[1])];
+  ctx.beginPath();
+  ctx.moveTo(tip[0] + f[0] * 4, tip[1] + f[1] * 4);
+  ctx.lineTo(tip[0] - f[0] * 8 - f[1] * 6, tip[1] - f[1] * 8 + f[0] * 6);
+  ctx.lineTo(tip[0] - f[0] * 8 + f[1] * 6, tip[1] - f[1] * 8 - f[0] * 6);
+  ctx.closePath();
+  ctx.fill();
+  ctx.beginPath();
+  ctx.arc(c[0], c[1], Math.max(5, app.vehicleRadius() * cam.scale), 0, 2 * Math.PI);
+  ctx.fillStyle = 'rgba(106, 27, 154, 0.2)';
+  ctx.fill();
+  ctx.stroke();
+  ctx.font = '12px system-ui, sans-serif';
+  ctx.fillStyle = ctx.strokeStyle;
+  ctx.fillText('start', c[0] + 9, c[1] + 16);
+  ctx.restore();
+}
+
+function drawTrajectories(app) {
+  const { ctx, cam } = app;
+  for (const mode of MODES) {
+    const fl = app.flights[mode];
+    const tr = fl && fl.reply && fl.reply.trajectory;
+    if (!tr || tr.length === 0) continue;
+    ctx.save();
+    ctx.globalAlpha = app.flightsStale ? 0.35 : 1;
+    ctx.strokeStyle = MODE_COLOR[mode];
+    ctx.lineWidth = 2.5;
+    ctx.lineJoin = 'round';
+    pathOf(ctx, cam, tr.map((p) => p.position), false);
+    ctx.stroke();
+    // Step dots show where a click asks "why?".
+    const spacing = tr.length > 1 ? cam.scale * Math.hypot(...[0, 1].map((k) => tr[tr.length - 1].position[k] - tr[0].position[k])) / tr.length : 0;
+    if (spacing > 2.5 || cam.scale > 3) {
+      ctx.fillStyle = MODE_COLOR[mode];
+      for (const p of tr) {
+        const s = cam.toScreen(p.position);
+        ctx.fillRect(s[0] - 1.5, s[1] - 1.5, 3, 3);
+      }
+    }
+    ctx.restore();
+  }
+}
+
+function drawWhy(app) {
+  const w = app.why;
+  if (!w || !w.state) return;
+  const { ctx, cam } = app;
+  ctx.save();
+  const s = cam.toScreen(w.state.position);
+  ctx.strokeStyle = '#111';
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  ctx.arc(s[0], s[1], 8, 0, 2 * Math.PI);
+  ctx.stroke();
+  const pr = w.reply && w.reply.predicted;
+  if (pr && pr.length && app.showPredicted) {
+    ctx.setLineDash([5, 4]);
+    ctx.strokeStyle = '#111';
+    pathOf(ctx, cam, [w.state.position, ...pr.map((p) => p.position)], false);
+    ctx.stroke();
+    const last = pr[pr.length - 1];
+    ctx.setLineDash([]);
+    drawVehicle(ctx, cam, last.position, last.heading, app.vehicleRadius(), '#111111');
+  }
+  ctx.restore();
+}
+
+function drawVehicles(app) {
+  for (const mode of MODES) {
+    const fl = app.flights[mode];
+    const tr = fl && fl.reply && fl.reply.trajectory;
+    if (!tr || tr.length === 0) continue;
+    const st = stateAt(tr, app.time);
+    drawVehicle(app.ctx, app.cam, st.position, st.heading, fl.radius ?? app.vehicleRadius(), MODE_COLOR[mode]);
+  }
+}
+
+function drawDraft(app) {
+  const { ctx, cam } = app;
+  const d = app.draft;
+  ctx.save();
+  ctx.setLineDash([5, 4]);
+  ctx.strokeStyle = '#c2185b';
+  ctx.fillStyle = 'rgba(194, 24, 91, 0.12)';
+  ctx.lineWidth = 1.5;
+  if (d.type === 'shape') {
+    const o = d.shape;
+    if (o.type === 'circle') {
+      const c = cam.toScreen(o.center);
+      ctx.beginPath();
+      ctx.arc(c[0], c[1], Math.max(1, o.radius * cam.scale), 0, 2 * Math.PI);
+    } else pathOf(ctx, cam, rectCorners(o), true);
+    ctx.fill();
+    ctx.stroke();
+  } else if (d.type === 'polygon') {
+    pathOf(ctx, cam, d.hover ? [...d.vertices, d.hover] : d.vertices, false);
+    ctx.stroke();
+    ctx.setLineDash([]);
+    d.vertices.forEach((v, i) => {
+      const s = cam.toScreen(v);
+      ctx.beginPath();
+      ctx.arc(s[0], s[1], i === 0 ? 6 : 3.5, 0, 2 * Math.PI);
+      ctx.fillStyle = i === 0 ? '#fff' : '#c2185b';
+      ctx.fill();
+      ctx.stroke();
+    });
+  }
+  ctx.restore();
+}
+
+function drawHandles(app) {
+  const { ctx, cam } = app;
+  const hs = handlesFor(app);
+  if (!hs.length) return;
+  ctx.save();
+  const rot = hs.find((h) => h.id === 'rotate');
+  if (rot) {
+    const o = app.doc.world.obstacles[app.sel.index];
+    const a = cam.toScreen(o.center);
+    const b = cam.toScreen(rot.p);
+    ctx.strokeStyle = '#c2185b';
+    ctx.beginPath();
+    ctx.moveTo(a[0], a[1]);
+    ctx.lineTo(b[0], b[1]);
+    ctx.stroke();
+  }
+  for (const h of hs) {
+    const s = cam.toScreen(h.p);
+    ctx.fillStyle = '#fff';
+    ctx.strokeStyle = '#c2185b';
+    ctx.lineWidth = 1.5;
+    ctx.beginPath();
+    if (h.id === 'rotate' || h.id === 'heading') ctx.arc(s[0], s[1], 6, 0, 2 * Math.PI);
+    else ctx.rect(s[0] - 5, s[1] - 5, 10, 10);
+    ctx.fill();
+    ctx.stroke();
+  }
+  ctx.restore();
+}

@@ -1,0 +1,180 @@
+// The vehicle and planner settings panel. People see degrees and knots; the wire gets SI and
+// radians. Each input keeps its exact wire value, so a default such as 0.349 rad is sent back
+// unchanged unless the person edits the field.
+
+import { DEG, KT, fmt } from './geom.js';
+
+const F = (path, label, unit, factor, wire, decimals = 2) => ({ path, label, unit, factor, wire, decimals });
+// A service extension beyond contract.md: left blank (not sent) unless a person or a loaded map sets it.
+const X = (path, label, unit, wire, hint) => ({ ...F(path, label, unit, 1, wire), blank: true, hint });
+
+// Defaults are the paper's tables (design.md; contract.md rounds the angles to 0.349 rad etc.).
+export const VEHICLE_FIELDS = [
+  F('vehicle.vx_max', 'Top forward speed vx max', 'm/s', 1, 30),
+  F('vehicle.vx_min', 'Least forward speed vx min', 'm/s', 1, 0),
+  F('vehicle.vy_max', 'Top lateral speed |vy| max', 'm/s', 1, 5),
+  F('vehicle.ax_max', 'Forward acceleration ax max', 'm/s²', 1, 4),
+  F('vehicle.ay_max', 'Lateral acceleration ay max', 'm/s²', 1, 4),
+  F('vehicle.omega_max', 'Top turn rate ω max', '°/s', DEG, 20 * DEG, 1),
+  F('vehicle.omega_dot_max', 'Turn acceleration ω̇ max', '°/s²', DEG, 60 * DEG, 1),
+  F('vehicle.bank_max', 'Largest bank angle', '°', DEG, 20 * DEG, 1),
+  F('vehicle.transition_speed', 'Transition speed v_c', 'kt', KT, 15, 1),
+  F('vehicle.radius', 'Footprint radius', 'm', 1, 1.5),
+  X('vehicle.tau_x', 'Forward lag τx', 's', 1.0),
+  X('vehicle.tau_y', 'Lateral lag τy', 's', 2.0),
+  X('vehicle.tau_omega', 'Turn lag τω', 's', 0.5),
+];
+
+export const PLANNER_FIELDS = [
+  F('planner.speed_resolution', 'Speed resolution', 'm/s', 1, 1),
+  F('planner.turn_rate_resolution', 'Turn-rate resolution', '°/s', DEG, 1 * DEG, 1),
+  F('planner.weights.heading', 'Weight: heading', '', 1, 1.0),
+  F('planner.weights.velocity', 'Weight: velocity', '', 1, 1.0),
+  F('planner.weights.distance', 'Weight: distance', '', 1, 0.5),
+  F('planner.horizon', 'Prediction horizon', 's', 1, 5),
+  F('planner.dt', 'Sampling time dt', 's', 1, 0.2, 3),
+  F('planner.obstacle_influence', 'Obstacle influence R max', 'm', 1, 30),
+  X('planner.clearance_scale', 'Clearance scale (progress)', 'm', 4),
+  X('planner.weights.hysteresis', 'Weight: hysteresis (progress)', '', 0.05),
+];
+
+const ALL = [...VEHICLE_FIELDS, ...PLANNER_FIELDS];
+
+export function getPath(obj, path) {
+  return path.split('.').reduce((o, k) => (o == null ? undefined : o[k]), obj);
+}
+
+function setPath(obj, path, value) {
+  const keys = path.split('.');
+  let o = obj;
+  for (const k of keys.slice(0, -1)) o = o[k] ??= {};
+  o[keys[keys.length - 1]] = value;
+}
+
+function deletePath(obj, path) {
+  const keys = path.split('.');
+  const o = getPath(obj, keys.slice(0, -1).join('.'));
+  if (o && typeof o === 'object') delete o[keys[keys.length - 1]];
+}
+
+/** A person's name for a dotted field path of the contract, when we know one. */
+export function fieldLabel(path) {
+  if (!path) return '';
+  const f = ALL.find((x) => x.path === path);
+  if (f) return f.label;
+  const m = /^world\.obstacles\.(\d+)/.exec(path);
+  if (m) return `obstacle #${Number(m[1]) + 1}`;
+  if (path.startsWith('start')) return 'the start';
+  if (path.startsWith('goal')) return 'the goal';
+  if (path.startsWith('world.bounds')) return 'the map bounds';
+  if (path === 'max_time') return 'the time budget';
+  return '';
+}
+
+export class Settings {
+  constructor(vehicleEl, plannerEl, onChange) {
+    this.inputs = new Map();
+    this.onChange = onChange;
+    this.build(vehicleEl, VEHICLE_FIELDS);
+    this.build(plannerEl, PLANNER_FIELDS);
+  }
+
+  build(parent, fields) {
+    for (const f of fields) {
+      const row = document.createElement('label');
+      row.className = 'field';
+      row.dataset.field = f.path;
+      const name = document.createElement('span');
+      name.className = 'field-name';
+      name.textContent = f.label;
+      const input = document.createElement('input');
+      input.type = 'number';
+      input.step = 'any';
+      input.name = f.path;
+      input.dataset.field = f.path;
+      input.placeholder = fmt(f.wire / f.factor, f.decimals).replace(/\.?0+$/, '') || '0';
+      if (f.blank) {
+        input.placeholder += ' (default)';
+        row.title = 'An extension of this service; left blank, the service uses its default.';
+      }
+      const unit = document.createElement('span');
+      unit.className = 'unit';
+      unit.textContent = f.unit;
+      const hint = document.createElement('span');
+      hint.className = 'hint';
+      const err = document.createElement('span');
+      err.className = 'field-error';
+      err.setAttribute('role', 'alert');
+      row.append(name, input, unit, hint, err);
+      parent.append(row);
+      input.addEventListener('input', () => {
+        const v = input.value.trim() === '' ? NaN : Number(input.value);
+        input.dataset.wire = Number.isNaN(v) ? '' : String(v * f.factor);
+        this.updateHint(f);
+        this.clearError(f.path);
+        this.onChange?.();
+      });
+      this.inputs.set(f.path, { f, input, hint, err, row });
+    }
+  }
+
+  updateHint(f) {
+    const { input, hint } = this.inputs.get(f.path);
+    const w = input.dataset.wire === '' ? NaN : Number(input.dataset.wire);
+    if (f.unit === 'kt') hint.textContent = Number.isNaN(w) ? '' : `= ${fmt(w, 1)} m/s`;
+  }
+
+  /** Fill the fields from a request's vehicle and planner; missing fields get the defaults. */
+  load(vehicle = {}, planner = {}) {
+    const src = { vehicle, planner };
+    // Fields of the loaded map that this panel does not show are kept and sent back as they were.
+    this.extra = JSON.parse(JSON.stringify(src));
+    delete this.extra.planner.mode;
+    for (const { f, input } of this.inputs.values()) {
+      const v = getPath(src, f.path);
+      if (typeof v !== 'number' && f.blank) {
+        input.dataset.wire = '';
+        input.value = '';
+        continue;
+      }
+      const wire = typeof v === 'number' ? v : f.wire;
+      input.dataset.wire = String(wire);
+      input.value = fmt(wire / f.factor, f.decimals).replace(/\.?0+$/, '') || '0';
+      this.updateHint(f);
+    }
+    this.clearErrors();
+  }
+
+  /** { vehicle, planner } on the wire; an emptied field is left out (the service's default). */
+  read() {
+    const out = JSON.parse(JSON.stringify(this.extra || { vehicle: {}, planner: {} }));
+    for (const { f, input } of this.inputs.values()) {
+      if (input.dataset.wire === '' || input.dataset.wire === undefined) deletePath(out, f.path);
+      else setPath(out, f.path, Number(input.dataset.wire));
+    }
+    return out;
+  }
+
+  clearError(path) {
+    const e = this.inputs.get(path);
+    if (!e) return;
+    e.err.textContent = '';
+    e.row.classList.remove('invalid');
+  }
+
+  clearErrors() {
+    for (const path of this.inputs.keys()) this.clearError(path);
+  }
+
+  /** Show an error under the field named by a dotted path; false when no such field is here. */
+  showError(path, message) {
+    if (!path) return false;
+    const e = this.inputs.get(path) || [...this.inputs.values()].find((x) => path.startsWith(`${x.f.path}.`));
+    if (!e) return false;
+    e.err.textContent = message;
+    e.row.classList.add('invalid');
+    e.row.closest('details')?.setAttribute('open', '');
+    e.input.scrollIntoView({ block: 'nearest' });
+    return true;
+  }
+}
