@@ -10,13 +10,17 @@ use crate::vehicle::{Response, Vehicle};
 use crate::window;
 use crate::world::{ObstacleShape, World};
 
-/// Coordinates beyond this many metres are refused: the geometry is stored in f32.
-const MAX_COORD: f64 = 1.0e6;
-
 type Check = Result<(), ApiError>;
 
+/// No physical quantity of this API comes near this magnitude (m, s, m/s, rad, ...).
+const MAX_MAGNITUDE: f64 = 1.0e6;
+
 fn finite(field: &str, v: f64) -> Check {
-    if v.is_finite() { Ok(()) } else { Err(ApiError::invalid(field, "must be a finite number")) }
+    if v.is_finite() && v.abs() <= MAX_MAGNITUDE {
+        Ok(())
+    } else {
+        Err(ApiError::invalid(field, format!("must be a finite number of magnitude at most {MAX_MAGNITUDE}, got {v}")))
+    }
 }
 
 fn positive(field: &str, v: f64) -> Check {
@@ -33,9 +37,6 @@ fn point(field: &str, p: &[f64; 2]) -> Check {
     for (i, v) in p.iter().enumerate() {
         let f = format!("{field}.{i}");
         finite(&f, *v)?;
-        if v.abs() > MAX_COORD {
-            return Err(ApiError::invalid(f, format!("must be within +-{MAX_COORD} m")));
-        }
     }
     Ok(())
 }

@@ -184,6 +184,15 @@ pub async fn serve(svc: Arc<Service>, addr: SocketAddr, shutdown: impl std::futu
     let local = listener.local_addr()?;
     println!("listening on http://{local}");
     tracing::info!(%local, "http listening");
+    serve_on(svc, listener, shutdown).await
+}
+
+/// Serve on a bound listener (tests bind 127.0.0.1:0 themselves) until `shutdown` resolves.
+pub async fn serve_on(
+    svc: Arc<Service>,
+    listener: tokio::net::TcpListener,
+    shutdown: impl std::future::Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
     axum::serve(listener, router(svc)).with_graceful_shutdown(shutdown).await
 }
 

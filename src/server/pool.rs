@@ -111,3 +111,41 @@ impl Pool {
         self.rejected[source as usize].load(Ordering::Relaxed)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_panicking_job_is_reported_and_the_pool_lives_on() {
+        let pool = Pool::new(1, 2, 1.0);
+        let rx = pool.submit(Source::Http, || -> u32 { panic!("boom") }).unwrap();
+        assert_eq!(rx.await.unwrap(), Err("boom".to_string()));
+        let rx = pool.submit(Source::Http, || 7).unwrap();
+        assert_eq!(rx.await.unwrap(), Ok(7));
+        assert_eq!(pool.in_flight(Source::Http), 0);
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_full_pool_refuses_at_once_and_each_source_keeps_its_share() {
+        // One worker, one queue slot: capacity 2, each source may hold 1 (share 0.5).
+        let pool = Pool::new(1, 1, 0.5);
+        let (release_tx, release_rx) = std::sync::mpsc::channel::<()>();
+        let (started_tx, started_rx) = std::sync::mpsc::channel::<()>();
+        let busy = pool
+            .submit(Source::Zenoh, move || {
+                started_tx.send(()).unwrap();
+                release_rx.recv().ok()
+            })
+            .unwrap();
+        // Wait until the worker holds it, so the queue slot is free again.
+        started_rx.recv().unwrap();
+        assert!(pool.submit(Source::Zenoh, || None::<()>).is_err(), "zenoh is over its share");
+        let http = pool.submit(Source::Http, || 1).expect("http still has its share");
+        assert!(pool.submit(Source::Http, || 2).is_err(), "the pool is full");
+        assert_eq!(pool.rejected(Source::Zenoh), 1);
+        release_tx.send(()).unwrap();
+        assert_eq!(busy.await.unwrap(), Ok(Some(())));
+        assert_eq!(http.await.unwrap(), Ok(1));
+    }
+}

@@ -1,0 +1,356 @@
+//! The HTTP service driven as a ground station would: a real server on an ephemeral loopback port,
+//! a real HTTP client, every route, every class of bad input, the caps, saturation, the token and a
+//! graceful shutdown.
+
+mod common;
+
+use common::{Server, plan_request, post, scenario};
+use hybrid_dwa::api::Limits;
+use hybrid_dwa::server::Config;
+use serde_json::{Value, json};
+
+fn client() -> reqwest::Client {
+    reqwest::Client::new()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn health_scenarios_metrics_and_the_page() {
+    let s = Server::default().await;
+    let c = client();
+    let r = c.get(s.url("/healthz")).send().await.unwrap();
+    assert_eq!(r.status(), 200);
+
+    let list: Value = c.get(s.url("/v1/scenarios")).send().await.unwrap().json().await.unwrap();
+    let names: Vec<&str> = list.as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["aligned", "narrow-passage", "wall-before-target"]);
+    assert!(list[1]["request"]["world"]["obstacles"].as_array().unwrap().len() == 299);
+
+    let page = c.get(s.url("/")).send().await.unwrap();
+    assert_eq!(page.status(), 200);
+    assert!(page.headers()["content-type"].to_str().unwrap().starts_with("text/html"));
+    assert!(page.text().await.unwrap().contains("<canvas"));
+    let js = c.get(s.url("/js/app.js")).send().await.unwrap();
+    assert_eq!(js.status(), 200);
+    assert!(js.headers()["content-type"].to_str().unwrap().starts_with("text/javascript"));
+    assert_eq!(c.get(s.url("/nope.js")).send().await.unwrap().status(), 404);
+
+    post(&c, &s.url("/v1/plan"), &plan_request("aligned")).await;
+    let metrics = c.get(s.url("/metrics")).send().await.unwrap().text().await.unwrap();
+    assert!(metrics.contains(r#"hdwa_requests_total{route="/v1/plan",status="200"} 1"#), "{metrics}");
+    assert!(metrics.contains(r#"hdwa_plan_seconds_count{route="/v1/plan"} 1"#));
+    assert!(metrics.contains(r#"hdwa_in_flight{source="http"} 0"#));
+    assert!(metrics.contains("hdwa_rejected_total"));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn plan_in_each_mode_and_the_evaluation_map() {
+    let s = Server::default().await;
+    let c = client();
+    for mode in ["holonomic", "nonholonomic", "hybrid"] {
+        let mut req = plan_request("narrow-passage");
+        req["planner"]["mode"] = json!(mode);
+        let (status, _, r) = post(&c, &s.url("/v1/plan"), &req).await;
+        assert_eq!(status, 200, "{r}");
+        assert_eq!(r["status"], "ok");
+        let cmd: Vec<f64> = serde_json::from_value(r["command"].clone()).unwrap();
+        match mode {
+            "holonomic" => assert!(cmd[2] == 0.0 && cmd[0] <= 15.0),
+            "nonholonomic" => assert_eq!(cmd[1], 0.0),
+            _ => assert!(cmd[0] <= 15.0 || cmd[1] == 0.0),
+        }
+        assert_eq!(r["predicted"].as_array().unwrap().len(), 25, "horizon 5 s at dt 0.2 s");
+        for term in ["heading", "velocity", "distance", "total"] {
+            assert!(r["score"][term].is_f64(), "score.{term} missing: {}", r["score"]);
+        }
+        assert!(r.get("evaluation").is_none(), "evaluation only when asked");
+        let evaluated = r["candidates"]["evaluated"].as_u64().unwrap();
+        assert!(evaluated > 100);
+    }
+    let mut req = plan_request("narrow-passage");
+    req["evaluation"] = json!(true);
+    let (status, _, r) = post(&c, &s.url("/v1/plan"), &req).await;
+    assert_eq!(status, 200);
+    let ev = r["evaluation"].as_array().unwrap();
+    assert_eq!(ev.len() as u64, r["candidates"]["evaluated"].as_u64().unwrap());
+    let admissible = ev.iter().filter(|e| e["admissible"] == true).count() as u64;
+    assert_eq!(admissible, r["candidates"]["admissible"].as_u64().unwrap());
+    // The chosen command is the best admissible entry of the map.
+    let best = ev
+        .iter()
+        .filter(|e| e["admissible"] == true)
+        .map(|e| e["total"].as_f64().unwrap())
+        .fold(f64::MIN, f64::max);
+    assert!((best - r["score"]["total"].as_f64().unwrap()).abs() < 1e-12);
+    assert!(ev.iter().any(|e| e["command"] == r["command"]));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn simulate_a_scenario() {
+    let s = Server::default().await;
+    let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &scenario("aligned")).await;
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(r["outcome"], "reached");
+    let traj = r["trajectory"].as_array().unwrap();
+    assert_eq!(traj.len() as u64, r["stats"]["steps"].as_u64().unwrap());
+    assert!(r["time"].as_f64().unwrap() > 0.0 && r["path_length"].as_f64().unwrap() > 250.0);
+    assert!(r["min_clearance"].as_f64().unwrap() > 0.0);
+    assert!(r["stats"]["plan_time_us"]["median"].as_u64().unwrap() <= r["stats"]["plan_time_us"]["p99"].as_u64().unwrap());
+    // An empty map with no bounds is clear everywhere: still a number on the wire.
+    let empty = json!({"world": {"obstacles": []}, "start": {"position": [0, 0]}, "goal": {"position": [60, 0]}});
+    let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &empty).await;
+    assert_eq!(status, 200);
+    assert!(r["min_clearance"].is_f64(), "{}", r["min_clearance"]);
+}
+
+/// (request mutation, expected status, expected field)
+fn bad_inputs() -> Vec<(&'static str, Value, u16, Option<&'static str>)> {
+    let base = plan_request("aligned");
+    let with = |f: &dyn Fn(&mut Value)| {
+        let mut v = base.clone();
+        f(&mut v);
+        v
+    };
+    vec![
+        ("wrong type", with(&|v| v["planner"]["dt"] = json!("fast")), 400, Some("planner.dt")),
+        ("zero dt", with(&|v| v["planner"]["dt"] = json!(0)), 400, Some("planner.dt")),
+        ("negative radius", with(&|v| v["vehicle"]["radius"] = json!(-1)), 400, Some("vehicle.radius")),
+        ("huge number", with(&|v| v["state"]["heading"] = json!(1e300)), 400, Some("state.heading")),
+        ("unknown mode", with(&|v| v["planner"]["mode"] = json!("rocket")), 400, Some("planner.mode")),
+        ("unknown field", with(&|v| v["planner"]["horizn"] = json!(5)), 400, Some("planner.horizn")),
+        ("unknown obstacle type", with(&|v| v["world"]["obstacles"][0] = json!({"type": "hexagon"})), 400, Some("world.obstacles.0.type")),
+        ("bad circle radius", with(&|v| v["world"]["obstacles"][1]["radius"] = json!(0)), 400, Some("world.obstacles.1.radius")),
+        (
+            "degenerate polygon",
+            with(&|v| v["world"]["obstacles"][0] = json!({"type": "polygon", "vertices": [[0, 50], [10, 50], [20, 50]]})),
+            400,
+            Some("world.obstacles.0.vertices"),
+        ),
+        (
+            "self-intersecting polygon",
+            with(&|v| v["world"]["obstacles"][0] = json!({"type": "polygon", "vertices": [[100, 50], [110, 60], [110, 50], [100, 60]]})),
+            400,
+            Some("world.obstacles.0.vertices"),
+        ),
+        ("start inside an obstacle", with(&|v| v["state"]["position"] = json!([150, 2])), 400, Some("state.position")),
+        ("goal inside an obstacle", with(&|v| v["goal"]["position"] = json!([150, 2])), 400, Some("goal.position")),
+        ("start outside the bounds", with(&|v| v["state"]["position"] = json!([-100, 0])), 400, Some("state.position")),
+        ("inverted bounds", with(&|v| v["world"]["bounds"]["min"] = json!([400, 0])), 400, Some("world.bounds")),
+        ("vx_min above zero", with(&|v| v["vehicle"]["vx_min"] = json!(3)), 400, Some("vehicle.vx_min")),
+        ("candidates over the cap", with(&|v| v["planner"]["turn_rate_resolution"] = json!(1e-5)), 413, Some("planner.turn_rate_resolution")),
+        ("rollout over the cap", with(&|v| v["planner"]["horizon"] = json!(500)), 413, Some("planner.horizon")),
+        ("missing state", with(&|v| { v.as_object_mut().unwrap().remove("state"); }), 400, None),
+    ]
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_input_gets_a_4xx_naming_the_field() {
+    let s = Server::default().await;
+    let c = client();
+    for (what, body, status, field) in bad_inputs() {
+        let (got, _, r) = post(&c, &s.url("/v1/plan"), &body).await;
+        assert_eq!(got, status, "{what}: {r}");
+        let e = &r["error"];
+        assert!(e["code"].is_string() && e["message"].is_string(), "{what}: {r}");
+        if let Some(f) = field {
+            assert_eq!(e["field"], f, "{what}: {r}");
+        }
+    }
+    // A number JSON can write but f64 cannot hold.
+    let r = c.post(s.url("/v1/plan")).body(r#"{"world":{},"state":{"position":[1e999,0]},"goal":{"position":[1,1]}}"#).send().await.unwrap();
+    assert_eq!(r.status(), 400);
+    let v: Value = r.json().await.unwrap();
+    assert_eq!(v["error"]["field"], "state.position.0", "{v}");
+    // Not JSON at all.
+    let r = c.post(s.url("/v1/plan")).body("{not json").send().await.unwrap();
+    assert_eq!(r.status(), 400);
+    let v: Value = r.json().await.unwrap();
+    assert!(v["error"]["message"].as_str().unwrap().contains("not valid JSON"));
+    // Simulation-only caps.
+    let mut sim = scenario("aligned");
+    sim["max_time"] = json!(1e6);
+    let (got, _, r) = post(&c, &s.url("/v1/simulate"), &sim).await;
+    assert_eq!((got, r["error"]["field"].as_str()), (413, Some("max_time")));
+    // The wrong method.
+    assert_eq!(c.get(s.url("/v1/plan")).send().await.unwrap().status(), 405);
+    // After all that, the service still plans.
+    let (got, _, _) = post(&c, &s.url("/v1/plan"), &plan_request("aligned")).await;
+    assert_eq!(got, 200);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn caps_are_configurable() {
+    let limits = Limits { max_obstacles: 2, ..Limits::default() };
+    let config = Config { max_body_bytes: 2048, ..Config::default() };
+    let s = Server::start(limits, config).await;
+    let c = client();
+    let (got, _, r) = post(&c, &s.url("/v1/plan"), &plan_request("aligned")).await;
+    assert_eq!((got, r["error"]["field"].as_str()), (413, Some("world.obstacles")), "{r}");
+    // A body over the cap: 413 with the contract's error body.
+    let big = plan_request("narrow-passage");
+    let (got, _, r) = post(&c, &s.url("/v1/plan"), &big).await;
+    assert_eq!(got, 413, "{r}");
+    assert_eq!(r["error"]["field"], "body");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_map_structure_is_cached_by_content() {
+    let s = Server::default().await;
+    let c = client();
+    let mut req = plan_request("narrow-passage");
+    for i in 0..5 {
+        req["state"]["position"] = json!([i as f64, -40.0]);
+        assert_eq!(post(&c, &s.url("/v1/plan"), &req).await.0, 200);
+    }
+    let stats = s.svc.engine.cache_stats();
+    assert_eq!((stats.misses, stats.hits, stats.entries), (1, 4, 1));
+    req["world"]["obstacles"][0]["radius"] = json!(2.0);
+    assert_eq!(post(&c, &s.url("/v1/plan"), &req).await.0, 200);
+    assert_eq!(s.svc.engine.cache_stats().misses, 2, "a different map is a different entry");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_full_pool_answers_503_with_retry_after_and_health_stays_up() {
+    let config = Config { workers: 1, queue: 1, ..Config::default() };
+    let s = Server::start(Limits::default(), config).await;
+    let c = client();
+    let body = scenario("narrow-passage");
+    let url = s.url("/v1/simulate");
+    let jobs: Vec<_> = (0..8)
+        .map(|_| {
+            let (c, url, body) = (c.clone(), url.clone(), body.clone());
+            tokio::spawn(async move { post(&c, &url, &body).await })
+        })
+        .collect();
+    // While the pool is saturated, health answers.
+    let mut saw_busy = false;
+    for _ in 0..200 {
+        if s.svc.pool.in_flight(hybrid_dwa::server::pool::Source::Http) > 0 {
+            saw_busy = true;
+            let h = tokio::time::timeout(std::time::Duration::from_secs(5), c.get(s.url("/healthz")).send()).await;
+            assert_eq!(h.expect("healthz must answer while every worker is busy").unwrap().status(), 200);
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+    }
+    assert!(saw_busy);
+    let (mut ok, mut busy) = (0, 0);
+    for j in jobs {
+        let (status, headers, r) = j.await.unwrap();
+        match status {
+            200 => ok += 1,
+            503 => {
+                busy += 1;
+                assert_eq!(headers["retry-after"], "1");
+                assert_eq!(r["error"]["code"], "overloaded");
+            }
+            other => panic!("unexpected {other}: {r}"),
+        }
+    }
+    assert!(ok >= 1 && busy >= 1, "ok {ok} busy {busy}");
+    let metrics = c.get(s.url("/metrics")).send().await.unwrap().text().await.unwrap();
+    assert!(metrics.contains(&format!(r#"hdwa_rejected_total{{source="http"}} {busy}"#)), "{metrics}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_client_that_disconnects_stops_its_simulation() {
+    let s = Server::default().await;
+    // A flight that would run for minutes: a fine turn-rate grid and a long budget.
+    let mut body = scenario("wall-before-target");
+    body["planner"]["turn_rate_resolution"] = json!(0.3f64.to_radians());
+    body["planner"]["mode"] = json!("holonomic");
+    body["goal"]["position"] = json!([250, 60]);
+    body["max_time"] = json!(1200);
+    body["planner"]["speed_resolution"] = json!(0.1);
+    let c = reqwest::Client::builder().timeout(std::time::Duration::from_millis(700)).build().unwrap();
+    let url = s.url("/v1/simulate");
+    let _ = c.post(&url).json(&body).send().await; // times out and drops the connection
+    let src = hybrid_dwa::server::pool::Source::Http;
+    let mut freed = false;
+    for _ in 0..100 {
+        if s.svc.pool.in_flight(src) == 0 {
+            freed = true;
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+    assert!(freed, "the simulation kept running after its client left");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_bearer_token_guards_the_api() {
+    let config = Config { token: Some("s3cret".into()), ..Config::default() };
+    let s = Server::start(Limits::default(), config).await;
+    let c = client();
+    let r = c.post(s.url("/v1/plan")).json(&plan_request("aligned")).send().await.unwrap();
+    assert_eq!(r.status(), 401);
+    let v: Value = r.json().await.unwrap();
+    assert_eq!(v["error"]["code"], "unauthorized");
+    let r = c.post(s.url("/v1/plan")).bearer_auth("wrong").json(&plan_request("aligned")).send().await.unwrap();
+    assert_eq!(r.status(), 401);
+    let r = c.post(s.url("/v1/plan")).bearer_auth("s3cret").json(&plan_request("aligned")).send().await.unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(c.get(s.url("/v1/scenarios")).send().await.unwrap().status(), 401);
+    // Health, metrics and the page stay open.
+    assert_eq!(c.get(s.url("/healthz")).send().await.unwrap().status(), 200);
+    assert_eq!(c.get(s.url("/")).send().await.unwrap().status(), 200);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn cors_is_off_unless_asked_for() {
+    let s = Server::default().await;
+    let r = client().get(s.url("/v1/scenarios")).header("origin", "http://example.test").send().await.unwrap();
+    assert!(r.headers().get("access-control-allow-origin").is_none());
+    let config = Config { cors_origin: Some("http://127.0.0.1:3000".into()), ..Config::default() };
+    let s = Server::start(Limits::default(), config).await;
+    let r = client().get(s.url("/v1/scenarios")).header("origin", "http://127.0.0.1:3000").send().await.unwrap();
+    assert_eq!(r.headers()["access-control-allow-origin"], "http://127.0.0.1:3000");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn graceful_shutdown_finishes_the_request_in_flight() {
+    let mut s = Server::default().await;
+    let c = client();
+    let url = s.url("/v1/simulate");
+    let body = scenario("narrow-passage");
+    let flight = tokio::spawn({
+        let c = c.clone();
+        async move { post(&c, &url, &body).await }
+    });
+    while s.svc.pool.in_flight(hybrid_dwa::server::pool::Source::Http) == 0 {
+        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+    }
+    s.shutdown();
+    let (status, _, r) = flight.await.unwrap();
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(r["outcome"], "reached");
+    s.task.take().unwrap().await.unwrap().unwrap();
+    assert!(c.get(s.url("/healthz")).send().await.is_err(), "no longer accepting");
+}
+
+/// The real binary: `hdwa serve` on port 0, a request in flight, SIGTERM, exit status 0.
+#[test]
+fn the_binary_exits_zero_on_sigterm_after_finishing_its_work() {
+    use std::io::{BufRead, BufReader};
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hdwa"))
+        .args(["serve", "--http", "127.0.0.1:0", "--no-zenoh"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let base = line.trim().strip_prefix("listening on ").expect("the ready line").to_string();
+    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build().unwrap();
+    rt.block_on(async {
+        let c = client();
+        let url = format!("{base}/v1/simulate");
+        let flight = tokio::spawn(async move { post(&c, &url, &scenario("narrow-passage")).await });
+        tokio::time::sleep(std::time::Duration::from_millis(300)).await;
+        let killed = std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+        assert!(killed.success());
+        let (status, _, r) = flight.await.unwrap();
+        assert_eq!(status, 200, "{r}");
+    });
+    let exit = child.wait().unwrap();
+    assert!(exit.success(), "exit status {exit:?}");
+}

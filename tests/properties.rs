@@ -1,0 +1,96 @@
+//! Properties over random seeded maps and starts, in all three modes: every command lies in its mode's
+//! search space and the turn envelope; the flown footprint never touches an obstacle; the same input
+//! gives the same output.
+
+use hybrid_dwa::api::{Engine, PlanRequest, StateSpec};
+use hybrid_dwa::envelope::{EnvelopeReading, turn_limit};
+use hybrid_dwa::sim::Outcome;
+use hybrid_dwa::suite::{Family, generate};
+use hybrid_dwa::vehicle::{Vehicle, Velocity};
+use hybrid_dwa::window::Mode;
+use proptest::prelude::*;
+
+fn family() -> impl Strategy<Value = Family> {
+    prop::sample::select(Family::ALL.to_vec())
+}
+
+fn mode() -> impl Strategy<Value = Mode> {
+    prop::sample::select(Mode::ALL.to_vec())
+}
+
+fn in_space(mode: Mode, v: &Vehicle, c: &Velocity) -> bool {
+    let envelope = c.omega.abs() <= turn_limit(v, c.vx, EnvelopeReading::Coordinated) + 1e-12;
+    let limits = c.vx >= v.vx_min && c.vx <= v.vx_max && c.vy.abs() <= v.vy_max + 1e-12;
+    let shape = match mode {
+        Mode::Holonomic => c.omega == 0.0 && c.vx <= v.transition_speed,
+        Mode::Nonholonomic => c.vy == 0.0,
+        Mode::Hybrid => c.vx <= v.transition_speed || c.vy == 0.0,
+    };
+    envelope && limits && shape
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// Whole flights on generated maps from random starts and speeds.
+    #[test]
+    fn flights_stay_clear_and_in_the_search_space(family in family(), seed in 0u64..1000, mode in mode(),
+                                                   speed in 0.0f64..15.0, heading in -0.6f64..0.6) {
+        let mut req = generate(family, seed, 0).request;
+        req.planner.mode = mode;
+        req.start.velocity = Velocity::new(speed, 0.0, 0.0);
+        req.start.heading = heading;
+        req.max_time = 60.0;
+        let engine = Engine::default();
+        // The safety property is about safe starts: one from which the vehicle can still stop.
+        // (From an unsafe one the planner brakes and says `no_admissible_command`.)
+        let first = engine.plan(&req.plan_at_start()).unwrap();
+        prop_assume!(first.status == hybrid_dwa::planner::PlanStatus::Ok);
+        let r = engine.simulate(&req, None).unwrap();
+        prop_assert_ne!(r.outcome, Outcome::Collided);
+        prop_assert!(r.min_clearance > 0.0, "min clearance {}", r.min_clearance);
+        for p in &r.trajectory {
+            prop_assert!(in_space(mode, &req.vehicle, &p.command), "{:?} outside the {} space", p.command, mode.name());
+            // The vehicle itself obeys the envelope and the no-lateral-speed-above-v_c rule.
+            let v = p.velocity;
+            prop_assert!(v.omega.abs() <= turn_limit(&req.vehicle, v.vx, EnvelopeReading::Coordinated) + 1e-12);
+            prop_assert!(v.vx <= req.vehicle.transition_speed || v.vy == 0.0);
+        }
+        // Same input, same output (timing fields aside).
+        let again = engine.simulate(&req, None).unwrap();
+        prop_assert_eq!(r.outcome, again.outcome);
+        prop_assert_eq!(r.trajectory.len(), again.trajectory.len());
+        for (a, b) in r.trajectory.iter().zip(&again.trajectory) {
+            prop_assert_eq!(a.position, b.position);
+            prop_assert_eq!(a.command, b.command);
+        }
+    }
+
+    /// Single cycles from random free states: the command is in the space, admissible candidates
+    /// exist, and planning twice gives the same reply.
+    #[test]
+    fn single_cycles_are_deterministic(family in family(), seed in 0u64..1000, mode in mode(),
+                                       x in 0.0f64..240.0, y in -60.0f64..60.0, vx in 0.0f64..30.0, vy in -5.0f64..5.0) {
+        let sc = generate(family, seed, 1).request;
+        let engine = Engine::default();
+        let map = engine.map(&sc.world, 10.0).unwrap();
+        prop_assume!(map.world.distance(x, y) > 40.0);
+        let mut planner = sc.planner.clone();
+        planner.mode = mode;
+        let vy = if vx > 15.0 { 0.0 } else { vy };
+        let req = PlanRequest {
+            vehicle: sc.vehicle.clone(),
+            planner,
+            world: sc.world.clone(),
+            state: StateSpec { position: [x, y], heading: 0.0, velocity: Velocity::new(vx, vy, 0.0) },
+            goal: sc.goal,
+            evaluation: false,
+        };
+        let a = engine.plan(&req).unwrap();
+        let b = engine.plan(&req).unwrap();
+        prop_assert!(in_space(mode, &req.vehicle, &a.command));
+        prop_assert_eq!(serde_json::to_value(&a).unwrap(), serde_json::to_value(&b).unwrap());
+        // 40 m clear: there is always a way to stop.
+        prop_assert_eq!(a.status, hybrid_dwa::planner::PlanStatus::Ok);
+    }
+}

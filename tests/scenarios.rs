@@ -1,0 +1,68 @@
+//! The three paper scenarios flown in all three modes, as a ground station would over the engine:
+//! nobody ever touches an obstacle, and the hybrid planner reaches the target on every map.
+
+use hybrid_dwa::api::Engine;
+use hybrid_dwa::scenarios;
+use hybrid_dwa::sim::Outcome;
+use hybrid_dwa::window::Mode;
+
+fn fly(name: &str, mode: Mode) -> hybrid_dwa::api::SimulateReply {
+    let mut req = scenarios::by_name(name).expect("built-in scenario").request;
+    req.planner.mode = mode;
+    Engine::default().simulate(&req, None).expect("scenario is a valid request")
+}
+
+fn check_all_modes(name: &str) {
+    for mode in Mode::ALL {
+        let r = fly(name, mode);
+        assert_ne!(r.outcome, Outcome::Collided, "{name}/{}: collided", mode.name());
+        assert!(r.min_clearance > 0.0, "{name}/{}: min clearance {}", mode.name(), r.min_clearance);
+        assert!(r.trajectory.iter().all(|p| p.clearance > 0.0), "{name}/{}: a recorded step touches", mode.name());
+        if mode == Mode::Hybrid {
+            assert_eq!(r.outcome, Outcome::Reached, "{name}: the hybrid planner must reach the target");
+            let last = r.trajectory.last().unwrap();
+            let goal = scenarios::by_name(name).unwrap().request.goal;
+            let d = (last.position[0] - goal.position[0]).hypot(last.position[1] - goal.position[1]);
+            assert!(d <= goal.radius, "{name}: ends {d} m from the target");
+        }
+    }
+}
+
+#[test]
+fn aligned_obstacles() {
+    check_all_modes("aligned");
+}
+
+#[test]
+fn narrow_passage() {
+    check_all_modes("narrow-passage");
+}
+
+#[test]
+fn wall_before_target() {
+    check_all_modes("wall-before-target");
+}
+
+#[test]
+fn the_paper_objective_never_collides_either() {
+    for s in scenarios::builtin() {
+        for mode in Mode::ALL {
+            let mut req = s.request.clone();
+            req.planner.mode = mode;
+            req.planner.objective = hybrid_dwa::objective::ObjectiveKind::Paper;
+            let r = Engine::default().simulate(&req, None).unwrap();
+            assert_ne!(r.outcome, Outcome::Collided, "{}/{} paper objective collided", s.name, mode.name());
+            assert!(r.min_clearance > 0.0);
+        }
+    }
+}
+
+#[test]
+fn the_holonomic_planner_never_exceeds_the_transition_speed_and_holds_heading() {
+    let r = fly("aligned", Mode::Holonomic);
+    let start = r.trajectory[0].heading;
+    for p in &r.trajectory {
+        assert!(p.command.vx <= 15.0 && p.command.omega == 0.0, "command {:?}", p.command);
+        assert!((p.heading - start).abs() < 1e-9, "heading moved to {}", p.heading);
+    }
+}
