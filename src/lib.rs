@@ -7,6 +7,7 @@
 
 pub mod critics;
 pub mod envelope;
+pub mod fan;
 pub mod objective;
 pub mod planner;
 pub mod rollout;

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::critics::CycleContext;
 use crate::envelope::EnvelopeReading;
+use crate::fan::Fan;
 use crate::objective::{Objective, ObjectiveKind, Score, Weights};
 use crate::rollout::{Goal, Rollout, RolloutSetup};
 use crate::vehicle::{Command, Pose, Response, State, Vehicle, Velocity};
@@ -115,6 +116,7 @@ pub struct Planner {
     rollouts: Vec<(Rollout, Score)>,
     order: Vec<usize>,
     scratch: Vec<[f64; 3]>,
+    fan: Fan,
 }
 
 /// Deterministic order of candidates: higher total first; on an exact tie, less lateral speed, then
@@ -140,6 +142,7 @@ impl Planner {
             rollouts: Vec::new(),
             order: Vec::new(),
             scratch: Vec::new(),
+            fan: Fan::default(),
         }
     }
 
@@ -174,31 +177,43 @@ impl Planner {
         let start = Pose::new(*state);
         let start_lb = field.lower_bound(state.x, state.y);
         self.rollouts.clear();
+        self.fan.reset(setup.steps);
         for c in &self.candidates {
-            let r = setup.run(&start, start_lb, c, &mut self.scratch, |_| {});
+            let poses = self.fan.poses(&self.response, &start, c);
+            let r = setup.evaluate(&start, start_lb, c, &mut self.scratch, |_| {}, poses);
             let s = self.objective.score(&cx, &r);
             self.rollouts.push((r, s));
         }
         let rollouts = &self.rollouts;
         self.order.clear();
         self.order.extend((0..rollouts.len()).filter(|&i| rollouts[i].0.min_clearance > 0.0));
-        self.order.sort_unstable_by(|&a, &b| rank(&rollouts[a], &rollouts[b]));
-
-        // Admissibility in score order: the first candidate that can still stop is the choice.
+        let clear_count = self.order.len();
+        // Admissibility in score order: the first candidate that can still stop is the choice. Most
+        // cycles the best one can, so try it before paying for a sort.
         let mut admissible = vec![false; rollouts.len()];
         let mut chosen = None;
-        for &i in &self.order {
-            if setup.can_stop(&rollouts[i].0.first) {
+        if !evaluation {
+            let best = self.order.iter().copied().min_by(|&a, &b| rank(&rollouts[a], &rollouts[b]));
+            if let Some(i) = best.filter(|&i| setup.can_stop(&rollouts[i].0.first)) {
                 admissible[i] = true;
-                if chosen.is_none() {
-                    chosen = Some(i);
-                    if !evaluation {
-                        break;
+                chosen = Some(i);
+            }
+        }
+        if chosen.is_none() {
+            self.order.sort_unstable_by(|&a, &b| rank(&rollouts[a], &rollouts[b]));
+            for &i in &self.order {
+                if setup.can_stop(&rollouts[i].0.first) {
+                    admissible[i] = true;
+                    if chosen.is_none() {
+                        chosen = Some(i);
+                        if !evaluation {
+                            break;
+                        }
                     }
                 }
             }
         }
-        let admissible_count = if evaluation { admissible.iter().filter(|a| **a).count() } else { self.order.len() };
+        let admissible_count = if evaluation { admissible.iter().filter(|a| **a).count() } else { clear_count };
 
         let (command, status, score) = match chosen {
             Some(i) => (rollouts[i].0.command, PlanStatus::Ok, rollouts[i].1),

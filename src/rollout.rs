@@ -74,20 +74,49 @@ impl RolloutSetup<'_> {
         start_lb: f64,
         command: &Command,
         scratch: &mut Vec<[f64; 3]>,
+        record: impl FnMut(&State),
+    ) -> Rollout {
+        let mut pose = *start;
+        self.evaluate(start, start_lb, command, scratch, record, |_| {
+            pose = self.response.step(&pose, command);
+            pose
+        })
+    }
+
+    /// [`run`](Self::run) with the states supplied by `next(k)` (the pose after step `k`, 1-based):
+    /// the planner feeds it from tables shared between candidates (see `fan`).
+    pub fn evaluate(
+        &self,
+        start: &Pose,
+        start_lb: f64,
+        command: &Command,
+        scratch: &mut Vec<[f64; 3]>,
         mut record: impl FnMut(&State),
+        mut next_pose: impl FnMut(usize) -> Pose,
     ) -> Rollout {
         let radius = self.response.vehicle.radius;
         let field = self.field;
         let mut pose = *start;
         let mut first = *start;
         let mut arrival = None;
+        let cap = self.enough + radius;
         // Smallest centre distance at a step end so far: an upper bound of the rollout's minimum.
         let mut best = start_lb;
+        // The last looked-up distance and the path flown since: by the Lipschitz bound, no lookup is
+        // needed while `anchor - flown` stays above `cap`, where every term is saturated anyway.
+        let (mut anchor, mut flown) = (start_lb, 0.0);
         scratch.clear();
         scratch.push([start.state.x, start.state.y, start_lb]);
         for k in 1..=self.steps {
-            let next = self.response.step(&pose, command);
-            let here = field.lower_bound(next.state.x, next.state.y);
+            let next = next_pose(k);
+            let v = &next.state.velocity;
+            flown += (v.vx.abs() + v.vy.abs()) * self.response.dt;
+            let here = if anchor - flown > cap {
+                anchor - flown
+            } else {
+                (anchor, flown) = (field.lower_bound(next.state.x, next.state.y), 0.0);
+                anchor
+            };
             scratch.push([next.state.x, next.state.y, here]);
             best = best.min(here);
             record(&next.state);
@@ -106,7 +135,6 @@ impl RolloutSetup<'_> {
             }
         }
         let lb = |x: f64, y: f64| field.lower_bound(x, y);
-        let cap = self.enough + radius;
         if best > radius {
             for w in scratch.windows(2) {
                 let ([ax, ay, da], [bx, by, db]) = (w[0], w[1]);

@@ -124,6 +124,13 @@ impl Pose {
         let (sin, cos) = state.heading.sin_cos();
         Pose { state, cos, sin }
     }
+    /// A pose whose heading's cosine and sine are already known.
+    pub fn with_cos_sin(state: State, cos: f64, sin: f64) -> Self {
+        Pose { state, cos, sin }
+    }
+    pub fn cos_sin(&self) -> (f64, f64) {
+        (self.cos, self.sin)
+    }
 }
 
 /// Speeds closer than this to their command are snapped onto it, so that braking ends in a finite
@@ -163,53 +170,62 @@ impl Response {
         self.turn.limit(vx)
     }
 
-    /// Advance one step of `dt` holding `command` (heading of `pose` within (-pi, pi]). Position moves along a straight segment with the
-    /// velocity and heading at the end of the step (semi-implicit Euler); the planner's rollouts and
-    /// the simulator both use this, so a prediction is exactly what the simulator then flies.
+    /// Advance one step of `dt` holding `command` (heading of `pose` within (-pi, pi]). Position moves
+    /// along a straight segment with the velocity and heading at the end of the step (semi-implicit
+    /// Euler). The planner's rollouts run the same four parts (in `rollout`, with the parts that do not
+    /// depend on the whole command shared between candidates), so a prediction is bit for bit what the
+    /// simulator then flies.
     pub fn step(&self, pose: &Pose, command: &Command) -> Pose {
-        let v = &self.vehicle;
         let s = &pose.state;
-        let dt = self.dt;
-        let vc = v.transition_speed;
+        let (vx, vy) = self.translation_step(s.velocity.vx, s.velocity.vy, command.vx, command.vy);
+        let omega = self.turn_step(s.velocity.omega, command.omega, vx);
+        let (cos, sin, heading) = self.heading_step(pose.cos, pose.sin, s.heading, omega);
+        let (x, y) = self.advance(s.x, s.y, cos, sin, vx, vy);
+        Pose { state: State { x, y, heading, velocity: Velocity { vx, vy, omega } }, cos, sin }
+    }
 
-        let mut vx_cmd = command.vx.clamp(v.vx_min, v.vx_max);
-        if s.velocity.vy != 0.0 {
+    /// Forward and lateral speed after one step toward `(vx_cmd, vy_cmd)`, with the TRC coupling.
+    #[inline]
+    pub fn translation_step(&self, vx: f64, vy: f64, vx_cmd: f64, vy_cmd: f64) -> (f64, f64) {
+        let v = &self.vehicle;
+        let vc = v.transition_speed;
+        let mut vx_cmd = vx_cmd.clamp(v.vx_min, v.vx_max);
+        if vy != 0.0 {
             vx_cmd = vx_cmd.min(vc);
         }
-        let vx = lag(s.velocity.vx, vx_cmd, self.alpha_x, v.ax_max * dt, SNAP_SPEED);
+        let vx = lag(vx, vx_cmd, self.alpha_x, v.ax_max * self.dt, SNAP_SPEED);
+        let vy_cmd = if vx > vc { 0.0 } else { vy_cmd.clamp(-v.vy_max, v.vy_max) };
+        let vy = lag(vy, vy_cmd, self.alpha_y, v.ay_max * self.dt, SNAP_SPEED);
+        (vx, vy)
+    }
 
-        let vy_cmd = if vx > vc { 0.0 } else { command.vy.clamp(-v.vy_max, v.vy_max) };
-        let vy = lag(s.velocity.vy, vy_cmd, self.alpha_y, v.ay_max * dt, SNAP_SPEED);
-
+    /// Turn rate after one step toward `omega_cmd`, held inside the envelope at the new speed `vx`.
+    #[inline]
+    pub fn turn_step(&self, omega: f64, omega_cmd: f64, vx: f64) -> f64 {
         let limit = self.turn_limit(vx);
-        let omega_cmd = command.omega.clamp(-limit, limit);
-        let omega = lag(s.velocity.omega, omega_cmd, self.alpha_omega, v.omega_dot_max * dt, SNAP_RATE)
-            .clamp(-limit, limit);
+        let omega_cmd = omega_cmd.clamp(-limit, limit);
+        lag(omega, omega_cmd, self.alpha_omega, self.vehicle.omega_dot_max * self.dt, SNAP_RATE).clamp(-limit, limit)
+    }
 
-        let delta = omega * dt;
+    /// Heading (and its cosine and sine) after turning at `omega` for one step.
+    #[inline]
+    pub fn heading_step(&self, cos: f64, sin: f64, heading: f64, omega: f64) -> (f64, f64, f64) {
+        let delta = omega * self.dt;
         let (sd, cd) = small_angle_sin_cos(delta);
-        let cos = pose.cos * cd - pose.sin * sd;
-        let sin = pose.sin * cd + pose.cos * sd;
         // |delta| < pi, so one correction wraps it (no fmod in the hot loop).
-        let mut heading = s.heading + delta;
+        let mut heading = heading + delta;
         if heading > std::f64::consts::PI {
             heading -= std::f64::consts::TAU;
         } else if heading <= -std::f64::consts::PI {
             heading += std::f64::consts::TAU;
         }
+        (cos * cd - sin * sd, sin * cd + cos * sd, heading)
+    }
 
-        let xdot = vx * cos - vy * sin;
-        let ydot = vx * sin + vy * cos;
-        Pose {
-            state: State {
-                x: s.x + xdot * dt,
-                y: s.y + ydot * dt,
-                heading,
-                velocity: Velocity { vx, vy, omega },
-            },
-            cos,
-            sin,
-        }
+    /// Position after one step at body speed `(vx, vy)` with the heading's `cos` and `sin`.
+    #[inline]
+    pub fn advance(&self, x: f64, y: f64, cos: f64, sin: f64, vx: f64, vy: f64) -> (f64, f64) {
+        (x + (vx * cos - vy * sin) * self.dt, y + (vx * sin + vy * cos) * self.dt)
     }
 }
 
@@ -225,9 +241,15 @@ fn small_angle_sin_cos(a: f64) -> (f64, f64) {
     if a.abs() > 0.1 {
         return a.sin_cos();
     }
+    const S3: f64 = 1.0 / 6.0;
+    const S5: f64 = 1.0 / 20.0;
+    const S7: f64 = 1.0 / 42.0;
+    const C2: f64 = 0.5;
+    const C4: f64 = 1.0 / 12.0;
+    const C6: f64 = 1.0 / 30.0;
     let a2 = a * a;
-    let sin = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0)));
-    let cos = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0));
+    let sin = a * (1.0 - a2 * S3 * (1.0 - a2 * S5 * (1.0 - a2 * S7)));
+    let cos = 1.0 - a2 * C2 * (1.0 - a2 * C4 * (1.0 - a2 * C6));
     (sin, cos)
 }
 
