@@ -6,6 +6,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use hybrid_dwa::api::{ApiError, Engine, Limits, PlanRequest, Scenario, SimulateReply, SimulateRequest, parse};
+use hybrid_dwa::objective::ObjectiveKind;
+use hybrid_dwa::suite::{self, Family};
 use hybrid_dwa::window::Mode;
 
 #[derive(Parser)]
@@ -29,7 +31,31 @@ enum Cmd {
     /// One planning cycle for a /v1/plan request (or a scenario: its start is the state).
     Plan { file: String },
     /// Fly the three modes on one scenario and print a table.
-    Compare { file: String },
+    Compare {
+        file: String,
+        /// `progress` (default) or `paper` (Eq. 8-11 as written).
+        #[arg(long, value_parser = parse_objective)]
+        objective: Option<ObjectiveKind>,
+        /// Draw the three flights on the map as SVG (north up).
+        #[arg(long)]
+        svg: Option<PathBuf>,
+    },
+    /// Fly every mode on generated maps of each family and print the table per mode and family.
+    Suite {
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Maps per family.
+        #[arg(long, default_value_t = 20)]
+        maps: usize,
+        /// Only this family (forest, city, corridor, wall, dead_end).
+        #[arg(long)]
+        family: Option<String>,
+        #[arg(long, value_parser = parse_objective)]
+        objective: Option<ObjectiveKind>,
+        /// Write each generated map as a scenario file into this folder.
+        #[arg(long)]
+        dump: Option<PathBuf>,
+    },
     /// List the built-in scenarios.
     Scenarios,
     /// Run the planning service: HTTP (and the web page) and zenoh.
@@ -80,18 +106,35 @@ struct ZenohArgs {
     /// zenoh's own JSON5 configuration file.
     #[arg(long)]
     zenoh_config: Option<PathBuf>,
-    /// zenoh endpoint to listen on (e.g. tcp/127.0.0.1:7447); repeatable.
+    /// zenoh endpoint to listen on (e.g. tcp/127.0.0.1:7447); repeatable; replaces the file's.
     #[arg(long)]
     zenoh_listen: Vec<String>,
-    /// zenoh endpoint to connect to (e.g. a zenohd router); repeatable.
+    /// zenoh endpoint to connect to (e.g. a zenohd router); repeatable; replaces the file's.
     #[arg(long)]
     zenoh_connect: Vec<String>,
     /// Key-expression prefix of the queryables and streams.
     #[arg(long, default_value = "hdwa")]
     zenoh_prefix: String,
+    /// This instance's id in `<prefix>/instance/<id>` (default: the session's zenoh id); unique per fleet.
+    #[arg(long)]
+    zenoh_instance: Option<String>,
+    /// Most vehicles whose stream context one instance keeps.
+    #[arg(long, default_value_t = 1024)]
+    zenoh_max_vehicles: usize,
+    /// Seconds after which a silent vehicle's context is forgotten.
+    #[arg(long, default_value_t = 60.0)]
+    zenoh_vehicle_ttl: f64,
     /// Do not start the zenoh transport.
     #[arg(long)]
     no_zenoh: bool,
+}
+
+fn parse_objective(s: &str) -> Result<ObjectiveKind, String> {
+    match s {
+        "progress" => Ok(ObjectiveKind::Progress),
+        "paper" => Ok(ObjectiveKind::Paper),
+        _ => Err(format!("unknown objective `{s}`: use progress or paper")),
+    }
 }
 
 fn parse_mode(s: &str) -> Result<Mode, String> {
@@ -174,11 +217,29 @@ fn serve(args: ServeArgs) -> Result<(), ApiError> {
     })
 }
 
-async fn start_zenoh(_svc: &std::sync::Arc<hybrid_dwa::server::Service>, args: &ZenohArgs) -> Result<(), ApiError> {
-    if !args.no_zenoh {
-        tracing::warn!(prefix = %args.zenoh_prefix, "zenoh transport is not in this build yet");
+/// The zenoh transport beside HTTP (api/zenoh.md); `None` with `--no-zenoh`. The returned handle
+/// keeps the session, its queryables, streams and liveliness token alive: hold it while serving.
+async fn start_zenoh(
+    svc: &std::sync::Arc<hybrid_dwa::server::Service>,
+    args: &ZenohArgs,
+) -> Result<Option<hybrid_dwa::server::zenoh::Transport>, ApiError> {
+    use hybrid_dwa::server::zenoh;
+    if args.no_zenoh {
+        return Ok(None);
     }
-    Ok(())
+    if !(args.zenoh_vehicle_ttl > 0.0 && args.zenoh_vehicle_ttl.is_finite()) {
+        return Err(ApiError::invalid("--zenoh-vehicle-ttl", "must be a positive number of seconds"));
+    }
+    let config = zenoh::config(args.zenoh_config.as_deref(), &args.zenoh_listen, &args.zenoh_connect)?;
+    let settings = zenoh::Settings {
+        prefix: args.zenoh_prefix.clone(),
+        instance: args.zenoh_instance.clone(),
+        max_vehicles: args.zenoh_max_vehicles.max(1),
+        vehicle_ttl: std::time::Duration::from_secs_f64(args.zenoh_vehicle_ttl),
+    };
+    let transport = zenoh::start(svc.clone(), config, settings).await?;
+    eprintln!("zenoh: instance {} on prefix {}", transport.instance(), args.zenoh_prefix);
+    Ok(Some(transport))
 }
 
 fn run(cli: Cli) -> Result<(), ApiError> {
@@ -207,8 +268,12 @@ fn run(cli: Cli) -> Result<(), ApiError> {
             println!("{}", serde_json::to_string(&reply).expect("reply serialises"));
             eprintln!("command {:?} ({:?}), {} candidates, {} admissible", <[f64; 3]>::from(reply.command), reply.status, reply.candidates.evaluated, reply.candidates.admissible);
         }
-        Cmd::Compare { file } => {
-            let base = simulate_request(&file)?;
+        Cmd::Compare { file, objective, svg } => {
+            let mut base = simulate_request(&file)?;
+            if let Some(o) = objective {
+                base.planner.objective = o;
+            }
+            let mut flights = Vec::new();
             println!("| mode | outcome | time (s) | path (m) | min clearance (m) | top speed (m/s) | max abs vy (m/s) | plan median (us) |");
             println!("|---|---|---|---|---|---|---|---|");
             for mode in Mode::ALL {
@@ -225,6 +290,55 @@ fn run(cli: Cli) -> Result<(), ApiError> {
                     r.stats.max_speed,
                     r.stats.max_lateral_speed,
                     r.stats.plan_time_us.median
+                );
+                flights.push((mode, r));
+            }
+            if let Some(path) = svg {
+                let map = engine.map(&base.world, 10.0)?;
+                let refs: Vec<(Mode, &SimulateReply)> = flights.iter().map(|(m, r)| (*m, r)).collect();
+                let picture = hybrid_dwa::svg::draw(&map.world, &base, &refs);
+                std::fs::write(&path, picture).map_err(|e| ApiError::new("io", format!("cannot write {}: {e}", path.display())))?;
+            }
+        }
+        Cmd::Suite { seed, maps, family, objective, dump } => {
+            let families: Vec<Family> = match family {
+                Some(name) => vec![Family::ALL.into_iter().find(|f| f.name() == name).ok_or_else(|| {
+                    ApiError::invalid("--family", "use forest, city, corridor, wall or dead_end")
+                })?],
+                None => Family::ALL.to_vec(),
+            };
+            if let Some(dir) = &dump {
+                std::fs::create_dir_all(dir).map_err(|e| ApiError::new("io", e.to_string()))?;
+                for &f in &families {
+                    for i in 0..maps {
+                        let s = suite::generate(f, seed, i);
+                        let path = dir.join(format!("{}.json", s.name));
+                        std::fs::write(&path, serde_json::to_string_pretty(&s).expect("scenario serialises"))
+                            .map_err(|e| ApiError::new("io", e.to_string()))?;
+                    }
+                }
+            }
+            let mut planner = hybrid_dwa::planner::PlannerParams::default();
+            if let Some(o) = objective {
+                planner.objective = o;
+            }
+            let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let table = suite::run(&engine, seed, maps, &families, &planner, threads);
+            println!("| family | mode | success | collided | stalled | timeout | mean time to target (s) | smallest clearance (m) |");
+            println!("|---|---|---|---|---|---|---|---|");
+            for (family, mode, c) in table {
+                let mean = if c.reached > 0 { format!("{:.1}", c.time_sum / c.reached as f64) } else { "-".into() };
+                println!(
+                    "| {} | {} | {}/{} | {} | {} | {} | {} | {:.2} |",
+                    family.name(),
+                    mode.name(),
+                    c.reached,
+                    c.runs,
+                    c.collided,
+                    c.stalled,
+                    c.timeout,
+                    mean,
+                    c.min_clearance
                 );
             }
         }

@@ -4,6 +4,7 @@
 pub mod http;
 pub mod metrics;
 pub mod pool;
+pub mod zenoh;
 
 use std::sync::Arc;
 use std::time::Duration;

@@ -1,0 +1,367 @@
+openapi: 3.1.0
+info:
+  title: hybrid-dwa planning service
+  version: 0.1.0
+  description: |
+    Hybrid dynamic window approach (hybrid DWA) planning for VTOL UAVs. Frames and units: world
+    frame is local NED in the plane, `x` north and `y` east in metres; `heading` in radians from
+    north, positive clockwise; body velocity `[vx, vy, omega]` in m/s, m/s, rad/s. SI units and
+    radians everywhere. Every optional field takes the paper's default (Table 1 and 2) when missing.
+    Unknown fields are refused (400, naming the field). The same bodies travel over zenoh (api/zenoh.md).
+servers:
+  - url: http://127.0.0.1:8080
+security:
+  - {}
+  - bearer: []
+paths:
+  /v1/plan:
+    post:
+      summary: One planning cycle for the current state.
+      description: Returns the command to hold for the next control period (`planner.dt`).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/PlanRequest" }
+      responses:
+        "200":
+          description: The chosen command, its score, the predicted rollout and the candidate counts.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/PlanReply" }
+        "400": { $ref: "#/components/responses/Invalid" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "413": { $ref: "#/components/responses/TooLarge" }
+        "503": { $ref: "#/components/responses/Overloaded" }
+        "504": { $ref: "#/components/responses/Timeout" }
+  /v1/simulate:
+    post:
+      summary: A whole closed-loop flight.
+      description: Plans every `planner.dt`, holds each command for that period through the vehicle's response model, and stops with an outcome.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/SimulateRequest" }
+      responses:
+        "200":
+          description: The outcome, summary figures and every recorded step.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/SimulateReply" }
+        "400": { $ref: "#/components/responses/Invalid" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "413": { $ref: "#/components/responses/TooLarge" }
+        "503": { $ref: "#/components/responses/Overloaded" }
+        "504": { $ref: "#/components/responses/Timeout" }
+  /v1/scenarios:
+    get:
+      summary: The built-in scenarios (paper-like maps as /v1/simulate requests).
+      responses:
+        "200":
+          description: Every built-in scenario.
+          content:
+            application/json:
+              schema:
+                type: array
+                items: { $ref: "#/components/schemas/Scenario" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+  /healthz:
+    get:
+      summary: Liveness and readiness; answers without touching the planning pool.
+      security: [{}]
+      responses:
+        "200":
+          description: Ready.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [status]
+                additionalProperties: false
+                properties:
+                  status: { const: ok }
+  /metrics:
+    get:
+      summary: Prometheus text exposition.
+      description: hdwa_requests_total{route,status}, hdwa_plan_seconds (histogram per route), hdwa_in_flight{source}, hdwa_rejected_total{source}, hdwa_pool_workers, hdwa_map_cache_*.
+      security: [{}]
+      responses:
+        "200":
+          description: Metrics.
+          content:
+            text/plain:
+              schema: { type: string }
+components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: Required on /v1/* when the service runs with `--token` (or HDWA_TOKEN).
+  responses:
+    Invalid:
+      description: Bad JSON, a wrong type, a number out of range, an unknown mode or obstacle type, a degenerate or self-intersecting polygon, or a start or goal inside an obstacle. `field` names the field.
+      content:
+        application/json:
+          schema: { $ref: "#/components/schemas/Error" }
+    Unauthorized:
+      description: A token is set and the request did not carry it.
+      content:
+        application/json:
+          schema: { $ref: "#/components/schemas/Error" }
+    TooLarge:
+      description: Over a cap of the service (body size, obstacle count, candidates per cycle, rollout steps, simulated time).
+      content:
+        application/json:
+          schema: { $ref: "#/components/schemas/Error" }
+    Overloaded:
+      description: Every planning worker is busy; retry after the `Retry-After` seconds.
+      headers:
+        Retry-After:
+          schema: { type: integer }
+      content:
+        application/json:
+          schema: { $ref: "#/components/schemas/Error" }
+    Timeout:
+      description: The request passed the service's deadline (`--deadline`); its work was stopped.
+      content:
+        application/json:
+          schema: { $ref: "#/components/schemas/Error" }
+  schemas:
+    Number: { type: number }
+    Point:
+      description: World position `[x north, y east]`, m.
+      type: array
+      items: { type: number }
+      minItems: 2
+      maxItems: 2
+    Velocity:
+      description: Body velocity or command `[vx forward m/s, vy starboard m/s, omega turn rate rad/s]`.
+      type: array
+      items: { type: number }
+      minItems: 3
+      maxItems: 3
+    Vehicle:
+      type: object
+      additionalProperties: false
+      description: Vehicle limits (paper Table 1) and response constants. Every field is optional.
+      properties:
+        vx_max: { type: number, exclusiveMinimum: 0, default: 30, description: "Maximum forward speed, m/s." }
+        vx_min: { type: number, maximum: 0, default: 0, description: "Minimum forward speed, m/s; must be <= 0 (the safety check needs a vehicle that can stop)." }
+        vy_max: { type: number, minimum: 0, default: 5, description: "Maximum lateral speed, m/s." }
+        ax_max: { type: number, exclusiveMinimum: 0, default: 4, description: "Maximum forward acceleration, m/s^2." }
+        ay_max: { type: number, exclusiveMinimum: 0, default: 4, description: "Maximum lateral acceleration, m/s^2." }
+        omega_max: { type: number, exclusiveMinimum: 0, default: 0.3490658503988659, description: "Maximum turn rate, rad/s (20 deg/s)." }
+        omega_dot_max: { type: number, exclusiveMinimum: 0, default: 1.0471975511965976, description: "Maximum turn acceleration, rad/s^2 (60 deg/s^2)." }
+        bank_max: { type: number, exclusiveMinimum: 0, exclusiveMaximum: 1.5707963267948966, default: 0.3490658503988659, description: "Maximum bank angle, rad (20 deg); caps the turn rate above the transition speed: g tan(bank_max) / vx." }
+        transition_speed: { type: number, minimum: 0, default: 15, description: "Speed above which the vehicle flies like an aircraft (coordinated turns, no lateral speed), m/s (about 29 kt)." }
+        radius: { type: number, exclusiveMinimum: 0, default: 1.5, description: "Footprint radius, m; clearances are measured from this circle." }
+        tau_x: { type: number, exclusiveMinimum: 0, default: 1.0, description: "Forward-speed response time constant, s." }
+        tau_y: { type: number, exclusiveMinimum: 0, default: 2.0, description: "Lateral-speed response time constant, s." }
+        tau_omega: { type: number, exclusiveMinimum: 0, default: 0.5, description: "Turn-rate response time constant, s." }
+    Weights:
+      type: object
+      additionalProperties: false
+      description: Term weights of J = sum weight * term (paper Table 2).
+      properties:
+        heading: { type: number, minimum: 0, default: 1.0 }
+        velocity: { type: number, minimum: 0, default: 1.0 }
+        distance: { type: number, minimum: 0, default: 0.5 }
+        hysteresis: { type: number, minimum: 0, default: 0.05, description: "Only the progress objective has this term." }
+    Planner:
+      type: object
+      additionalProperties: false
+      description: Planner settings (paper Table 2 and our readings of it). Every field is optional.
+      properties:
+        mode: { enum: [holonomic, nonholonomic, hybrid], default: hybrid, description: "Search space: holonomic (vx <= transition_speed, vy free, omega 0), nonholonomic (vy 0), hybrid (both regions)." }
+        speed_resolution: { type: number, exclusiveMinimum: 0, default: 1, description: "Grid step of vx and vy, m/s." }
+        turn_rate_resolution: { type: number, exclusiveMinimum: 0, default: 0.017453292519943295, description: "Grid step of omega, rad/s (1 deg/s)." }
+        weights: { $ref: "#/components/schemas/Weights" }
+        horizon: { type: number, exclusiveMinimum: 0, default: 5, description: "Prediction horizon, s." }
+        dt: { type: number, exclusiveMinimum: 0, default: 0.2, description: "Sampling time: rollout step and control period, s (at least 0.01 s, at most horizon)." }
+        obstacle_influence: { type: number, exclusiveMinimum: 0, default: 30, description: "R_max of Eq. 11, m: the paper objective's clearance scale." }
+        clearance_scale: { type: number, exclusiveMinimum: 0, default: 4, description: "The progress objective's clearance scale, m." }
+        objective: { enum: [progress, paper], default: progress, description: "progress: ours (heading with arrival, signed progress, clearance over clearance_scale, hysteresis); paper: Eq. 8-11 as written." }
+        window: { enum: [horizon, control_period], default: horizon, description: "Dynamic-window half-width a_max * horizon (the paper's Eq. 6) or a_max * dt (Fox et al.)." }
+        envelope: { enum: [coordinated, paper], default: coordinated, description: "Turn limit above the transition speed: g tan(bank_max)/vx, or the paper's literal g tan(bank_max)/vx_max." }
+    Circle:
+      type: object
+      additionalProperties: false
+      required: [type, center, radius]
+      properties:
+        type: { const: circle }
+        center: { $ref: "#/components/schemas/Point" }
+        radius: { type: number, exclusiveMinimum: 0, description: "m" }
+    Rectangle:
+      type: object
+      additionalProperties: false
+      required: [type, center, size]
+      properties:
+        type: { const: rectangle }
+        center: { $ref: "#/components/schemas/Point" }
+        size: { description: "[length along x, width along y] before rotation, m.", type: array, items: { type: number, exclusiveMinimum: 0 }, minItems: 2, maxItems: 2 }
+        rotation: { type: number, default: 0, description: "rad, clockwise like heading." }
+    Polygon:
+      type: object
+      additionalProperties: false
+      required: [type, vertices]
+      properties:
+        type: { const: polygon }
+        vertices: { description: "A simple polygon (not self-intersecting), convex or concave; 3 to 512 vertices.", type: array, items: { $ref: "#/components/schemas/Point" }, minItems: 3 }
+    Obstacle:
+      oneOf:
+        - { $ref: "#/components/schemas/Circle" }
+        - { $ref: "#/components/schemas/Rectangle" }
+        - { $ref: "#/components/schemas/Polygon" }
+      discriminator: { propertyName: type }
+    Bounds:
+      type: object
+      additionalProperties: false
+      required: [min, max]
+      description: Map bounds; a fence the footprint must stay inside.
+      properties:
+        min: { $ref: "#/components/schemas/Point" }
+        max: { $ref: "#/components/schemas/Point" }
+    World:
+      type: object
+      additionalProperties: false
+      properties:
+        obstacles: { type: array, items: { $ref: "#/components/schemas/Obstacle" }, default: [], description: "At most 5000 (configurable)." }
+        bounds: { $ref: "#/components/schemas/Bounds" }
+    State:
+      type: object
+      additionalProperties: false
+      required: [position]
+      properties:
+        position: { $ref: "#/components/schemas/Point" }
+        heading: { type: number, default: 0, description: "rad from north, clockwise." }
+        velocity: { $ref: "#/components/schemas/Velocity" }
+    Goal:
+      type: object
+      additionalProperties: false
+      required: [position]
+      properties:
+        position: { $ref: "#/components/schemas/Point" }
+        radius: { type: number, exclusiveMinimum: 0, default: 5, description: "Reached within this distance, m (R_t)." }
+    PlanRequest:
+      type: object
+      additionalProperties: false
+      required: [world, state, goal]
+      properties:
+        vehicle: { $ref: "#/components/schemas/Vehicle" }
+        planner: { $ref: "#/components/schemas/Planner" }
+        world: { $ref: "#/components/schemas/World" }
+        state: { $ref: "#/components/schemas/State" }
+        goal: { $ref: "#/components/schemas/Goal" }
+        evaluation: { type: boolean, default: false, description: "Also return every candidate with its terms (the evaluation map)." }
+    SimulateRequest:
+      type: object
+      additionalProperties: false
+      required: [world, start, goal]
+      properties:
+        vehicle: { $ref: "#/components/schemas/Vehicle" }
+        planner: { $ref: "#/components/schemas/Planner" }
+        world: { $ref: "#/components/schemas/World" }
+        start: { $ref: "#/components/schemas/State" }
+        goal: { $ref: "#/components/schemas/Goal" }
+        max_time: { type: number, exclusiveMinimum: 0, default: 300, description: "Simulated-time budget, s (at most 1200, configurable)." }
+    Score:
+      type: object
+      description: "Term values in [0, 1] by name and their weighted `total`: heading, velocity, distance (both objectives) and hysteresis (progress objective)."
+      required: [heading, velocity, distance, total]
+      additionalProperties: { type: number }
+    PredictedPoint:
+      type: object
+      additionalProperties: false
+      required: [t, position, heading, velocity]
+      properties:
+        t: { type: number, description: "s from now" }
+        position: { $ref: "#/components/schemas/Point" }
+        heading: { type: number }
+        velocity: { $ref: "#/components/schemas/Velocity" }
+    EvaluationEntry:
+      type: object
+      required: [command, admissible, heading, velocity, distance, total]
+      properties:
+        command: { $ref: "#/components/schemas/Velocity" }
+        admissible: { type: boolean, description: "Clear over the horizon and able to brake to rest after one control period." }
+      additionalProperties: { type: number }
+    PlanReply:
+      type: object
+      additionalProperties: false
+      required: [command, status, score, predicted, candidates]
+      properties:
+        command: { $ref: "#/components/schemas/Velocity" }
+        status: { enum: [ok, no_admissible_command], description: "no_admissible_command: nothing could still stop safely (an unsafe state); the command is the stop command." }
+        score: { $ref: "#/components/schemas/Score" }
+        predicted: { type: array, items: { $ref: "#/components/schemas/PredictedPoint" }, description: "The chosen rollout, one point per dt." }
+        candidates:
+          type: object
+          additionalProperties: false
+          required: [evaluated, admissible]
+          properties:
+            evaluated: { type: integer, minimum: 0 }
+            admissible: { type: integer, minimum: 0, description: "With evaluation: candidates that passed the braking check. Without: candidates clear over the horizon (the braking check then runs in score order only until one passes)." }
+        evaluation: { type: array, items: { $ref: "#/components/schemas/EvaluationEntry" } }
+    TrajectoryPoint:
+      type: object
+      additionalProperties: false
+      required: [t, position, heading, velocity, command, clearance, score]
+      properties:
+        t: { type: number, description: "s" }
+        position: { $ref: "#/components/schemas/Point" }
+        heading: { type: number }
+        velocity: { $ref: "#/components/schemas/Velocity" }
+        command: { $ref: "#/components/schemas/Velocity", description: "Held from this step to the next." }
+        clearance: { type: number, description: "Exact footprint clearance, m (at most 1e6)." }
+        score:
+          type: object
+          required: [total]
+          additionalProperties: { type: number }
+    SimulateReply:
+      type: object
+      additionalProperties: false
+      required: [outcome, time, path_length, min_clearance, trajectory, stats]
+      properties:
+        outcome: { enum: [reached, collided, stalled, timeout, cancelled], description: "stalled: no 1 m of progress toward the target in 10 s (a local minimum)." }
+        time: { type: number, description: "Time to target when reached, else time simulated, s." }
+        path_length: { type: number, description: "m" }
+        min_clearance: { type: number, description: "Smallest exact footprint clearance along the flown path, m (at most 1e6)." }
+        trajectory: { type: array, items: { $ref: "#/components/schemas/TrajectoryPoint" } }
+        stats:
+          type: object
+          additionalProperties: false
+          required: [steps, plan_time_us, mean_speed, max_speed, max_lateral_speed]
+          properties:
+            steps: { type: integer }
+            plan_time_us:
+              type: object
+              additionalProperties: false
+              required: [median, p99]
+              properties:
+                median: { type: integer }
+                p99: { type: integer }
+            mean_speed: { type: number }
+            max_speed: { type: number }
+            max_lateral_speed: { type: number }
+    Scenario:
+      type: object
+      additionalProperties: false
+      required: [name, request]
+      properties:
+        name: { type: string }
+        description: { type: string }
+        request: { $ref: "#/components/schemas/SimulateRequest" }
+    Error:
+      type: object
+      additionalProperties: false
+      required: [error]
+      properties:
+        error:
+          type: object
+          additionalProperties: false
+          required: [code, message]
+          properties:
+            code: { enum: [invalid_request, too_large, unauthorized, overloaded, timeout, not_found, method_not_allowed, internal] }
+            message: { type: string }
+            field: { type: string, description: "Dotted path of the field at fault, e.g. planner.dt or world.obstacles.3.radius." }
