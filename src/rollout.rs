@@ -103,7 +103,8 @@ impl RolloutSetup<'_> {
         // Smallest centre distance at a step end so far: an upper bound of the rollout's minimum.
         let mut best = start_lb;
         // The last looked-up distance and the path flown since: by the Lipschitz bound, no lookup is
-        // needed while `anchor - flown` stays above `cap`, where every term is saturated anyway.
+        // needed while `anchor - flown` stays above the smallest distance seen so far (it cannot
+        // lower the minimum) or above `cap` (where every term is saturated anyway).
         let (mut anchor, mut flown) = (start_lb, 0.0);
         scratch.clear();
         scratch.push([start.state.x, start.state.y, start_lb]);
@@ -111,7 +112,7 @@ impl RolloutSetup<'_> {
             let next = next_pose(k);
             let v = &next.state.velocity;
             flown += (v.vx.abs() + v.vy.abs()) * self.response.dt;
-            let here = if anchor - flown > cap {
+            let here = if anchor - flown > best.min(cap) {
                 anchor - flown
             } else {
                 (anchor, flown) = (field.lower_bound(next.state.x, next.state.y), 0.0);
@@ -134,21 +135,31 @@ impl RolloutSetup<'_> {
                 }
             }
         }
+        // No refinement can go above the smallest sampled value (`target`); a segment is bisected
+        // only if its Lipschitz bound could lie more than the tolerance below it. Every number
+        // folded into `low` is a lower bound, so the answer stays one, within the tolerance.
         let lb = |x: f64, y: f64| field.lower_bound(x, y);
+        let target = best.min(cap);
+        let mut low = target;
         if best > radius {
             for w in scratch.windows(2) {
                 let ([ax, ay, da], [bx, by, db]) = (w[0], w[1]);
-                let enough = best.min(cap);
-                if da.min(db) - 0.5 * (((bx - ax) * (bx - ax) + (by - ay) * (by - ay)).sqrt()) >= enough {
-                    continue;
-                }
-                best = best.min(segment_clearance(&lb, (ax, ay), (bx, by), da, db, enough, CLEARANCE_TOL));
-                if best <= radius {
+                let len = ((bx - ax) * (bx - ax) + (by - ay) * (by - ay)).sqrt();
+                let cheap = da.min(db).min(0.5 * (da + db - len));
+                let seg = if cheap >= target - CLEARANCE_TOL {
+                    cheap
+                } else {
+                    segment_clearance(&lb, (ax, ay), (bx, by), da, db, target - CLEARANCE_TOL, CLEARANCE_TOL)
+                };
+                low = low.min(seg);
+                if low <= radius {
                     break;
                 }
             }
+        } else {
+            low = best;
         }
-        Rollout { command: *command, end: pose.state, first, min_clearance: best - radius, arrival }
+        Rollout { command: *command, end: pose.state, first, min_clearance: low - radius, arrival }
     }
 
     /// Can the vehicle, from `from`, brake to rest with the stop command without its footprint touching
