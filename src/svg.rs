@@ -38,12 +38,15 @@ pub fn draw(world: &World, req: &SimulateRequest, flights: &[(Mode, &SimulateRep
     let (x0, x1, y0, y1) = (x0 - m, x1 + m, y0 - m, y1 + m);
     let scale = 800.0 / (y1 - y0).max(x1 - x0);
     let (w, h) = ((y1 - y0) * scale, (x1 - x0) * scale);
+    // Room above the map for the legend, below it for the scale bar.
+    let top = 16.0 + 14.0 * flights.len() as f64;
     // Screen: east (y) to the right, north (x) up.
     let sx = |y: f64| (y - y0) * scale;
     let sy = |x: f64| (x1 - x) * scale;
     let mut s = String::new();
-    let _ = writeln!(s, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{:.0}" viewBox="0 0 {w:.1} {:.1}" font-family="sans-serif" font-size="12">"#, h + 24.0, h + 24.0);
+    let _ = writeln!(s, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{:.0}" viewBox="0 0 {w:.1} {:.1}" font-family="sans-serif" font-size="12">"#, h + top + 24.0, h + top + 24.0);
     let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="#fff"/>"##);
+    let _ = writeln!(s, r#"<g transform="translate(0 {top:.1})">"#);
     if let Some(b) = &world.bounds {
         let _ = writeln!(s, r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="none" stroke="#888" stroke-dasharray="4 3"/>"##, sx(b.min[1]), sy(b.max[0]), (b.max[1] - b.min[1]) * scale, (b.max[0] - b.min[0]) * scale);
     }
@@ -74,9 +77,14 @@ pub fn draw(world: &World, req: &SimulateRequest, flights: &[(Mode, &SimulateRep
     let _ = writeln!(s, r##"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="none" stroke="#e69f00" stroke-width="2"/>"##, sx(g[1]), sy(g[0]), req.goal.radius * scale);
     let p = req.start.position;
     let _ = writeln!(s, r##"<circle cx="{:.1}" cy="{:.1}" r="4" fill="#000"/>"##, sx(p[1]), sy(p[0]));
-    for (i, (mode, f)) in flights.iter().enumerate() {
+    for (mode, f) in flights {
         let pts: Vec<String> = f.trajectory.iter().map(|p| format!("{:.1},{:.1}", sx(p.position[1]), sy(p.position[0]))).collect();
-        let _ = writeln!(s, r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2"/>"#, pts.join(" "), colour(*mode));
+        let _ = writeln!(s, r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2" stroke-opacity="0.8"/>"#, pts.join(" "), colour(*mode));
+    }
+    // Scale bar: 50 m.
+    let _ = writeln!(s, r##"<line x1="8" y1="{0:.1}" x2="{1:.1}" y2="{0:.1}" stroke="#000" stroke-width="2"/><text x="{2:.1}" y="{3:.1}">50 m, north up</text>"##, h + 14.0, 8.0 + 50.0 * scale, 14.0 + 50.0 * scale, h + 18.0);
+    s.push_str("</g>\n");
+    for (i, (mode, f)) in flights.iter().enumerate() {
         let _ = writeln!(
             s,
             r#"<text x="8" y="{:.1}" fill="{}">{}: {} in {:.1} s</text>"#,
@@ -87,8 +95,6 @@ pub fn draw(world: &World, req: &SimulateRequest, flights: &[(Mode, &SimulateRep
             f.time
         );
     }
-    // Scale bar: 50 m.
-    let _ = writeln!(s, r##"<line x1="8" y1="{0:.1}" x2="{1:.1}" y2="{0:.1}" stroke="#000" stroke-width="2"/><text x="{2:.1}" y="{3:.1}">50 m   N up</text>"##, h + 14.0, 8.0 + 50.0 * scale, 14.0 + 50.0 * scale, h + 18.0);
     s.push_str("</svg>\n");
     s
 }

@@ -65,18 +65,20 @@ fn body_or_error(body: Result<Bytes, axum::extract::rejection::BytesRejection>) 
 
 async fn plan(State(svc): State<Arc<Service>>, body: Result<Bytes, axum::extract::rejection::BytesRejection>) -> Response {
     let r = async {
+        let slot = svc.admit(Source::Http)?;
         let body = body_or_error(body)?;
         let req: PlanRequest = parse(&body)?;
-        svc.run(Source::Http, "/v1/plan", move |engine, _| engine.plan(&req)).await
+        svc.run_in(slot, "/v1/plan", move |engine, _| engine.plan(&req)).await
     };
     reply(r.await)
 }
 
 async fn simulate(State(svc): State<Arc<Service>>, body: Result<Bytes, axum::extract::rejection::BytesRejection>) -> Response {
     let r = async {
+        let slot = svc.admit(Source::Http)?;
         let body = body_or_error(body)?;
         let req: SimulateRequest = parse(&body)?;
-        svc.run(Source::Http, "/v1/simulate", move |engine, cancel| engine.simulate(&req, Some(cancel))).await
+        svc.run_in(slot, "/v1/simulate", move |engine, cancel| engine.simulate(&req, Some(cancel))).await
     };
     reply(r.await)
 }

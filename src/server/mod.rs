@@ -55,6 +55,11 @@ impl Service {
         Arc::new(Service { engine, pool, metrics: Metrics::default(), config })
     }
 
+    /// Reserve a place on the pool for `source`, or the contract's `overloaded` error at once.
+    pub fn admit(&self, source: Source) -> Result<pool::Slot, ApiError> {
+        self.pool.reserve(source).map_err(|_| ApiError::new("overloaded", "every planning worker is busy: retry shortly"))
+    }
+
     /// Run `work` on the pool with the deadline; the flag handed to `work` is set if the caller gives up.
     pub async fn run<T: Send + 'static>(
         self: &Arc<Self>,
@@ -62,13 +67,23 @@ impl Service {
         route: &'static str,
         work: impl FnOnce(&Engine, &std::sync::atomic::AtomicBool) -> Result<T, ApiError> + Send + 'static,
     ) -> Result<T, ApiError> {
+        let slot = self.admit(source)?;
+        self.run_in(slot, route, work).await
+    }
+
+    /// [`run`](Self::run) in a place reserved beforehand with [`admit`](Self::admit).
+    pub async fn run_in<T: Send + 'static>(
+        self: &Arc<Self>,
+        slot: pool::Slot,
+        route: &'static str,
+        work: impl FnOnce(&Engine, &std::sync::atomic::AtomicBool) -> Result<T, ApiError> + Send + 'static,
+    ) -> Result<T, ApiError> {
         let cancel = Arc::new(std::sync::atomic::AtomicBool::new(false));
         let _guard = CancelOnDrop(cancel.clone());
         let me = self.clone();
         let began = std::time::Instant::now();
-        let rx = self
-            .pool
-            .submit(source, move || {
+        let rx = slot
+            .submit(move || {
                 let r = work(&me.engine, &cancel);
                 me.metrics.work(route, began.elapsed().as_secs_f64());
                 r

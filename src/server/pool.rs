@@ -30,6 +30,51 @@ pub struct Pool {
 #[derive(Debug)]
 pub struct Full;
 
+/// A reserved place in the pool; dropped unused, it frees the place.
+pub struct Slot {
+    pool: Arc<Pool>,
+    source: Source,
+    held: bool,
+}
+
+impl Slot {
+    /// Queue `work` in this place (see [`Pool::submit`]).
+    pub fn submit<T: Send + 'static>(
+        mut self,
+        work: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<tokio::sync::oneshot::Receiver<Result<T, String>>, Full> {
+        let s = self.source as usize;
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        let pool = self.pool.clone();
+        let job: Job = Box::new(move || {
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)).map_err(|p| {
+                p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_else(|| "panic".into())
+            });
+            pool.in_flight[s].fetch_sub(1, Ordering::SeqCst);
+            let _ = tx.send(result);
+        });
+        match self.pool.queue.try_send(job) {
+            Ok(()) => {
+                // The job now owns the place and frees it when it ends.
+                self.held = false;
+                Ok(rx)
+            }
+            Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
+                self.pool.rejected[s].fetch_add(1, Ordering::Relaxed);
+                Err(Full)
+            }
+        }
+    }
+}
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        if self.held {
+            self.pool.in_flight[self.source as usize].fetch_sub(1, Ordering::SeqCst);
+        }
+    }
+}
+
 /// Sets the flag when dropped: a request whose client went away (its future dropped) or whose
 /// deadline passed tells its simulation to stop.
 pub struct CancelOnDrop(pub Arc<AtomicBool>);
@@ -71,6 +116,18 @@ impl Pool {
         })
     }
 
+    /// Hold a place in `source`'s share before doing any work for a request (parsing a large body,
+    /// say), so that a full pool refuses at the cost of a counter, not of the request.
+    pub fn reserve(self: &Arc<Self>, source: Source) -> Result<Slot, Full> {
+        let s = source as usize;
+        if self.in_flight[s].fetch_add(1, Ordering::SeqCst) >= self.share {
+            self.in_flight[s].fetch_sub(1, Ordering::SeqCst);
+            self.rejected[s].fetch_add(1, Ordering::Relaxed);
+            return Err(Full);
+        }
+        Ok(Slot { pool: self.clone(), source, held: true })
+    }
+
     /// Run `work` on a planning thread; its result arrives on the returned channel. A panic inside
     /// `work` is caught and reported as `Err` with the panic message, never taking the thread down.
     pub fn submit<T: Send + 'static>(
@@ -78,29 +135,7 @@ impl Pool {
         source: Source,
         work: impl FnOnce() -> T + Send + 'static,
     ) -> Result<tokio::sync::oneshot::Receiver<Result<T, String>>, Full> {
-        let s = source as usize;
-        if self.in_flight[s].fetch_add(1, Ordering::SeqCst) >= self.share {
-            self.in_flight[s].fetch_sub(1, Ordering::SeqCst);
-            self.rejected[s].fetch_add(1, Ordering::Relaxed);
-            return Err(Full);
-        }
-        let (tx, rx) = tokio::sync::oneshot::channel();
-        let pool = self.clone();
-        let job: Job = Box::new(move || {
-            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)).map_err(|p| {
-                p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_else(|| "panic".into())
-            });
-            pool.in_flight[s].fetch_sub(1, Ordering::SeqCst);
-            let _ = tx.send(result);
-        });
-        match self.queue.try_send(job) {
-            Ok(()) => Ok(rx),
-            Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
-                self.in_flight[s].fetch_sub(1, Ordering::SeqCst);
-                self.rejected[s].fetch_add(1, Ordering::Relaxed);
-                Err(Full)
-            }
-        }
+        self.reserve(source)?.submit(work)
     }
 
     pub fn in_flight(&self, source: Source) -> usize {
