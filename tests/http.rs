@@ -119,6 +119,8 @@ fn bad_inputs() -> Vec<(&'static str, Value, u16, Option<&'static str>)> {
         ("unknown field", with(&|v| v["planner"]["horizn"] = json!(5)), 400, Some("planner.horizn")),
         ("unknown obstacle type", with(&|v| v["world"]["obstacles"][0] = json!({"type": "hexagon"})), 400, Some("world.obstacles.0.type")),
         ("bad circle radius", with(&|v| v["world"]["obstacles"][1]["radius"] = json!(0)), 400, Some("world.obstacles.1.radius")),
+        ("radius of the wrong type", with(&|v| v["world"]["obstacles"][2]["radius"] = json!("big")), 400, Some("world.obstacles.2.radius")),
+        ("vertex of the wrong shape", with(&|v| v["world"]["obstacles"][0] = json!({"type": "polygon", "vertices": [[0, 50], [10, 50, 3], [5, 60]]})), 400, Some("world.obstacles.0.vertices.1")),
         (
             "degenerate polygon",
             with(&|v| v["world"]["obstacles"][0] = json!({"type": "polygon", "vertices": [[0, 50], [10, 50], [20, 50]]})),

@@ -65,8 +65,32 @@ pub fn parse<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError
             _ => inner.to_string(),
         };
         let field = if field.is_empty() || field == "?" { None } else { Some(field) };
+        let field = field.map(|f| obstacle_field(bytes, &f).unwrap_or(f));
         ApiError { code: "invalid_request", message, field }
     })
+}
+
+/// serde reads a tagged obstacle (`{"type": "circle", ...}`) as a whole, so its errors stop at
+/// `world.obstacles.3`. Read that obstacle again against its possible fields to name the one at
+/// fault (`world.obstacles.3.radius`).
+fn obstacle_field(bytes: &[u8], field: &str) -> Option<String> {
+    let index: usize = field.strip_prefix("world.obstacles.")?.parse().ok()?;
+    #[derive(serde::Deserialize)]
+    #[allow(dead_code)]
+    struct Fields {
+        r#type: Option<String>,
+        center: Option<[f64; 2]>,
+        radius: Option<f64>,
+        size: Option<[f64; 2]>,
+        rotation: Option<f64>,
+        vertices: Option<Vec<[f64; 2]>>,
+    }
+    let doc: serde_json::Value = serde_json::from_slice(bytes).ok()?;
+    let obstacle = doc.get("world")?.get("obstacles")?.get(index)?;
+    match serde_path_to_error::deserialize::<_, Fields>(obstacle) {
+        Err(e) if !dotted(e.path()).is_empty() => Some(format!("{field}.{}", dotted(e.path()))),
+        _ => None,
+    }
 }
 
 fn dotted(path: &serde_path_to_error::Path) -> String {
