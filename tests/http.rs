@@ -263,10 +263,22 @@ async fn a_client_that_disconnects_stops_its_simulation() {
     body["goal"]["position"] = json!([250, 60]);
     body["max_time"] = json!(1200);
     body["planner"]["speed_resolution"] = json!(0.1);
-    let c = reqwest::Client::builder().timeout(std::time::Duration::from_millis(700)).build().unwrap();
+    let c = reqwest::Client::builder().timeout(std::time::Duration::from_millis(1500)).build().unwrap();
     let url = s.url("/v1/simulate");
-    let _ = c.post(&url).json(&body).send().await; // times out and drops the connection
     let src = hybrid_dwa::server::pool::Source::Http;
+    let svc = s.svc.clone();
+    let watch = tokio::spawn(async move {
+        for _ in 0..100 {
+            if svc.pool.in_flight(src) > 0 {
+                return true;
+            }
+            tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+        }
+        false
+    });
+    let sent = c.post(&url).json(&body).send().await;
+    assert!(sent.is_err(), "the client should have given up first: {sent:?}");
+    assert!(watch.await.unwrap(), "the simulation never started");
     let mut freed = false;
     for _ in 0..100 {
         if s.svc.pool.in_flight(src) == 0 {
@@ -355,4 +367,29 @@ fn the_binary_exits_zero_on_sigterm_after_finishing_its_work() {
     });
     let exit = child.wait().unwrap();
     assert!(exit.success(), "exit status {exit:?}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_request_past_the_deadline_gets_504_and_its_work_stops() {
+    let config = Config { deadline: std::time::Duration::from_millis(300), ..Config::default() };
+    let s = Server::start(Limits::default(), config).await;
+    let mut body = scenario("wall-before-target");
+    body["planner"]["turn_rate_resolution"] = json!(0.3f64.to_radians());
+    body["planner"]["speed_resolution"] = json!(0.1);
+    body["planner"]["mode"] = json!("holonomic");
+    body["goal"]["position"] = json!([250, 60]);
+    body["max_time"] = json!(1200);
+    let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &body).await;
+    assert_eq!(status, 504, "{r}");
+    assert_eq!(r["error"]["code"], "timeout");
+    let src = hybrid_dwa::server::pool::Source::Http;
+    let mut freed = false;
+    for _ in 0..100 {
+        if s.svc.pool.in_flight(src) == 0 {
+            freed = true;
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+    assert!(freed, "the simulation kept running past its deadline");
 }

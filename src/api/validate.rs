@@ -7,7 +7,7 @@ use super::Limits;
 use crate::planner::PlannerParams;
 use crate::rollout::Goal;
 use crate::vehicle::{Response, Vehicle};
-use crate::window;
+use crate::window::{self, Mode};
 use crate::world::{ObstacleShape, World};
 
 type Check = Result<(), ApiError>;
@@ -105,10 +105,14 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
         ));
     }
     // Count the grid before building it: a tiny resolution must be refused, not enumerated.
-    let coarse = |span: f64, res: f64| span / res;
-    let rough = coarse(v.vx_max - v.vx_min, p.speed_resolution)
-        * coarse(2.0 * v.vy_max, p.speed_resolution).max(1.0)
-        * coarse(2.0 * v.omega_max, p.turn_rate_resolution).max(1.0);
+    let steps = |span: f64, res: f64| span / res + 1.0;
+    let lateral = steps(2.0 * v.vy_max, p.speed_resolution);
+    let turning = steps(2.0 * v.omega_max, p.turn_rate_resolution);
+    let rough = match p.mode {
+        Mode::Holonomic => steps(v.transition_speed - v.vx_min, p.speed_resolution) * lateral,
+        Mode::Nonholonomic => steps(v.vx_max - v.vx_min, p.speed_resolution) * turning,
+        Mode::Hybrid => steps(v.vx_max - v.vx_min, p.speed_resolution) * lateral * turning,
+    };
     let count = if rough > 50.0 * limits.max_candidates as f64 {
         rough as usize
     } else {
