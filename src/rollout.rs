@@ -144,8 +144,14 @@ impl RolloutSetup<'_> {
         if best > radius {
             for w in scratch.windows(2) {
                 let ([ax, ay, da], [bx, by, db]) = (w[0], w[1]);
-                let len = ((bx - ax) * (bx - ax) + (by - ay) * (by - ay)).sqrt();
-                let cheap = da.min(db).min(0.5 * (da + db - len));
+                let len2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay);
+                // Most segments are clearly above the target: (da + db - len) / 2 >= target, tested
+                // without a square root; they cannot change `low`.
+                let spare = da + db - 2.0 * target;
+                if da.min(db) >= target && spare >= 0.0 && spare * spare >= len2 {
+                    continue;
+                }
+                let cheap = da.min(db).min(0.5 * (da + db - len2.sqrt()));
                 let seg = if cheap >= target - CLEARANCE_TOL {
                     cheap
                 } else {

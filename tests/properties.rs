@@ -6,7 +6,7 @@ use hybrid_dwa::api::{Engine, PlanRequest, StateSpec};
 use hybrid_dwa::envelope::{EnvelopeReading, turn_limit};
 use hybrid_dwa::sim::Outcome;
 use hybrid_dwa::suite::{Family, generate};
-use hybrid_dwa::vehicle::{Vehicle, Velocity};
+use hybrid_dwa::vehicle::{Vehicle, Velocity, braking_distance_bound};
 use hybrid_dwa::window::Mode;
 use proptest::prelude::*;
 
@@ -74,10 +74,14 @@ proptest! {
         let sc = generate(family, seed, 1).request;
         let engine = Engine::default();
         let map = engine.map(&sc.world, 10.0).unwrap();
-        prop_assume!(map.world.distance(x, y) > 40.0);
+        let vy = if vx > 15.0 { 0.0 } else { vy };
+        prop_assume!(map.world.distance(x, y) > sc.vehicle.radius + 1.0);
+        // Far enough from everything to brake to rest whatever the heading (1 m to spare for the
+        // field's pessimism)? Then the stop command at least must be admissible.
+        let reach = braking_distance_bound(&sc.vehicle, &Velocity::new(vx, vy, 0.0), sc.planner.dt);
+        let can_stop = map.world.distance(x, y) - sc.vehicle.radius > reach + 1.0;
         let mut planner = sc.planner.clone();
         planner.mode = mode;
-        let vy = if vx > 15.0 { 0.0 } else { vy };
         let req = PlanRequest {
             vehicle: sc.vehicle.clone(),
             planner,
@@ -90,7 +94,8 @@ proptest! {
         let b = engine.plan(&req).unwrap();
         prop_assert!(in_space(mode, &req.vehicle, &a.command));
         prop_assert_eq!(serde_json::to_value(&a).unwrap(), serde_json::to_value(&b).unwrap());
-        // 40 m clear: there is always a way to stop.
-        prop_assert_eq!(a.status, hybrid_dwa::planner::PlanStatus::Ok);
+        if can_stop {
+            prop_assert_eq!(a.status, hybrid_dwa::planner::PlanStatus::Ok);
+        }
     }
 }
