@@ -253,16 +253,22 @@ async fn a_full_pool_answers_503_with_retry_after_and_health_stays_up() {
     assert!(metrics.contains(&format!(r#"hdwa_rejected_total{{source="http"}} {busy}"#)), "{metrics}");
 }
 
+/// A flight that takes minutes to compute: 20 km to go in steady progress (so it never stalls),
+/// on a fine turn-rate grid, with the longest time budget.
+fn long_flight() -> Value {
+    json!({
+        "planner": {"turn_rate_resolution": 0.25f64.to_radians()},
+        "world": {"obstacles": []},
+        "start": {"position": [0, 0], "heading": 0, "velocity": [0, 0, 0]},
+        "goal": {"position": [20000, 0]},
+        "max_time": 1200
+    })
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_client_that_disconnects_stops_its_simulation() {
     let s = Server::default().await;
-    // A flight that would run for minutes: a fine turn-rate grid and a long budget.
-    let mut body = scenario("wall-before-target");
-    body["planner"]["turn_rate_resolution"] = json!(0.3f64.to_radians());
-    body["planner"]["mode"] = json!("holonomic");
-    body["goal"]["position"] = json!([250, 60]);
-    body["max_time"] = json!(1200);
-    body["planner"]["speed_resolution"] = json!(0.1);
+    let body = long_flight();
     let c = reqwest::Client::builder().timeout(std::time::Duration::from_millis(1500)).build().unwrap();
     let url = s.url("/v1/simulate");
     let src = hybrid_dwa::server::pool::Source::Http;
@@ -373,12 +379,7 @@ fn the_binary_exits_zero_on_sigterm_after_finishing_its_work() {
 async fn a_request_past_the_deadline_gets_504_and_its_work_stops() {
     let config = Config { deadline: std::time::Duration::from_millis(300), ..Config::default() };
     let s = Server::start(Limits::default(), config).await;
-    let mut body = scenario("wall-before-target");
-    body["planner"]["turn_rate_resolution"] = json!(0.3f64.to_radians());
-    body["planner"]["speed_resolution"] = json!(0.1);
-    body["planner"]["mode"] = json!("holonomic");
-    body["goal"]["position"] = json!([250, 60]);
-    body["max_time"] = json!(1200);
+    let body = long_flight();
     let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &body).await;
     assert_eq!(status, 504, "{r}");
     assert_eq!(r["error"]["code"], "timeout");
