@@ -364,12 +364,24 @@ fn the_binary_exits_zero_on_sigterm_after_finishing_its_work() {
     rt.block_on(async {
         let c = client();
         let url = format!("{base}/v1/simulate");
-        let flight = tokio::spawn(async move { post(&c, &url, &scenario("narrow-passage")).await });
-        tokio::time::sleep(std::time::Duration::from_millis(300)).await;
+        // About a second of work: long enough to be in flight when the signal comes.
+        let mut body = long_flight();
+        body["max_time"] = json!(30);
+        let flight = tokio::spawn(async move { post(&c, &url, &body).await });
+        // Wait until the flight is being planned, as the service itself reports it.
+        let metrics = format!("{base}/metrics");
+        for _ in 0..500 {
+            let m = client().get(&metrics).send().await.unwrap().text().await.unwrap();
+            if m.contains(r#"hdwa_in_flight{source="http"} 1"#) {
+                break;
+            }
+            tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+        }
         let killed = std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
         assert!(killed.success());
         let (status, _, r) = flight.await.unwrap();
         assert_eq!(status, 200, "{r}");
+        assert_eq!(r["outcome"], "timeout", "the whole 30 s were flown");
     });
     let exit = child.wait().unwrap();
     assert!(exit.success(), "exit status {exit:?}");
