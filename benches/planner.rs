@@ -1,5 +1,7 @@
 //! Planning speed: one cycle per mode at the paper's resolution on the narrow-passage map (299
-//! obstacles), from hover at the start and from a cruise state mid-flight, and each whole scenario.
+//! obstacles), from hover at the start, from the hybrid flight's state after 8 s (cruise, in the
+//! passage) and from the non-holonomic flight's at its top speed (fast, above the transition speed), and
+//! each whole scenario.
 //! Throughput is candidate rollout steps (candidates x horizon/dt) per second.
 //!
 //! cargo bench --bench planner
@@ -22,9 +24,16 @@ fn cycles(c: &mut Criterion) {
     let mut hybrid = Planner::new(&req.vehicle, &req.planner);
     let flight = sim::simulate(&mut hybrid, &map.world, &map.field, &start, &req.goal, 8.0, StallRule::default(), None);
     let cruise = flight.steps.last().expect("steps").state;
+    // A fast state, above the transition speed: the non-holonomic flight at its top speed.
+    let mut params = req.planner.clone();
+    params.mode = Mode::Nonholonomic;
+    let mut fast_planner = Planner::new(&req.vehicle, &params);
+    let flight = sim::simulate(&mut fast_planner, &map.world, &map.field, &start, &req.goal, 60.0, StallRule::default(), None);
+    let fast = flight.steps.iter().max_by(|a, b| a.state.velocity.vx.total_cmp(&b.state.velocity.vx)).expect("steps").state;
+    assert!(fast.velocity.vx > req.vehicle.transition_speed, "the fast state is fast");
 
     let mut group = c.benchmark_group("plan_cycle");
-    for (label, state) in [("hover", start), ("cruise", cruise)] {
+    for (label, state) in [("hover", start), ("cruise", cruise), ("fast", fast)] {
         for mode in Mode::ALL {
             let mut params = req.planner.clone();
             params.mode = mode;

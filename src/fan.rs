@@ -1,7 +1,7 @@
 //! The fan of one planning cycle: every candidate starts from the same state, and most of a rollout
 //! does not depend on the whole command. The forward/lateral response depends only on the (vx, vy)
-//! pair, and the turn response only on omega as long as the speed stays below the transition speed
-//! (where the envelope is the constant omega_max). Computing those once and sharing them turns each
+//! pair, and the turn response only on omega and the forward-speed profile (through the envelope;
+//! below the transition speed the envelope is the constant omega_max, so there only on omega). Computing those once and sharing them turns each
 //! candidate's rollout into a position sum and a clearance lookup per step: several times cheaper, and
 //! bit for bit the same numbers as `Response::step` (the same functions in the same order).
 
@@ -21,8 +21,11 @@ pub struct Fan {
     /// (omega, cos, sin, heading) after each step, for shared omega commands, `steps` rows each.
     turn_shared: Vec<(f64, f64, f64, f64)>,
     shared_index: HashMap<u64, usize>,
-    /// The same for one candidate of a high-speed pair.
-    turn_own: Vec<(f64, f64, f64, f64)>,
+    /// Above the transition speed the envelope varies with vx, so turn tables are shared only
+    /// between pairs with the same vx profile: consecutive pairs (one vx command, several vy) have it.
+    profile_vx: Vec<f64>,
+    turn_profile: Vec<(f64, f64, f64, f64)>,
+    profile_index: HashMap<u64, usize>,
 }
 
 impl Fan {
@@ -32,6 +35,9 @@ impl Fan {
         self.pair_cmd = None;
         self.turn_shared.clear();
         self.shared_index.clear();
+        self.profile_vx.clear();
+        self.turn_profile.clear();
+        self.profile_index.clear();
     }
 
     fn turn_rows(response: &Response, start: &Pose, omega_cmd: f64, pair: &[(f64, f64)], out: &mut Vec<(f64, f64, f64, f64)>) {
@@ -59,19 +65,24 @@ impl Fan {
             self.pair_cmd = Some((command.vx, command.vy));
             let vc = response.vehicle.transition_speed;
             self.pair_low_speed = self.pair.iter().all(|&(vx, _)| vx <= vc);
-        }
-        let turn: &[(f64, f64, f64, f64)] = if self.pair_low_speed {
-            let len = self.turn_shared.len();
-            let at = *self.shared_index.entry(command.omega.to_bits()).or_insert(len);
-            if at == len {
-                Self::turn_rows(response, start, command.omega, &self.pair, &mut self.turn_shared);
+            if !self.pair_low_speed && !self.pair.iter().map(|p| p.0).eq(self.profile_vx.iter().copied()) {
+                self.profile_vx.clear();
+                self.profile_vx.extend(self.pair.iter().map(|p| p.0));
+                self.turn_profile.clear();
+                self.profile_index.clear();
             }
-            &self.turn_shared[at..at + n]
+        }
+        let (rows, index) = if self.pair_low_speed {
+            (&mut self.turn_shared, &mut self.shared_index)
         } else {
-            self.turn_own.clear();
-            Self::turn_rows(response, start, command.omega, &self.pair, &mut self.turn_own);
-            &self.turn_own
+            (&mut self.turn_profile, &mut self.profile_index)
         };
+        let len = rows.len();
+        let at = *index.entry(command.omega.to_bits()).or_insert(len);
+        if at == len {
+            Self::turn_rows(response, start, command.omega, &self.pair, rows);
+        }
+        let turn = &rows[at..at + n];
         let pair = &self.pair;
         let (mut x, mut y) = (start.state.x, start.state.y);
         move |k| {
@@ -96,7 +107,7 @@ mod tests {
         for start_v in [Velocity::new(3.0, 1.0, 0.1), Velocity::new(22.0, 0.0, -0.05)] {
             let start = Pose::new(State { x: 5.0, y: -3.0, heading: 3.1, velocity: start_v });
             fan.reset(25);
-            for c in [Velocity::new(10.0, 2.0, 0.2), Velocity::new(10.0, 2.0, -0.3), Velocity::new(25.0, 0.0, 0.1), Velocity::new(10.0, 2.0, 0.2)] {
+            for c in [Velocity::new(10.0, 2.0, 0.2), Velocity::new(10.0, 2.0, -0.3), Velocity::new(10.0, -1.0, 0.2), Velocity::new(25.0, 0.0, 0.1), Velocity::new(10.0, 2.0, 0.2)] {
                 let mut p = start;
                 let mut poses = fan.poses(&r, &start, &c);
                 for k in 1..=25 {
