@@ -63,5 +63,13 @@ fn flights(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, cycles, flights);
+/// The whole /v1/plan path minus HTTP: validation, the cached map, a fresh planner, the reply.
+fn engine(c: &mut Criterion) {
+    let engine = Engine::default();
+    let req = scenarios::by_name("narrow-passage").expect("built-in").request.plan_at_start();
+    engine.plan(&req).expect("valid");
+    c.bench_function("engine_plan/narrow-passage/hybrid", |b| b.iter(|| engine.plan(std::hint::black_box(&req))));
+}
+
+criterion_group!(benches, cycles, engine, flights);
 criterion_main!(benches);

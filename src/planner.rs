@@ -177,6 +177,7 @@ impl Planner {
         let start = Pose::new(*state);
         let start_lb = field.lower_bound(state.x, state.y);
         self.rollouts.clear();
+        self.rollouts.reserve(self.candidates.len());
         self.fan.reset(setup.steps);
         for c in &self.candidates {
             let poses = self.fan.poses(&self.response, &start, c);
