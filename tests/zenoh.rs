@@ -361,3 +361,53 @@ async fn two_instances_share_a_fleet_and_one_takes_over_when_the_other_stops() {
     assert_eq!(a.stream_stats().errors, 0, "no vehicle lacked its context");
     a.close().await;
 }
+
+/// The real binary: `hdwa serve` with the contract's zenoh flags (a JSON5 config file turning
+/// multicast off, an explicit listen endpoint, a prefix) answers a plan query over zenoh with the
+/// same reply as its HTTP listener, and announces itself by liveliness.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_binary_serves_zenoh_beside_http() {
+    use std::io::{BufRead, BufReader};
+    let port = free_port();
+    let dir = std::env::temp_dir().join(format!("hdwa-zenoh-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("zenoh.json5");
+    std::fs::write(&cfg, "{ mode: 'peer', scouting: { multicast: { enabled: false } } }\n").unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hdwa"))
+        .args(["serve", "--http", "127.0.0.1:0", "--zenoh-prefix", "e2e/hdwa", "--zenoh-instance", "bin-1"])
+        .arg("--zenoh-config")
+        .arg(&cfg)
+        .args(["--zenoh-listen", &format!("tcp/127.0.0.1:{port}")])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let base = line.trim().strip_prefix("listening on ").expect("the ready line").to_string();
+
+    let s = client(&[port]).await;
+    let q = querier(&s, "e2e/hdwa/plan").await;
+    let sc = hybrid_dwa::scenarios::by_name("aligned").unwrap();
+    let body = serde_json::to_string(&sc.request.plan_at_start()).unwrap();
+    let over_zenoh: Value = serde_json::from_str(&ask(&q, body.clone()).await.expect("a plan reply")).unwrap();
+    let over_http: Value = reqwest::Client::new()
+        .post(format!("{base}/v1/plan"))
+        .header("content-type", "application/json")
+        .body(body)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(over_zenoh, over_http);
+    let tokens = s.liveliness().get("e2e/hdwa/instance/*").await.unwrap();
+    let token = tokio::time::timeout(WAIT, tokens.recv_async()).await.expect("a token in time").expect("one token");
+    assert_eq!(token.result().unwrap().key_expr().as_str(), "e2e/hdwa/instance/bin-1");
+
+    s.close().await.unwrap();
+    let _ = std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    assert!(child.wait().unwrap().success());
+    let _ = std::fs::remove_dir_all(&dir);
+}
