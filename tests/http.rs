@@ -253,6 +253,17 @@ async fn a_full_pool_answers_503_with_retry_after_and_health_stays_up() {
     assert!(metrics.contains(&format!(r#"hdwa_rejected_total{{source="http"}} {busy}"#)), "{metrics}");
 }
 
+/// Does the HTTP share of the pool empty within 10 s (a cancelled flight stops at its next cycle)?
+async fn drains(s: &Server) -> bool {
+    for _ in 0..100 {
+        if s.svc.pool.in_flight(hybrid_dwa::server::pool::Source::Http) == 0 {
+            return true;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+    false
+}
+
 /// A flight that takes minutes to compute: 20 km to go in steady progress (so it never stalls),
 /// on a fine turn-rate grid, with the longest time budget.
 fn long_flight() -> Value {
@@ -285,15 +296,7 @@ async fn a_client_that_disconnects_stops_its_simulation() {
     let sent = c.post(&url).json(&body).send().await;
     assert!(sent.is_err(), "the client should have given up first: {sent:?}");
     assert!(watch.await.unwrap(), "the simulation never started");
-    let mut freed = false;
-    for _ in 0..100 {
-        if s.svc.pool.in_flight(src) == 0 {
-            freed = true;
-            break;
-        }
-        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
-    }
-    assert!(freed, "the simulation kept running after its client left");
+    assert!(drains(&s).await, "the simulation kept running after its client left");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -395,14 +398,5 @@ async fn a_request_past_the_deadline_gets_504_and_its_work_stops() {
     let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &body).await;
     assert_eq!(status, 504, "{r}");
     assert_eq!(r["error"]["code"], "timeout");
-    let src = hybrid_dwa::server::pool::Source::Http;
-    let mut freed = false;
-    for _ in 0..100 {
-        if s.svc.pool.in_flight(src) == 0 {
-            freed = true;
-            break;
-        }
-        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
-    }
-    assert!(freed, "the simulation kept running past its deadline");
+    assert!(drains(&s).await, "the simulation kept running past its deadline");
 }
