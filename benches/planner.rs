@@ -10,7 +10,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use hybrid_dwa::api::Engine;
 use hybrid_dwa::planner::Planner;
 use hybrid_dwa::scenarios;
-use hybrid_dwa::sim::{self, StallRule};
+use hybrid_dwa::sim::{self, Budget};
 use hybrid_dwa::vehicle::State;
 use hybrid_dwa::window::Mode;
 
@@ -22,13 +22,13 @@ fn cycles(c: &mut Criterion) {
     let start = State::from(&req.start);
     // A cruise state: where the hybrid flight is after 8 s.
     let mut hybrid = Planner::new(&req.vehicle, &req.planner);
-    let flight = sim::simulate(&mut hybrid, &map.world, &map.field, &start, &req.goal, 8.0, StallRule::default(), None);
+    let flight = sim::simulate(&mut hybrid, &map.world, &map.field, &start, &req.goal, Budget::new(8.0), None);
     let cruise = flight.steps.last().expect("steps").state;
     // A fast state, above the transition speed: the non-holonomic flight at its top speed.
     let mut params = req.planner.clone();
     params.mode = Mode::Nonholonomic;
     let mut fast_planner = Planner::new(&req.vehicle, &params);
-    let flight = sim::simulate(&mut fast_planner, &map.world, &map.field, &start, &req.goal, 60.0, StallRule::default(), None);
+    let flight = sim::simulate(&mut fast_planner, &map.world, &map.field, &start, &req.goal, Budget::new(60.0), None);
     let fast = flight.steps.iter().max_by(|a, b| a.state.velocity.vx.total_cmp(&b.state.velocity.vx)).expect("steps").state;
     assert!(fast.velocity.vx > req.vehicle.transition_speed, "the fast state is fast");
 

@@ -59,7 +59,7 @@ enum Cmd {
     /// List the built-in scenarios.
     Scenarios,
     /// Run the planning service: HTTP (and the web page) and zenoh.
-    Serve(ServeArgs),
+    Serve(Box<ServeArgs>),
 }
 
 #[derive(clap::Args)]
@@ -202,10 +202,11 @@ fn serve(args: ServeArgs) -> Result<(), ApiError> {
     if let Some(q) = args.queue {
         config.queue = q;
     }
-    if let Some(origin) = &config.cors_origin {
-        if origin != "*" && axum::http::HeaderValue::from_str(origin).is_err() {
-            return Err(ApiError::invalid("--cors", "must be an origin like http://127.0.0.1:3000 or *"));
-        }
+    if let Some(origin) = &config.cors_origin
+        && origin != "*"
+        && axum::http::HeaderValue::from_str(origin).is_err()
+    {
+        return Err(ApiError::invalid("--cors", "must be an origin like http://127.0.0.1:3000 or *"));
     }
     let svc = Service::new(Engine::new(limits), config);
     let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build().map_err(|e| ApiError::new("io", e.to_string()))?;
@@ -245,7 +246,7 @@ async fn start_zenoh(
 fn run(cli: Cli) -> Result<(), ApiError> {
     let engine = Engine::default();
     match cli.command {
-        Cmd::Serve(args) => return serve(args),
+        Cmd::Serve(args) => return serve(*args),
         Cmd::Simulate { file, mode, svg } => {
             let mut req = simulate_request(&file)?;
             if let Some(m) = mode {

@@ -38,17 +38,21 @@ impl Outcome {
     }
 }
 
-/// Stall detection: the flight has stalled if the best distance to the target has not improved by
-/// `progress` metres within the last `window` seconds.
+/// When a flight ends without reaching the target.
 #[derive(Clone, Copy, Debug)]
-pub struct StallRule {
-    pub window: f64,
-    pub progress: f64,
+pub struct Budget {
+    /// Simulated-time budget, s.
+    pub max_time: f64,
+    /// Stalled if the best distance to the target has not improved by `stall_progress` metres
+    /// within the last `stall_window` seconds.
+    pub stall_window: f64,
+    pub stall_progress: f64,
 }
 
-impl Default for StallRule {
-    fn default() -> Self {
-        StallRule { window: 10.0, progress: 1.0 }
+impl Budget {
+    /// `max_time` seconds with the default stall rule (1 m in 10 s).
+    pub fn new(max_time: f64) -> Self {
+        Budget { max_time, stall_window: 10.0, stall_progress: 1.0 }
     }
 }
 
@@ -102,18 +106,18 @@ impl Flight {
     }
 }
 
-/// Fly from `start` to `goal` for at most `max_time` seconds. `cancel`, when set, ends the flight at
-/// the next cycle with [`Outcome::Cancelled`].
+/// Fly from `start` to `goal` within `budget`. `cancel`, when set, ends the flight at the next cycle
+/// with [`Outcome::Cancelled`].
 pub fn simulate(
     planner: &mut Planner,
     world: &World,
     field: &ClearanceField,
     start: &State,
     goal: &Goal,
-    max_time: f64,
-    stall: StallRule,
+    budget: Budget,
     cancel: Option<&AtomicBool>,
 ) -> Flight {
+    let Budget { max_time, stall_window, stall_progress } = budget;
     let dt = planner.params.dt;
     let radius = planner.vehicle().radius;
     let exact = |x: f64, y: f64| world.distance(x, y);
@@ -148,7 +152,7 @@ pub fn simulate(
             outcome = Outcome::Collided;
         } else if d <= goal.radius {
             outcome = Outcome::Reached;
-        } else if t - best.0 >= stall.window {
+        } else if t - best.0 >= stall_window {
             outcome = Outcome::Stalled;
         } else if k == max_steps {
             outcome = Outcome::Timeout;
@@ -173,7 +177,7 @@ pub fn simulate(
             min_clearance = min_clearance.min(seg - radius);
             path_length += (next.state.x - s.x).hypot(next.state.y - s.y);
             let nd = goal.distance(next.state.x, next.state.y);
-            if nd < best.1 - stall.progress {
+            if nd < best.1 - stall_progress {
                 best = (t + dt, nd);
             }
             steps.push(record);

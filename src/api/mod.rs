@@ -15,7 +15,7 @@ pub use types::*;
 
 use crate::objective::Objective;
 use crate::planner::{Plan, Planner};
-use crate::sim::{self, StallRule};
+use crate::sim::{self, Budget};
 use crate::vehicle::State;
 use crate::world::{ClearanceField, Obstacle, World};
 
@@ -133,8 +133,7 @@ impl Engine {
             &map.field,
             &State::from(&req.start),
             &req.goal,
-            req.max_time,
-            StallRule::default(),
+            Budget::new(req.max_time),
             cancel,
         );
         Ok(simulate_reply(&planner.objective, &flight))
