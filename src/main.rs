@@ -94,6 +94,9 @@ struct ServeArgs {
     /// Largest simulated time per /v1/simulate, seconds.
     #[arg(long, default_value_t = Limits::default().max_sim_time)]
     max_sim_time: f64,
+    /// Largest clearance-field build one map may need (edge-weighted distance evaluations).
+    #[arg(long, default_value_t = Limits::default().field_work)]
+    max_field_work: f64,
     /// Memory for cached maps (clearance fields), MiB.
     #[arg(long, default_value_t = Limits::default().cache_bytes >> 20)]
     cache_mib: usize,
@@ -188,6 +191,7 @@ fn serve(args: ServeArgs) -> Result<(), ApiError> {
         max_rollout_steps: args.max_rollout_steps,
         max_sim_time: args.max_sim_time,
         cache_bytes: args.cache_mib << 20,
+        field_work: args.max_field_work,
         ..Limits::default()
     };
     let mut config = Config { max_body_bytes: args.max_body, token: args.token, cors_origin: args.cors, ..Config::default() };

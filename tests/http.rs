@@ -187,6 +187,13 @@ async fn caps_are_configurable() {
     let c = client();
     let (got, _, r) = post(&c, &s.url("/v1/plan"), &plan_request("aligned")).await;
     assert_eq!((got, r["error"]["field"].as_str()), (413, Some("world.obstacles")), "{r}");
+    // Obstacles whose distance field would take minutes to build: refused before any work.
+    let limits = Limits { field_work: 1e5, ..Limits::default() };
+    let s2 = Server::start(limits, Config::default()).await;
+    let mut huge = plan_request("aligned");
+    huge["world"]["obstacles"] = json!([{"type": "circle", "center": [150, 100], "radius": 40}]);
+    let (got, _, r) = post(&c, &s2.url("/v1/plan"), &huge).await;
+    assert_eq!((got, r["error"]["field"].as_str()), (413, Some("world.obstacles")), "{r}");
     // A body over the cap: 413 with the contract's error body.
     let big = plan_request("narrow-passage");
     let (got, _, r) = post(&c, &s.url("/v1/plan"), &big).await;

@@ -47,9 +47,10 @@ impl MapCache {
         }
     }
 
-    /// The map for `key` (the canonical bytes of world and field settings), built by `build` on a miss.
-    /// The build runs outside the lock; two requests racing on one new map may both build it.
-    pub fn get_or_build(&self, key: Vec<u8>, build: impl FnOnce() -> Map) -> Arc<Map> {
+    /// The map for `key` (the canonical bytes of world and field settings), built by `build` on a miss
+    /// (`None`: it cannot be built, and nothing is cached). The build runs outside the lock; two
+    /// requests racing on one new map may both build it.
+    pub fn get_or_build(&self, key: Vec<u8>, build: impl FnOnce() -> Option<Map>) -> Option<Arc<Map>> {
         {
             let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
             g.clock += 1;
@@ -58,15 +59,15 @@ impl MapCache {
                 e.used = now;
                 let map = e.map.clone();
                 g.hits += 1;
-                return map;
+                return Some(map);
             }
             g.misses += 1;
         }
-        let map = Arc::new(build());
+        let map = Arc::new(build()?);
         let bytes = map.field.bytes() + key.len() + map.world.obstacles.len() * 256;
         let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
         if bytes > self.max_bytes {
-            return map;
+            return Some(map);
         }
         while g.bytes + bytes > self.max_bytes {
             let Some(oldest) = g.entries.iter().min_by_key(|(_, e)| e.used).map(|(k, _)| k.clone()) else { break };
@@ -79,7 +80,7 @@ impl MapCache {
             g.bytes -= old.bytes;
         }
         g.bytes += bytes;
-        map
+        Some(map)
     }
 
     pub fn stats(&self) -> CacheStats {

@@ -36,6 +36,9 @@ pub struct Limits {
     pub field_nodes: usize,
     /// Memory for cached maps, bytes.
     pub cache_bytes: usize,
+    /// Work one map's clearance field may take to build (edge-weighted distance evaluations;
+    /// the narrow-passage map takes 3e6, this is a few seconds of one core).
+    pub field_work: f64,
 }
 
 impl Default for Limits {
@@ -52,6 +55,7 @@ impl Default for Limits {
             field_spacing: 0.25,
             field_nodes: 4_000_000,
             cache_bytes: 256 << 20,
+            field_work: 3.0e8,
         }
     }
 }
@@ -94,13 +98,25 @@ impl Engine {
                     Err(e) => failure = Some(ApiError::invalid(format!("world.obstacles.{i}"), e)),
                 }
             }
+            if failure.is_some() {
+                return None;
+            }
             let world = World::new(obstacles, spec.bounds);
+            let cost = ClearanceField::build_cost(&world, reach, limits.field_spacing, limits.field_nodes);
+            if cost > limits.field_work {
+                failure = Some(ApiError::too_large(
+                    "world.obstacles",
+                    format!("the obstacles are too large or intricate for one map ({cost:.1e} distance evaluations, over the cap of {:.1e}): split the map or simplify the shapes", limits.field_work),
+                ));
+                return None;
+            }
             let field = ClearanceField::build(&world, reach, limits.field_spacing, limits.field_nodes);
-            Map { world, field }
+            Some(Map { world, field })
         });
-        match failure {
-            Some(e) => Err(e),
-            None => Ok(map),
+        match (failure, map) {
+            (Some(e), _) => Err(e),
+            (None, Some(map)) => Ok(map),
+            (None, None) => Err(ApiError::new("internal", "the map could not be built")),
         }
     }
 

@@ -29,14 +29,9 @@ impl ClearanceField {
     /// when the map has no bounds (beyond that, the distance to the extent is the bound). The grid
     /// spacing is the finest from `h_min` metres up that keeps the node count under `max_nodes`.
     pub fn build(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> Self {
-        let domain = match (&world.bounds, world.extent()) {
-            (Some(b), _) => *b,
-            (None, Some(e)) => e.expanded(cap),
-            (None, None) => Bounds { min: [-1.0, -1.0], max: [1.0, 1.0] },
-        };
+        let (domain, h) = Self::grid(world, cap, h_min, max_nodes);
         let w = domain.max[0] - domain.min[0];
         let hgt = domain.max[1] - domain.min[1];
-        let h = h_min.max((w * hgt / max_nodes as f64).sqrt() * 1.01);
         let nx = (w / h).ceil() as usize + 1;
         let ny = (hgt / h).ceil() as usize + 1;
         let mut values = vec![cap as f32; nx * ny];
@@ -80,6 +75,37 @@ impl ClearanceField {
             bounds: world.bounds,
             extent: world.extent().copied(),
         }
+    }
+
+    fn grid(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> (Bounds, f64) {
+        let domain = match (&world.bounds, world.extent()) {
+            (Some(b), _) => *b,
+            (None, Some(e)) => e.expanded(cap),
+            (None, None) => Bounds { min: [-1.0, -1.0], max: [1.0, 1.0] },
+        };
+        let area = (domain.max[0] - domain.min[0]) * (domain.max[1] - domain.min[1]);
+        (domain, h_min.max((area / max_nodes as f64).sqrt() * 1.01))
+    }
+
+    /// What [`build`](Self::build) would cost, in distance evaluations weighted by the obstacle's
+    /// edge count: checked against a cap before building, so that a map of huge or intricate
+    /// obstacles is refused rather than tying up a worker for minutes.
+    pub fn build_cost(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> f64 {
+        let (domain, h) = Self::grid(world, cap, h_min, max_nodes);
+        world
+            .obstacles
+            .iter()
+            .map(|o| {
+                let a = o.aabb().expanded(cap + h);
+                let dx = (a.max[0].min(domain.max[0]) - a.min[0].max(domain.min[0])).max(0.0);
+                let dy = (a.max[1].min(domain.max[1]) - a.min[1].max(domain.min[1])).max(0.0);
+                let edges = match &o.shape {
+                    super::ObstacleShape::Polygon { vertices } => vertices.len() as f64,
+                    _ => 1.0,
+                };
+                (dx / h + 1.0) * (dy / h + 1.0) * edges
+            })
+            .sum()
     }
 
     /// Grid spacing, m.
