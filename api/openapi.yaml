@@ -181,7 +181,7 @@ components:
         dt: { type: number, exclusiveMinimum: 0, default: 0.2, description: "Sampling time: rollout step and control period, s (at least 0.01 s, at most horizon)." }
         obstacle_influence: { type: number, exclusiveMinimum: 0, default: 30, description: "R_max of Eq. 11, m: the paper objective's clearance scale." }
         clearance_scale: { type: number, exclusiveMinimum: 0, default: 4, description: "The progress objective's clearance scale, m." }
-        objective: { enum: [progress, paper], default: progress, description: "progress: ours (heading with arrival, signed progress, clearance over clearance_scale, hysteresis); paper: Eq. 8-11 as written." }
+        objective: { enum: [progress, paper, navigation], default: progress, description: "progress: ours (heading with arrival, signed progress, clearance over clearance_scale, hysteresis); paper: Eq. 8-11 as written; navigation: progress with heading and progress measured along the shortest obstacle-free path to the goal (a navigation function, as in global DWA)." }
         window: { enum: [horizon, control_period], default: horizon, description: "Dynamic-window half-width a_max * horizon (the paper's Eq. 6) or a_max * dt (Fox et al.)." }
         envelope: { enum: [coordinated, paper], default: coordinated, description: "Turn limit above the transition speed: g tan(bank_max)/vx, or the paper's literal g tan(bank_max)/vx_max." }
     Circle:

@@ -136,7 +136,8 @@ fn parse_objective(s: &str) -> Result<ObjectiveKind, String> {
     match s {
         "progress" => Ok(ObjectiveKind::Progress),
         "paper" => Ok(ObjectiveKind::Paper),
-        _ => Err(format!("unknown objective `{s}`: use progress or paper")),
+        "navigation" => Ok(ObjectiveKind::Navigation),
+        _ => Err(format!("unknown objective `{s}`: use progress, paper or navigation")),
     }
 }
 

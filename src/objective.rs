@@ -2,7 +2,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::critics::{Clearance, Critic, CycleContext, Heading, Hysteresis, PaperDistance, PaperHeading, PaperVelocity, Progress};
+use std::sync::Arc;
+
+use crate::critics::{
+    Clearance, Critic, CycleContext, Heading, Hysteresis, PaperDistance, PaperHeading, PaperVelocity, PathHeading, PathProgress, Progress,
+};
+use crate::world::CostToGo;
 use crate::planner::PlannerParams;
 use crate::rollout::Rollout;
 
@@ -16,6 +21,9 @@ pub enum ObjectiveKind {
     Progress,
     /// Eq. 8-11 as written: heading, raw speed, clearance over `obstacle_influence`.
     Paper,
+    /// `progress` with heading and progress measured along the shortest obstacle-free path to the
+    /// target (a navigation function, as in global DWA) instead of the straight line.
+    Navigation,
 }
 
 /// Term weights (paper Table 2; `hysteresis` is ours and only the `progress` objective uses it).
@@ -49,20 +57,30 @@ pub struct Score {
 }
 
 impl Objective {
-    pub fn new(p: &PlannerParams) -> Self {
+    /// The objective of `p`. `navigation` is the cost-to-go the `navigation` objective measures
+    /// along; without one that objective is `progress`.
+    pub fn new(p: &PlannerParams, navigation: Option<Arc<CostToGo>>) -> Self {
         let w = &p.weights;
-        let terms: Vec<(Box<dyn Critic>, f64)> = match p.objective {
+        let terms: Vec<(Box<dyn Critic>, f64)> = match (p.objective, navigation) {
+            (ObjectiveKind::Navigation, Some(nav)) => vec![
+                (Box::new(PathHeading(nav.clone())), w.heading),
+                (Box::new(PathProgress(nav)), w.velocity),
+                (Box::new(Clearance { scale: p.clearance_scale }), w.distance),
+                (Box::new(Hysteresis), w.hysteresis),
+            ],
+            (kind, _) => match kind {
             ObjectiveKind::Paper => vec![
                 (Box::new(PaperHeading), w.heading),
                 (Box::new(PaperVelocity), w.velocity),
                 (Box::new(PaperDistance { influence: p.obstacle_influence }), w.distance),
             ],
-            ObjectiveKind::Progress => vec![
+            ObjectiveKind::Progress | ObjectiveKind::Navigation => vec![
                 (Box::new(Heading), w.heading),
                 (Box::new(Progress), w.velocity),
                 (Box::new(Clearance { scale: p.clearance_scale }), w.distance),
                 (Box::new(Hysteresis), w.hysteresis),
             ],
+            },
         };
         assert!(terms.len() <= MAX_TERMS);
         Objective { terms }

@@ -72,7 +72,7 @@ impl PlannerParams {
     pub fn clearance_horizon(&self) -> f64 {
         match self.objective {
             ObjectiveKind::Paper => self.obstacle_influence,
-            ObjectiveKind::Progress => self.clearance_scale,
+            ObjectiveKind::Progress | ObjectiveKind::Navigation => self.clearance_scale,
         }
     }
 }
@@ -134,10 +134,15 @@ fn rank(a: &(Rollout, Score), b: &(Rollout, Score)) -> Ordering {
 
 impl Planner {
     pub fn new(vehicle: &Vehicle, params: &PlannerParams) -> Self {
+        Self::with_navigation(vehicle, params, None)
+    }
+
+    /// A planner whose `navigation` objective measures along `navigation`.
+    pub fn with_navigation(vehicle: &Vehicle, params: &PlannerParams, navigation: Option<std::sync::Arc<crate::world::CostToGo>>) -> Self {
         Planner {
             params: params.clone(),
             response: Response::new(vehicle, params.dt, params.envelope),
-            objective: Objective::new(params),
+            objective: Objective::new(params, navigation),
             candidates: Vec::new(),
             rollouts: Vec::new(),
             order: Vec::new(),
@@ -165,7 +170,7 @@ impl Planner {
             goal,
             steps: p.rollout_steps(),
             enough: p.clearance_horizon(),
-            stop_at_goal: p.objective == ObjectiveKind::Progress,
+            stop_at_goal: p.objective != ObjectiveKind::Paper,
         };
         let cx = CycleContext {
             state,

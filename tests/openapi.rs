@@ -77,6 +77,10 @@ async fn real_replies_match_the_spec() {
     paper["planner"]["objective"] = json!("paper");
     let (status, _, r) = post(&c, &s.url("/v1/plan"), &paper).await;
     check_reply(&spec, "/v1/plan", "post", status, &r);
+    paper["planner"]["objective"] = json!("navigation");
+    let (status, _, r) = post(&c, &s.url("/v1/plan"), &paper).await;
+    assert_eq!(status, 200, "{r}");
+    check_reply(&spec, "/v1/plan", "post", status, &r);
 
     let (status, _, r) = post(&c, &s.url("/v1/simulate"), &scenario("aligned")).await;
     check_reply(&spec, "/v1/simulate", "post", status, &r);

@@ -4,6 +4,7 @@
 
 use hybrid_dwa::api::{Engine, PlanRequest, StateSpec};
 use hybrid_dwa::envelope::{EnvelopeReading, turn_limit};
+use hybrid_dwa::objective::ObjectiveKind;
 use hybrid_dwa::sim::Outcome;
 use hybrid_dwa::suite::{Family, generate};
 use hybrid_dwa::vehicle::{Vehicle, Velocity, braking_distance_bound};
@@ -35,9 +36,11 @@ proptest! {
     /// Whole flights on generated maps from random starts and speeds.
     #[test]
     fn flights_stay_clear_and_in_the_search_space(family in family(), seed in 0u64..1000, mode in mode(),
-                                                   speed in 0.0f64..15.0, heading in -0.6f64..0.6) {
+                                                   speed in 0.0f64..15.0, heading in -0.6f64..0.6,
+                                                   objective in prop::sample::select(vec![ObjectiveKind::Progress, ObjectiveKind::Paper, ObjectiveKind::Navigation])) {
         let mut req = generate(family, seed, 0).request;
         req.planner.mode = mode;
+        req.planner.objective = objective;
         req.start.velocity = Velocity::new(speed, 0.0, 0.0);
         req.start.heading = heading;
         req.max_time = 60.0;

@@ -66,3 +66,20 @@ fn the_holonomic_planner_never_exceeds_the_transition_speed_and_holds_heading() 
         assert!((p.heading - start).abs() < 1e-9, "heading moved to {}", p.heading);
     }
 }
+
+/// The `navigation` objective (progress along the shortest obstacle-free path) flies the hybrid
+/// planner out of the dead end that traps the straight-line objective, without touching anything.
+#[test]
+fn the_navigation_objective_escapes_a_dead_end() {
+    use hybrid_dwa::objective::ObjectiveKind;
+    use hybrid_dwa::suite::{Family, generate};
+    let engine = Engine::default();
+    for index in 0..3 {
+        let mut req = generate(Family::DeadEnd, 1, index).request;
+        req.planner.mode = Mode::Hybrid;
+        req.planner.objective = ObjectiveKind::Navigation;
+        let path = engine.simulate(&req, None).unwrap();
+        assert_eq!(path.outcome, Outcome::Reached, "dead_end-1-{index}: navigation did not reach");
+        assert!(path.min_clearance > 0.0);
+    }
+}

@@ -4,11 +4,43 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
-use crate::world::{ClearanceField, World};
+use crate::world::{Bounds, ClearanceField, CostToGo, World};
 
 pub struct Map {
     pub world: World,
     pub field: ClearanceField,
+    /// Cost-to-go of the last few (goal, footprint) pairs flown on this map.
+    navigation: Mutex<Vec<([u64; 3], Arc<CostToGo>)>>,
+}
+
+/// Goals per map whose cost-to-go is kept, and the most nodes one may have.
+const GOALS_PER_MAP: usize = 4;
+const NAVIGATION_NODES: usize = 250_000;
+
+impl Map {
+    pub fn new(world: World, field: ClearanceField) -> Self {
+        Map { world, field, navigation: Mutex::new(Vec::new()) }
+    }
+
+    /// The navigation function toward `goal` for a footprint of `radius`, built on first use.
+    pub fn navigation(&self, goal: [f64; 2], radius: f64) -> Arc<CostToGo> {
+        let key = [goal[0].to_bits(), goal[1].to_bits(), radius.to_bits()];
+        if let Some((_, nav)) = self.navigation.lock().unwrap_or_else(|p| p.into_inner()).iter().find(|(k, _)| *k == key) {
+            return nav.clone();
+        }
+        let domain = match (&self.world.bounds, self.world.extent()) {
+            (Some(b), _) => *b,
+            (None, Some(e)) => e.union(&Bounds { min: goal, max: goal }).expanded(50.0),
+            (None, None) => Bounds { min: goal, max: goal }.expanded(50.0),
+        };
+        let nav = Arc::new(CostToGo::build(&self.field, &domain, goal, radius, 1.0, NAVIGATION_NODES));
+        let mut list = self.navigation.lock().unwrap_or_else(|p| p.into_inner());
+        if list.len() >= GOALS_PER_MAP {
+            list.remove(0);
+        }
+        list.push((key, nav.clone()));
+        nav
+    }
 }
 
 struct Entry {

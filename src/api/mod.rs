@@ -111,7 +111,7 @@ impl Engine {
                 return None;
             }
             let field = ClearanceField::build(&world, reach, limits.field_spacing, limits.field_nodes);
-            Some(Map { world, field })
+            Some(Map::new(world, field))
         });
         match (failure, map) {
             (Some(e), _) => Err(e),
@@ -131,7 +131,7 @@ impl Engine {
         let map = self.prepare(&req.vehicle, &req.planner, &req.world)?;
         validate::state("state", &req.state, &req.vehicle, &map.world)?;
         validate::goal(&req.goal, &map.world)?;
-        let mut planner = Planner::new(&req.vehicle, &req.planner);
+        let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
         let plan = planner.plan(&State::from(&req.state), &req.goal, &map.field, req.evaluation);
         Ok(plan_reply(&planner.objective, plan))
     }
@@ -142,7 +142,7 @@ impl Engine {
         validate::state("start", &req.start, &req.vehicle, &map.world)?;
         validate::goal(&req.goal, &map.world)?;
         validate::max_time(req.max_time, req.planner.dt, &self.limits)?;
-        let mut planner = Planner::new(&req.vehicle, &req.planner);
+        let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
         let flight = sim::simulate(
             &mut planner,
             &map.world,
@@ -159,6 +159,12 @@ impl Engine {
 /// Clearances are reported up to this many metres: a map with no obstacle and no bounds is this
 /// clear everywhere (JSON has no infinity).
 pub const MAX_REPORTED_CLEARANCE: f64 = 1.0e6;
+
+/// A planner for one request; the `navigation` objective gets the map's cost-to-go to the goal.
+fn planner_for(vehicle: &crate::vehicle::Vehicle, params: &crate::planner::PlannerParams, map: &Map, goal: &crate::rollout::Goal) -> Planner {
+    let navigation = (params.objective == crate::objective::ObjectiveKind::Navigation).then(|| map.navigation(goal.position, vehicle.radius));
+    Planner::with_navigation(vehicle, params, navigation)
+}
 
 fn score_map(objective: &Objective, terms: &[f64], total: f64) -> ScoreMap {
     let mut m: ScoreMap = objective.names().zip(terms.iter().copied()).collect();

@@ -93,7 +93,7 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
     if p.clearance_horizon() > limits.max_clearance_horizon {
         let field = match p.objective {
             crate::objective::ObjectiveKind::Paper => "planner.obstacle_influence",
-            crate::objective::ObjectiveKind::Progress => "planner.clearance_scale",
+            crate::objective::ObjectiveKind::Progress | crate::objective::ObjectiveKind::Navigation => "planner.clearance_scale",
         };
         return Err(ApiError::too_large(field, format!("must be at most {} m", limits.max_clearance_horizon)));
     }

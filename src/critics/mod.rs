@@ -5,11 +5,13 @@
 mod distance;
 mod heading;
 mod hysteresis;
+mod navigation;
 mod velocity;
 
 pub use distance::{Clearance, PaperDistance};
 pub use heading::{Heading, PaperHeading};
 pub use hysteresis::Hysteresis;
+pub use navigation::{PathHeading, PathProgress};
 pub use velocity::{PaperVelocity, Progress};
 
 use crate::rollout::{Goal, Rollout};

@@ -6,9 +6,11 @@
 //! that the planner uses millions of times per second.
 
 mod field;
+mod navigation;
 mod shape;
 
 pub use field::ClearanceField;
+pub use navigation::CostToGo;
 pub use shape::{Bounds, Obstacle, ObstacleShape};
 
 /// An obstacle map.

@@ -207,7 +207,8 @@ function loadRequest(v, { fit = true } = {}) {
   if (r.max_time !== undefined) doc.max_time = r.max_time;
   settings.load(r.vehicle || {}, r.planner || {});
   app.radius = settings.read().vehicle.radius ?? 1.5;
-  $('objective').value = r.planner && r.planner.objective === 'paper' ? 'paper' : 'progress';
+  const objective = r.planner && r.planner.objective;
+  $('objective').value = objective === 'paper' || objective === 'navigation' ? objective : 'progress';
   app.sel = null;
   clearFlights();
   app.doc = doc;
