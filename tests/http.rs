@@ -360,16 +360,7 @@ async fn graceful_shutdown_finishes_the_request_in_flight() {
 /// The real binary: `hdwa serve` on port 0, a request in flight, SIGTERM, exit status 0.
 #[test]
 fn the_binary_exits_zero_on_sigterm_after_finishing_its_work() {
-    use std::io::{BufRead, BufReader};
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hdwa"))
-        .args(["serve", "--http", "127.0.0.1:0", "--no-zenoh"])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    let base = line.trim().strip_prefix("listening on ").expect("the ready line").to_string();
+    let (mut child, base) = common::spawn_hdwa(&["serve", "--http", "127.0.0.1:0", "--no-zenoh"]);
     let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build().unwrap();
     rt.block_on(async {
         let c = client();

@@ -1,6 +1,8 @@
 //! The zenoh transport, hermetic: peers on 127.0.0.1 with explicit endpoints, multicast scouting off,
 //! the service in-process. Every wait is bounded, so a failure fails instead of hanging.
 
+mod common;
+
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -367,24 +369,16 @@ async fn two_instances_share_a_fleet_and_one_takes_over_when_the_other_stops() {
 /// same reply as its HTTP listener, and announces itself by liveliness.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_binary_serves_zenoh_beside_http() {
-    use std::io::{BufRead, BufReader};
     let port = free_port();
     let dir = std::env::temp_dir().join(format!("hdwa-zenoh-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let cfg = dir.join("zenoh.json5");
     std::fs::write(&cfg, "{ mode: 'peer', scouting: { multicast: { enabled: false } } }\n").unwrap();
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hdwa"))
-        .args(["serve", "--http", "127.0.0.1:0", "--zenoh-prefix", "e2e/hdwa", "--zenoh-instance", "bin-1"])
-        .arg("--zenoh-config")
-        .arg(&cfg)
-        .args(["--zenoh-listen", &format!("tcp/127.0.0.1:{port}")])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    let base = line.trim().strip_prefix("listening on ").expect("the ready line").to_string();
+    let listen = format!("tcp/127.0.0.1:{port}");
+    let (mut child, base) = common::spawn_hdwa(&[
+        "serve", "--http", "127.0.0.1:0", "--zenoh-prefix", "e2e/hdwa", "--zenoh-instance", "bin-1",
+        "--zenoh-config", cfg.to_str().unwrap(), "--zenoh-listen", &listen,
+    ]);
 
     let s = client(&[port]).await;
     let q = querier(&s, "e2e/hdwa/plan").await;

@@ -43,6 +43,22 @@ impl Server {
     }
 }
 
+/// The real `hdwa` binary started with `args` (which should bind HTTP to port 0); returns it and
+/// the base URL from its `listening on` line.
+pub fn spawn_hdwa(args: &[&str]) -> (std::process::Child, String) {
+    use std::io::{BufRead, BufReader};
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hdwa"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("start hdwa");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let base = line.trim().strip_prefix("listening on ").expect("the ready line").to_string();
+    (child, base)
+}
+
 pub fn scenario(name: &str) -> Value {
     let s = hybrid_dwa::scenarios::by_name(name).expect("built-in scenario");
     serde_json::to_value(&s.request).unwrap()
