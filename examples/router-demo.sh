@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Scale-out through a zenoh router, by hand (not in CI: it needs zenohd, `cargo install zenohd`):
+# zenohd on loopback, two `hdwa serve` instances connected to it, three ground stations flying the
+# aligned scenario through it. Each vehicle is planned by the instance its id hashes to.
+#   ZENOHD=/path/to/zenohd bash examples/router-demo.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ZENOHD=${ZENOHD:-zenohd}
+cargo build -q --bin hdwa --example ground_station
+tmp=$(mktemp -d)
+# No multicast: everything goes through the router. (Leave gossip on: with zenoh 1.10, peers with
+# gossip disabled were not routed to each other through zenohd.)
+echo "{ mode: 'peer', scouting: { multicast: { enabled: false } } }" > "$tmp/peer.json5"
+"$ZENOHD" --listen tcp/127.0.0.1:17447 --no-multicast-scouting > "$tmp/zenohd.log" 2>&1 &
+pids=($!)
+trap 'kill -TERM "${pids[@]}" 2>/dev/null || true; rm -rf "$tmp"' EXIT
+sleep 2
+for name in a b; do
+  port=$([ $name = a ] && echo 18301 || echo 18302)
+  target/debug/hdwa serve --http 127.0.0.1:$port --zenoh-config "$tmp/peer.json5" \
+    --zenoh-connect tcp/127.0.0.1:17447 --zenoh-instance planner-$name > /dev/null 2> "$tmp/$name.err" &
+  pids+=($!)
+done
+sleep 3
+stations=()
+for id in uav1 uav2 uav3; do
+  target/debug/examples/ground_station --config "$tmp/peer.json5" --connect tcp/127.0.0.1:17447 \
+    --scenario aligned --id $id --speedup 4 > "$tmp/$id.out" 2>&1 &
+  stations+=($!)
+done
+wait "${stations[@]}"
+for id in uav1 uav2 uav3; do echo "$id: $(tail -1 "$tmp/$id.out")"; done
