@@ -29,4 +29,16 @@ for id in uav1 uav2 uav3; do
   stations+=($!)
 done
 wait "${stations[@]}"
-for id in uav1 uav2 uav3; do echo "$id: $(tail -1 "$tmp/$id.out")"; done
+status=0
+planners=""
+for id in uav1 uav2 uav3; do
+  line=$(tail -1 "$tmp/$id.out")
+  echo "$id: $line"
+  case "$line" in reached*) ;; *) status=1 ;; esac
+  planners="$planners $(grep -o 'planned by {[^}]*}' "$tmp/$id.out" || true)"
+done
+# Both instances must have planned some of the fleet (three ids hash to both of them).
+for name in a b; do
+  case "$planners" in *planner-$name*) ;; *) echo "planner-$name planned nothing"; status=1 ;; esac
+done
+exit $status
