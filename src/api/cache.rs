@@ -96,7 +96,9 @@ impl MapCache {
             g.misses += 1;
         }
         let map = Arc::new(build()?);
-        let bytes = map.field.bytes() + key.len() + map.world.obstacles.len() * 256;
+        // Counted at its most: the navigation functions a map may come to hold are built later.
+        let navigation = GOALS_PER_MAP * NAVIGATION_NODES * std::mem::size_of::<f32>();
+        let bytes = map.field.bytes() + navigation + key.len() + map.world.obstacles.len() * 256;
         let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
         if bytes > self.max_bytes {
             return Some(map);
