@@ -91,14 +91,6 @@ impl Objective {
         self.terms.iter().map(|(c, _)| c.name())
     }
 
-    pub fn len(&self) -> usize {
-        self.terms.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.terms.is_empty()
-    }
-
     pub fn score(&self, cx: &CycleContext, r: &Rollout) -> Score {
         let mut s = Score::default();
         for (i, (critic, weight)) in self.terms.iter().enumerate() {

@@ -57,7 +57,7 @@ impl Service {
 
     /// Reserve a place on the pool for `source`, or the contract's `overloaded` error at once.
     pub fn admit(&self, source: Source) -> Result<pool::Slot, ApiError> {
-        self.pool.reserve(source).map_err(|_| ApiError::new("overloaded", "every planning worker is busy: retry shortly"))
+        self.pool.reserve(source).map_err(|_| overloaded())
     }
 
     /// Run `work` on the pool with the deadline; the flag handed to `work` is set if the caller gives up.
@@ -88,7 +88,7 @@ impl Service {
                 me.metrics.work(route, began.elapsed().as_secs_f64());
                 r
             })
-            .map_err(|_| ApiError::new("overloaded", "every planning worker is busy: retry shortly"))?;
+            .map_err(|_| overloaded())?;
         match tokio::time::timeout(self.config.deadline, rx).await {
             Ok(Ok(Ok(r))) => r,
             Ok(Ok(Err(panic))) => Err(ApiError::new("internal", format!("the planner failed on this request: {panic}"))),
@@ -96,4 +96,9 @@ impl Service {
             Err(_) => Err(ApiError::new("timeout", format!("the request took longer than the deadline of {:?}", self.config.deadline))),
         }
     }
+}
+
+/// The contract's answer of a full pool (503 with Retry-After on HTTP).
+fn overloaded() -> ApiError {
+    ApiError::new("overloaded", "every planning worker is busy: retry shortly")
 }

@@ -12,7 +12,6 @@ use super::{Bounds, World};
 #[derive(Clone, Debug)]
 pub struct ClearanceField {
     origin: [f64; 2],
-    h: f64,
     inv_h: f64,
     nx: usize,
     ny: usize,
@@ -64,7 +63,6 @@ impl ClearanceField {
         }
         ClearanceField {
             origin: domain.min,
-            h,
             inv_h: 1.0 / h,
             nx,
             ny,
@@ -106,16 +104,6 @@ impl ClearanceField {
                 (dx / h + 1.0) * (dy / h + 1.0) * edges
             })
             .sum()
-    }
-
-    /// Grid spacing, m.
-    pub fn spacing(&self) -> f64 {
-        self.h
-    }
-
-    /// The largest distance the field resolves; answers at or above it mean "at least this".
-    pub fn cap(&self) -> f64 {
-        self.cap
     }
 
     /// Memory held by the grid, bytes.
