@@ -167,21 +167,23 @@ components:
         heading: { type: number, minimum: 0, default: 1.0 }
         velocity: { type: number, minimum: 0, default: 1.0 }
         distance: { type: number, minimum: 0, default: 0.5 }
-        hysteresis: { type: number, minimum: 0, default: 0.05, description: "Only the progress objective has this term." }
+        hysteresis: { type: number, minimum: 0, default: 0.05, description: "The progress and navigation objectives' side-keeping term." }
+        arrival: { type: number, minimum: 0, default: 1.0, description: "The navigation objective's estimated-time-of-arrival term." }
+        margin: { type: number, minimum: 0, default: 0.5, description: "The navigation objective's comfort-margin term." }
     Planner:
       type: object
       additionalProperties: false
-      description: Planner settings (paper Table 2 and our readings of it). Every field is optional.
+      description: "Planner settings (paper Table 2 and our readings of it). Every field is optional. Left out, speed_resolution, turn_rate_resolution and clearance_scale follow the vehicle (README, 'Defaults that follow the vehicle'); for the default vehicle they are Table 2's values given here as defaults."
       properties:
         mode: { enum: [holonomic, nonholonomic, hybrid], default: hybrid, description: "Search space: holonomic (vx <= transition_speed, vy free, omega 0), nonholonomic (vy 0), hybrid (both regions)." }
-        speed_resolution: { type: number, exclusiveMinimum: 0, default: 1, description: "Grid step of vx and vy, m/s." }
-        turn_rate_resolution: { type: number, exclusiveMinimum: 0, default: 0.017453292519943295, description: "Grid step of omega, rad/s (1 deg/s)." }
+        speed_resolution: { type: number, exclusiveMinimum: 0, default: 1, description: "Grid step of vx and vy, m/s. Left out: the coarsest of vx_max/30, min(transition_speed, vx_max)/15 and vy_max/5." }
+        turn_rate_resolution: { type: number, exclusiveMinimum: 0, default: 0.017453292519943295, description: "Grid step of omega, rad/s. Left out: omega_max/20 (1 deg/s for the default vehicle)." }
         weights: { $ref: "#/components/schemas/Weights" }
         horizon: { type: number, exclusiveMinimum: 0, default: 5, description: "Prediction horizon, s." }
         dt: { type: number, exclusiveMinimum: 0, default: 0.2, description: "Sampling time: rollout step and control period, s (at least 0.01 s, at most horizon)." }
         obstacle_influence: { type: number, exclusiveMinimum: 0, default: 30, description: "R_max of Eq. 11, m: the paper objective's clearance scale." }
-        clearance_scale: { type: number, exclusiveMinimum: 0, default: 4, description: "The progress objective's clearance scale, m." }
-        objective: { enum: [progress, paper, navigation], default: progress, description: "progress: ours (heading with arrival, signed progress, clearance over clearance_scale, hysteresis); paper: Eq. 8-11 as written; navigation: progress with heading and progress measured along the shortest obstacle-free path to the goal (a navigation function, as in global DWA)." }
+        clearance_scale: { type: number, exclusiveMinimum: 0, default: 4, description: "Clearance scale of the progress and navigation objectives, m. Left out: 8/3 of the footprint radius." }
+        objective: { enum: [navigation, progress, paper], default: navigation, description: "navigation (default): guided by the shortest obstacle-free path to the goal (a navigation function, as in global DWA): heading along it, estimated time of arrival from each rollout's end, clearance discounted by what the vehicle can still escape, a comfort margin, hysteresis. progress: straight-line guidance (heading with arrival, signed progress, clearance over clearance_scale, hysteresis). paper: Eq. 8-11 as written." }
         window: { enum: [horizon, control_period], default: horizon, description: "Dynamic-window half-width a_max * horizon (the paper's Eq. 6) or a_max * dt (Fox et al.)." }
         envelope: { enum: [coordinated, paper], default: coordinated, description: "Turn limit above the transition speed: g tan(bank_max)/vx, or the paper's literal g tan(bank_max)/vx_max." }
     Circle:
@@ -267,8 +269,8 @@ components:
         max_time: { type: number, exclusiveMinimum: 0, default: 300, description: "Simulated-time budget, s (at most 1200, configurable)." }
     Score:
       type: object
-      description: "Term values in [0, 1] by name and their weighted `total`: heading, velocity, distance (both objectives) and hysteresis (progress objective)."
-      required: [heading, velocity, distance, total]
+      description: "Term values in [0, 1] by name and their weighted `total`: heading and distance (every objective), velocity (progress and paper), arrival and margin (navigation), hysteresis (navigation and progress)."
+      required: [heading, distance, total]
       additionalProperties: { type: number }
     PredictedPoint:
       type: object
@@ -281,7 +283,7 @@ components:
         velocity: { $ref: "#/components/schemas/Velocity" }
     EvaluationEntry:
       type: object
-      required: [command, admissible, heading, velocity, distance, total]
+      required: [command, admissible, heading, distance, total]
       properties:
         command: { $ref: "#/components/schemas/Velocity" }
         admissible: { type: boolean, description: "Clear over the horizon and able to brake to rest after one control period." }

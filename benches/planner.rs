@@ -18,7 +18,7 @@ fn cycles(c: &mut Criterion) {
     let engine = Engine::default();
     let sc = scenarios::by_name("narrow-passage").expect("built-in");
     let req = &sc.request;
-    let map = engine.map(&req.world, req.planner.clearance_horizon() + req.vehicle.radius).expect("valid map");
+    let map = engine.map(&req.world, req.planner.clearance_horizon(&req.vehicle) + req.vehicle.radius, hybrid_dwa::scaling::field_spacing(&req.vehicle)).expect("valid map");
     let start = State::from(&req.start);
     // A cruise state: where the hybrid flight is after 8 s.
     let mut hybrid = Planner::new(&req.vehicle, &req.planner);

@@ -11,6 +11,7 @@ pub mod fan;
 pub mod objective;
 pub mod planner;
 pub mod rollout;
+pub mod scaling;
 pub mod sim;
 pub mod vehicle;
 pub mod window;

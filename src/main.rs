@@ -40,18 +40,28 @@ enum Cmd {
         #[arg(long)]
         svg: Option<PathBuf>,
     },
-    /// Fly every mode on generated maps of each family and print the table per mode and family.
+    /// Fly every mode on generated maps of each family and print the suite's tables (markdown).
     Suite {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Maps per family.
         #[arg(long, default_value_t = 20)]
         maps: usize,
-        /// Only this family (forest, city, corridor, wall, dead_end).
+        /// Only this family (forest, city, corridor, wall, dead_end, posts, s_passage).
         #[arg(long)]
         family: Option<String>,
+        /// Only this mode (holonomic, nonholonomic, hybrid); the hybrid's dominance needs all three.
+        #[arg(long, value_parser = parse_mode)]
+        mode: Option<Mode>,
         #[arg(long, value_parser = parse_objective)]
         objective: Option<ObjectiveKind>,
+        /// Flights at a time (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Planner settings for every flight, as the request's `planner` object (JSON), e.g.
+        /// '{"weights": {"margin": 1}}'; `mode` and `--objective` still apply on top.
+        #[arg(long)]
+        planner: Option<String>,
         /// Write each generated map as a scenario file into this folder.
         #[arg(long)]
         dump: Option<PathBuf>,
@@ -261,7 +271,7 @@ fn run(cli: Cli) -> Result<(), ApiError> {
             println!("{}", serde_json::to_string(&reply).expect("reply serialises"));
             eprintln!("{}", summary(req.planner.mode.name(), &reply));
             if let Some(path) = svg {
-                let map = engine.map(&req.world, 10.0)?;
+                let map = engine.map(&req.world, 10.0, 0.25)?;
                 let picture = hybrid_dwa::svg::draw(&map.world, &req, &[(req.planner.mode, &reply)]);
                 std::fs::write(&path, picture).map_err(|e| ApiError::new("io", format!("cannot write {}: {e}", path.display())))?;
             }
@@ -300,19 +310,21 @@ fn run(cli: Cli) -> Result<(), ApiError> {
                 flights.push((mode, r));
             }
             if let Some(path) = svg {
-                let map = engine.map(&base.world, 10.0)?;
+                let map = engine.map(&base.world, 10.0, 0.25)?;
                 let refs: Vec<(Mode, &SimulateReply)> = flights.iter().map(|(m, r)| (*m, r)).collect();
                 let picture = hybrid_dwa::svg::draw(&map.world, &base, &refs);
                 std::fs::write(&path, picture).map_err(|e| ApiError::new("io", format!("cannot write {}: {e}", path.display())))?;
             }
         }
-        Cmd::Suite { seed, maps, family, objective, dump } => {
+        Cmd::Suite { seed, maps, family, mode, objective, threads, planner, dump } => {
             let families: Vec<Family> = match family {
-                Some(name) => vec![Family::ALL.into_iter().find(|f| f.name() == name).ok_or_else(|| {
-                    ApiError::invalid("--family", "use forest, city, corridor, wall or dead_end")
+                Some(name) => vec![Family::by_name(&name).ok_or_else(|| {
+                    let names: Vec<&str> = Family::ALL.iter().map(|f| f.name()).collect();
+                    ApiError::invalid("--family", format!("use one of {}", names.join(", ")))
                 })?],
                 None => Family::ALL.to_vec(),
             };
+            let modes: Vec<Mode> = mode.map_or(Mode::ALL.to_vec(), |m| vec![m]);
             if let Some(dir) = &dump {
                 std::fs::create_dir_all(dir).map_err(|e| ApiError::new("io", e.to_string()))?;
                 for &f in &families {
@@ -324,29 +336,16 @@ fn run(cli: Cli) -> Result<(), ApiError> {
                     }
                 }
             }
-            let mut planner = hybrid_dwa::planner::PlannerParams::default();
+            let mut planner: hybrid_dwa::planner::PlannerParams = match planner {
+                Some(json) => serde_json::from_str(&json).map_err(|e| ApiError::invalid("--planner", e.to_string()))?,
+                None => hybrid_dwa::planner::PlannerParams::default(),
+            };
             if let Some(o) = objective {
                 planner.objective = o;
             }
-            let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-            let table = suite::run(&engine, seed, maps, &families, &planner, threads);
-            println!("| family | mode | success | collided | stalled | timeout | mean time to target (s) | smallest clearance (m) |");
-            println!("|---|---|---|---|---|---|---|---|");
-            for (family, mode, c) in table {
-                let mean = if c.reached > 0 { format!("{:.1}", c.time_sum / c.reached as f64) } else { "-".into() };
-                println!(
-                    "| {} | {} | {}/{} | {} | {} | {} | {} | {:.2} |",
-                    family.name(),
-                    mode.name(),
-                    c.reached,
-                    c.runs,
-                    c.collided,
-                    c.stalled,
-                    c.timeout,
-                    mean,
-                    c.min_clearance
-                );
-            }
+            let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let records = suite::run(&engine, seed, maps, &families, &modes, &planner, threads);
+            print!("{}", suite::report(&records, &families, &modes));
         }
         Cmd::Scenarios => {
             for s in hybrid_dwa::scenarios::builtin() {

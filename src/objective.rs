@@ -5,24 +5,29 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 use crate::critics::{
-    Clearance, Critic, CycleContext, Heading, Hysteresis, PaperDistance, PaperHeading, PaperVelocity, PathHeading, PathProgress, Progress,
+    Arrival, Clearance, Critic, CycleContext, EscapeClearance, Heading, Margin, Hysteresis, PaperDistance, PaperHeading, PaperVelocity, PathHeading, Progress,
 };
+use crate::vehicle::{Response, Vehicle};
+use crate::window::Mode;
 use crate::world::CostToGo;
 use crate::planner::PlannerParams;
-use crate::rollout::Rollout;
+use crate::rollout::{Escape, Rollout};
+use crate::scaling;
 
 /// Which objective the planner maximises.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ObjectiveKind {
-    /// Ours (default): heading with arrival, signed progress, clearance over `clearance_scale`, and a
-    /// small hysteresis term; removes the three failure mechanisms of design.md.
-    #[default]
+    /// Straight-line guidance: heading with arrival, signed progress, clearance over
+    /// `clearance_scale`, and a small hysteresis term; removes the three failure mechanisms of the
+    /// literal objective but knows nothing of the obstacles between here and the target.
     Progress,
     /// Eq. 8-11 as written: heading, raw speed, clearance over `obstacle_influence`.
     Paper,
-    /// `progress` with heading and progress measured along the shortest obstacle-free path to the
-    /// target (a navigation function, as in global DWA) instead of the straight line.
+    #[default]
+    /// The default: guided by the shortest obstacle-free path to the target (a navigation function,
+    /// as in global DWA): heading along that path, the estimated time of arrival from the rollout's
+    /// end, clearance discounted by what the vehicle can still escape, and hysteresis.
     Navigation,
 }
 
@@ -34,19 +39,40 @@ pub struct Weights {
     pub velocity: f64,
     pub distance: f64,
     pub hysteresis: f64,
+    /// The `navigation` objective's time-of-arrival and comfort-margin terms.
+    pub arrival: f64,
+    pub margin: f64,
 }
 
 impl Default for Weights {
     fn default() -> Self {
-        Weights { heading: 1.0, velocity: 1.0, distance: 0.5, hysteresis: 0.05 }
+        Weights { heading: 1.0, velocity: 1.0, distance: 0.5, hysteresis: 0.05, arrival: 1.0, margin: 0.5 }
     }
 }
 
+/// Refining the smallest clearance only this far (m) asks just whether a rollout touches: with the
+/// refinement tolerance of 0.05 m a clear rollout still reports a positive clearance.
+const CONTACT_ONLY: f64 = 0.1;
+
 /// Most terms an objective may have; terms are kept in a fixed array to stay off the heap per candidate.
-pub const MAX_TERMS: usize = 4;
+pub const MAX_TERMS: usize = 5;
 
 pub struct Objective {
     terms: Vec<(Box<dyn Critic>, f64)>,
+    /// What the terms need measured along each rollout.
+    pub needs: RolloutNeeds,
+}
+
+/// What an objective's terms read from a rollout, so that the rollout measures that and no more.
+#[derive(Clone, Copy, Debug)]
+pub struct RolloutNeeds {
+    /// The smallest clearance is refined up to this many metres (above it no term tells the
+    /// difference); a small value asks only whether the rollout touches anything.
+    pub clearance_reach: f64,
+    /// The escape clearance, if a term reads it.
+    pub escape: Option<Escape>,
+    /// Rollouts end where they enter the goal radius (where the flight would end).
+    pub stop_at_goal: bool,
 }
 
 /// Term values of one rollout, in the objective's order, and their weighted sum.
@@ -59,13 +85,16 @@ pub struct Score {
 impl Objective {
     /// The objective of `p`. `navigation` is the cost-to-go the `navigation` objective measures
     /// along; without one that objective is `progress`.
-    pub fn new(p: &PlannerParams, navigation: Option<Arc<CostToGo>>) -> Self {
+    pub fn new(p: &PlannerParams, vehicle: &Vehicle, navigation: Option<Arc<CostToGo>>) -> Self {
         let w = &p.weights;
+        let scale = p.clearance_scale(vehicle);
+        let has_navigation = navigation.is_some();
         let terms: Vec<(Box<dyn Critic>, f64)> = match (p.objective, navigation) {
             (ObjectiveKind::Navigation, Some(nav)) => vec![
                 (Box::new(PathHeading(nav.clone())), w.heading),
-                (Box::new(PathProgress(nav)), w.velocity),
-                (Box::new(Clearance { scale: p.clearance_scale }), w.distance),
+                (Box::new(Arrival::new(nav, Response::new(vehicle, p.dt, p.envelope), p.mode != Mode::Holonomic)), w.arrival),
+                (Box::new(EscapeClearance { scale }), w.distance),
+                (Box::new(Margin { margin: scaling::comfort_margin(vehicle) }), w.margin),
                 (Box::new(Hysteresis), w.hysteresis),
             ],
             (kind, _) => match kind {
@@ -77,18 +106,34 @@ impl Objective {
             ObjectiveKind::Progress | ObjectiveKind::Navigation => vec![
                 (Box::new(Heading), w.heading),
                 (Box::new(Progress), w.velocity),
-                (Box::new(Clearance { scale: p.clearance_scale }), w.distance),
+                (Box::new(Clearance { scale }), w.distance),
                 (Box::new(Hysteresis), w.hysteresis),
             ],
             },
         };
         assert!(terms.len() <= MAX_TERMS);
-        Objective { terms }
+        let needs = match (p.objective, has_navigation) {
+            (ObjectiveKind::Paper, _) => RolloutNeeds { clearance_reach: p.obstacle_influence, escape: None, stop_at_goal: false },
+            (ObjectiveKind::Navigation, true) => RolloutNeeds {
+                clearance_reach: CONTACT_ONLY,
+                escape: Some(Escape { acceleration: scaling::escape_acceleration(vehicle), after: p.dt + scaling::escape_lag(vehicle), reach: scale }),
+                stop_at_goal: true,
+            },
+            _ => RolloutNeeds { clearance_reach: scale, escape: None, stop_at_goal: true },
+        };
+        Objective { terms, needs }
     }
 
     /// Term names in order, as they appear on the wire.
     pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
         self.terms.iter().map(|(c, _)| c.name())
+    }
+
+    /// Let every term prepare for a new cycle.
+    pub fn prepare(&mut self, cx: &CycleContext) {
+        for (critic, _) in &mut self.terms {
+            critic.prepare(cx);
+        }
     }
 
     pub fn score(&self, cx: &CycleContext, r: &Rollout) -> Score {

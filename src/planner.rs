@@ -16,19 +16,23 @@ use crate::envelope::EnvelopeReading;
 use crate::fan::Fan;
 use crate::objective::{Objective, ObjectiveKind, Score, Weights};
 use crate::rollout::{Goal, Rollout, RolloutSetup};
+use crate::scaling;
 use crate::vehicle::{Command, Pose, Response, State, Vehicle, Velocity};
 use crate::window::{self, Mode, Resolution, WindowReading};
 use crate::world::ClearanceField;
 
-/// Planner settings. Missing fields take the paper's Table 2 (and design.md's readings).
+/// Planner settings. Missing fields take the paper's Table 2; the ones in m or m/s that are left out
+/// follow the vehicle (`scaling`), which gives Table 2 exactly for the paper's vehicle.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlannerParams {
     pub mode: Mode,
-    /// Grid step of vx and vy, m/s.
-    pub speed_resolution: f64,
-    /// Grid step of omega, rad/s.
-    pub turn_rate_resolution: f64,
+    /// Grid step of vx and vy, m/s (default: `scaling::speed_resolution`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_resolution: Option<f64>,
+    /// Grid step of omega, rad/s (default: `scaling::turn_rate_resolution`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub turn_rate_resolution: Option<f64>,
     pub weights: Weights,
     /// Prediction horizon ΔT, s.
     pub horizon: f64,
@@ -36,8 +40,10 @@ pub struct PlannerParams {
     pub dt: f64,
     /// R_max of Eq. 11, m: the `paper` objective's clearance scale.
     pub obstacle_influence: f64,
-    /// The `progress` objective's clearance scale, m: about a corridor's usable half-width.
-    pub clearance_scale: f64,
+    /// Clearance scale of the `progress` and `navigation` objectives, m: about a corridor's usable
+    /// half-width (default: `scaling::clearance_scale`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clearance_scale: Option<f64>,
     pub objective: ObjectiveKind,
     pub window: WindowReading,
     pub envelope: EnvelopeReading,
@@ -47,14 +53,14 @@ impl Default for PlannerParams {
     fn default() -> Self {
         PlannerParams {
             mode: Mode::Hybrid,
-            speed_resolution: 1.0,
-            turn_rate_resolution: 1f64.to_radians(),
+            speed_resolution: None,
+            turn_rate_resolution: None,
             weights: Weights::default(),
             horizon: 5.0,
             dt: 0.2,
             obstacle_influence: 30.0,
-            clearance_scale: 4.0,
-            objective: ObjectiveKind::Progress,
+            clearance_scale: None,
+            objective: ObjectiveKind::Navigation,
             window: WindowReading::Horizon,
             envelope: EnvelopeReading::Coordinated,
         }
@@ -65,14 +71,23 @@ impl PlannerParams {
     pub fn rollout_steps(&self) -> usize {
         (self.horizon / self.dt).round().max(1.0) as usize
     }
-    pub fn resolution(&self) -> Resolution {
-        Resolution { speed: self.speed_resolution, turn_rate: self.turn_rate_resolution }
+    pub fn speed_resolution(&self, v: &Vehicle) -> f64 {
+        self.speed_resolution.unwrap_or_else(|| scaling::speed_resolution(v))
+    }
+    pub fn turn_rate_resolution(&self, v: &Vehicle) -> f64 {
+        self.turn_rate_resolution.unwrap_or_else(|| scaling::turn_rate_resolution(v))
+    }
+    pub fn clearance_scale(&self, v: &Vehicle) -> f64 {
+        self.clearance_scale.unwrap_or_else(|| scaling::clearance_scale(v))
+    }
+    pub fn resolution(&self, v: &Vehicle) -> Resolution {
+        Resolution { speed: self.speed_resolution(v), turn_rate: self.turn_rate_resolution(v) }
     }
     /// The farthest clearance (m) any term of the objective looks at.
-    pub fn clearance_horizon(&self) -> f64 {
+    pub fn clearance_horizon(&self, v: &Vehicle) -> f64 {
         match self.objective {
             ObjectiveKind::Paper => self.obstacle_influence,
-            ObjectiveKind::Progress | ObjectiveKind::Navigation => self.clearance_scale,
+            ObjectiveKind::Progress | ObjectiveKind::Navigation => self.clearance_scale(v),
         }
     }
 }
@@ -117,6 +132,7 @@ pub struct Planner {
     order: Vec<usize>,
     scratch: Vec<[f64; 3]>,
     fan: Fan,
+    fallbacks: Vec<Command>,
 }
 
 /// Deterministic order of candidates: higher total first; on an exact tie, less lateral speed, then
@@ -142,7 +158,8 @@ impl Planner {
         Planner {
             params: params.clone(),
             response: Response::new(vehicle, params.dt, params.envelope),
-            objective: Objective::new(params, navigation),
+            objective: Objective::new(params, vehicle, navigation),
+            fallbacks: window::fallbacks(params.mode, vehicle),
             candidates: Vec::new(),
             rollouts: Vec::new(),
             order: Vec::new(),
@@ -158,19 +175,22 @@ impl Planner {
     /// Plan one cycle from `state` toward `goal` on `field`. `evaluation` asks for every candidate.
     pub fn plan(&mut self, state: &State, goal: &Goal, field: &ClearanceField, evaluation: bool) -> Plan {
         let p = &self.params;
+        let vehicle = &self.response.vehicle;
         let window_time = match p.window {
             WindowReading::Horizon => p.horizon,
             WindowReading::ControlPeriod => p.dt,
         };
-        window::candidates(p.mode, &self.response, &state.velocity, p.resolution(), window_time, &mut self.candidates);
+        window::candidates(p.mode, &self.response, &state.velocity, p.resolution(vehicle), window_time, &mut self.candidates);
 
         let setup = RolloutSetup {
             response: &self.response,
             field,
             goal,
             steps: p.rollout_steps(),
-            enough: p.clearance_horizon(),
-            stop_at_goal: p.objective != ObjectiveKind::Paper,
+            enough: self.objective.needs.clearance_reach,
+            stop_at_goal: self.objective.needs.stop_at_goal,
+            escape: self.objective.needs.escape,
+            fallbacks: &self.fallbacks,
         };
         let cx = CycleContext {
             state,
@@ -179,6 +199,7 @@ impl Planner {
             horizon: p.horizon,
             distance_to_goal: goal.distance(state.x, state.y),
         };
+        self.objective.prepare(&cx);
         let start = Pose::new(*state);
         let start_lb = field.lower_bound(state.x, state.y);
         self.rollouts.clear();
@@ -192,7 +213,14 @@ impl Planner {
         }
         let rollouts = &self.rollouts;
         self.order.clear();
-        self.order.extend((0..rollouts.len()).filter(|&i| rollouts[i].0.min_clearance > 0.0));
+        // Safety needs the first period clear and a way to rest after it (checked below); a command
+        // that touches later in its rollout is dropped too, except a fallback, whose rollout is its
+        // own braking path and was proven clear by the braking check of the cycle before.
+        let fallbacks = &self.fallbacks;
+        self.order.extend((0..rollouts.len()).filter(|&i| {
+            let r = &rollouts[i].0;
+            r.first_clear && (r.min_clearance > 0.0 || fallbacks.contains(&r.command))
+        }));
         let clear_count = self.order.len();
         // Admissibility in score order: the first candidate that can still stop is the choice. Most
         // cycles the best one can, so try it before paying for a sort.

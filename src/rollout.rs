@@ -1,7 +1,7 @@
 //! Rollouts: a candidate command held over the prediction horizon through the vehicle's response
 //! model, and the braking check that decides whether a candidate is admissible.
 
-use crate::vehicle::{Command, Pose, Response, State, Velocity, braking_distance_bound};
+use crate::vehicle::{Command, Pose, Response, State, braking_distance_bound};
 use crate::world::{ClearanceField, segment_clearance};
 
 /// Clearance answers are refined to within this (m) where they matter.
@@ -38,12 +38,25 @@ impl Goal {
 #[derive(Clone, Copy, Debug)]
 pub struct Rollout {
     pub command: Command,
-    /// State at the end of the horizon, or where the rollout entered the goal radius.
+    /// State at the end of the horizon, or where the rollout entered the goal radius, or the last one
+    /// before a contact (see `evaluate`).
     pub end: State,
+    /// Time of `end` from the start, s.
+    pub duration: f64,
     /// State after one control period: where the braking check starts.
     pub first: Pose,
-    /// Smallest footprint clearance along the rollout, m (a lower bound; negative = contact).
+    /// Smallest clearance (m) before the escape of [`Escape`] starts to tell, as sampled at step
+    /// ends; meaningful only with an escape model.
+    pub near_clearance: f64,
+    /// The first control period's segment keeps the footprint clear, by the same test the braking
+    /// check applies to each of its segments (so a fallback found safe stays safe next cycle).
+    pub first_clear: bool,
+    /// Smallest footprint clearance along the rollout, m (a lower bound; negative = contact). Refined
+    /// only up to the setup's `enough`: above it, it may be anywhere between `enough` and the truth.
     pub min_clearance: f64,
+    /// Smallest escape clearance along the rollout, m (see [`Escape`]); the plain smallest clearance
+    /// when the setup has no escape model.
+    pub escape_clearance: f64,
     /// Time (s) at which the rollout entered the goal radius, if it did.
     pub arrival: Option<f64>,
 }
@@ -58,6 +71,34 @@ pub struct RolloutSetup<'a> {
     pub enough: f64,
     /// End the rollout where it enters the goal radius (the flight would end there).
     pub stop_at_goal: bool,
+    /// How clearance later in the rollout is discounted, if it is.
+    pub escape: Option<Escape>,
+    /// The ways to rest the braking check tries (`window::fallbacks`).
+    pub fallbacks: &'a [Command],
+}
+
+/// Escape clearance: an obstacle met late in a held-command rollout matters less than one met soon,
+/// because the planner replans every control period and can swerve meanwhile. At time t the clearance
+/// c(t) counts as c(t) + a (t - t0)^2 / 2: what a lateral escape at acceleration `a` would add, begun
+/// after the first control period (which is flown for sure) plus the time the vehicle's lags take to
+/// respond (`t0`). Safety does not rest on it: the
+/// braking check does.
+#[derive(Clone, Copy, Debug)]
+pub struct Escape {
+    /// m/s^2 (`scaling::escape_acceleration`).
+    pub acceleration: f64,
+    /// s: when the escape starts to tell (the first control period plus the response lag).
+    pub after: f64,
+    /// m: escape clearances beyond this are not refined (the term saturates there).
+    pub reach: f64,
+}
+
+impl Escape {
+    #[inline]
+    fn bonus(&self, t: f64) -> f64 {
+        let late = (t - self.after).max(0.0);
+        0.5 * self.acceleration * late * late
+    }
 }
 
 impl RolloutSetup<'_> {
@@ -106,23 +147,51 @@ impl RolloutSetup<'_> {
         // needed while `anchor - flown` stays above the smallest distance seen so far (it cannot
         // lower the minimum) or above `cap` (where every term is saturated anyway).
         let (mut anchor, mut flown) = (start_lb, 0.0);
+        // Smallest escape clearance (centre distance plus bonus) at a step end so far, and where it
+        // stops mattering.
+        let mut escape_best = f64::INFINITY;
+        let mut duration = 0.0;
+        let mut first_clear = false;
+        // Smallest centre distance before the escape starts to tell: what the vehicle will fly
+        // past whatever it does next.
+        let mut near = f64::INFINITY;
+        let escape_cap = self.escape.map_or(f64::NEG_INFINITY, |e| e.reach + radius);
         scratch.clear();
         scratch.push([start.state.x, start.state.y, start_lb]);
         for k in 1..=self.steps {
             let next = next_pose(k);
             let v = &next.state.velocity;
             flown += (v.vx.abs() + v.vy.abs()) * self.response.dt;
-            let here = if anchor - flown > best.min(cap) {
-                anchor - flown
+            let bonus = self.escape.map_or(0.0, |e| e.bonus(k as f64 * self.response.dt));
+            let guess = anchor - flown;
+            let here = if guess > best.min(cap) && guess + bonus > escape_best.min(escape_cap) {
+                guess
             } else {
                 (anchor, flown) = (field.lower_bound(next.state.x, next.state.y), 0.0);
                 anchor
             };
+            if here <= radius && k >= 2 && self.escape.is_some() {
+                // A held command that meets an obstacle after the first control period is never
+                // flown that far: the planner replans every period (and the braking check keeps
+                // that possible). The rollout ends before the contact, scored by where it got to,
+                // and its escape clearance counts the contact (zero clearance plus the escape
+                // bonus of that time). Before this, every command that hit anything within 5 s was
+                // dropped, which kept a fast aircraft in a forest below half its top speed.
+                escape_best = escape_best.min(radius + bonus);
+                break;
+            }
+            duration = k as f64 * self.response.dt;
             scratch.push([next.state.x, next.state.y, here]);
             best = best.min(here);
+            escape_best = escape_best.min(here + bonus);
+            if bonus == 0.0 {
+                near = near.min(here);
+            }
             record(&next.state);
             if k == 1 {
                 first = next;
+                let (a, b) = ((start.state.x, start.state.y), (next.state.x, next.state.y));
+                first_clear = self.segment_clear(a, b, start_lb, field.lower_bound(b.0, b.1));
             }
             pose = next;
             if here <= radius {
@@ -165,13 +234,30 @@ impl RolloutSetup<'_> {
         } else {
             low = best;
         }
-        Rollout { command: *command, end: pose.state, first, min_clearance: low - radius, arrival }
+        let escape_clearance = if self.escape.is_some() { escape_best.min(escape_cap) - radius } else { low - radius };
+        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, near_clearance: near.min(escape_cap) - radius, arrival }
     }
 
-    /// Can the vehicle, from `from`, brake to rest with the stop command without its footprint touching
-    /// anything? Exact for the response model (it is the model, stepped), with an early "yes" once the
-    /// clearance exceeds a bound on the remaining braking distance.
+    /// Does the footprint stay clear along the straight segment from `a` to `b` (with lower bounds
+    /// `da`, `db` at its ends)? One test for the braking check and a rollout's first period.
+    fn segment_clear(&self, a: (f64, f64), b: (f64, f64), da: f64, db: f64) -> bool {
+        let radius = self.response.vehicle.radius;
+        let lb = |x: f64, y: f64| self.field.lower_bound(x, y);
+        da > radius && db > radius && segment_clearance(&lb, a, b, da, db, radius + 1e-6, CLEARANCE_TOL) > radius
+    }
+
+    /// Can the vehicle, from `from`, come to rest by one of the fallbacks without its footprint
+    /// touching anything?
     pub fn can_stop(&self, from: &Pose) -> bool {
+        self.fallbacks.iter().any(|f| self.can_brake(from, f))
+    }
+
+    /// Can the vehicle, from `from`, holding `fallback` (a command with no translation), come to
+    /// translational rest without its footprint touching anything? Exact for the response model (it
+    /// is the model, stepped), with an early "yes" once the clearance exceeds a bound on the remaining
+    /// braking distance (a bound on path length, so it holds for a curved path too). At rest the
+    /// vehicle may still turn on the spot: its footprint is a circle, so that touches nothing.
+    pub fn can_brake(&self, from: &Pose, fallback: &Command) -> bool {
         let radius = self.response.vehicle.radius;
         let field = self.field;
         let lb = |x: f64, y: f64| field.lower_bound(x, y);
@@ -183,21 +269,16 @@ impl RolloutSetup<'_> {
                 return false;
             }
             let v = &pose.state.velocity;
-            if *v == Velocity::ZERO || here - radius > braking_distance_bound(&self.response.vehicle, v, self.response.dt) {
+            // The early "yes" keeps twice the field's slack (and the tolerance) in hand: the lower
+            // bounds along the rest of the path are then above the footprint too, so the braking
+            // check from any later point of this path says "yes" again and the induction holds.
+            let spare = 2.0 * field.slack() + CLEARANCE_TOL;
+            if (v.vx == 0.0 && v.vy == 0.0) || here - radius > braking_distance_bound(&self.response.vehicle, v, self.response.dt) + spare {
                 return true;
             }
-            let next = self.response.step(&pose, &Velocity::ZERO);
+            let next = self.response.step(&pose, fallback);
             let there = lb(next.state.x, next.state.y);
-            let seg = segment_clearance(
-                &lb,
-                (pose.state.x, pose.state.y),
-                (next.state.x, next.state.y),
-                here,
-                there,
-                radius + 1e-6,
-                CLEARANCE_TOL,
-            );
-            if seg - radius <= 0.0 {
+            if !self.segment_clear((pose.state.x, pose.state.y), (next.state.x, next.state.y), here, there) {
                 return false;
             }
             pose = next;

@@ -1,16 +1,18 @@
 //! A seeded generator of map families (design.md's suite) and the runner that flies every mode on
-//! them. The suite's table, not three anecdotes, is how a planner change is judged.
+//! them. The suite's tables, not three anecdotes, are how a planner change is judged.
 
 use std::collections::VecDeque;
+use std::fmt::Write;
+use std::sync::Arc;
 
-
-use crate::api::{Engine, Scenario, SimulateRequest, StateSpec, WorldSpec};
+use crate::api::{Engine, Map, Scenario, SimulateRequest, StateSpec, WorldSpec};
 use crate::planner::PlannerParams;
 use crate::rollout::Goal;
+use crate::scaling;
 use crate::sim::Outcome;
 use crate::vehicle::{Vehicle, Velocity};
 use crate::window::Mode;
-use crate::world::{Bounds, ClearanceField, Obstacle, ObstacleShape, World};
+use crate::world::{Bounds, ClearanceField, CostToGo, Obstacle, ObstacleShape, World};
 
 /// SplitMix64: a few lines of well-known, seedable randomness.
 pub struct Rng(u64);
@@ -44,10 +46,15 @@ pub enum Family {
     Wall,
     /// A U-shaped building open toward the start with the target behind it.
     DeadEnd,
+    /// Thin posts with gaps from 0.6 m, flown by a robot-sized vehicle ([`small_vehicle`]).
+    Posts,
+    /// Two dense fields of circles leaving one straight corridor off to one side: every route is an S.
+    SPassage,
 }
 
 impl Family {
-    pub const ALL: [Family; 5] = [Family::Forest, Family::City, Family::Corridor, Family::Wall, Family::DeadEnd];
+    pub const ALL: [Family; 7] =
+        [Family::Forest, Family::City, Family::Corridor, Family::Wall, Family::DeadEnd, Family::Posts, Family::SPassage];
     pub fn name(self) -> &'static str {
         match self {
             Family::Forest => "forest",
@@ -55,12 +62,51 @@ impl Family {
             Family::Corridor => "corridor",
             Family::Wall => "wall",
             Family::DeadEnd => "dead_end",
+            Family::Posts => "posts",
+            Family::SPassage => "s_passage",
         }
+    }
+    pub fn by_name(name: &str) -> Option<Family> {
+        Family::ALL.into_iter().find(|f| f.name() == name)
+    }
+    /// The vehicle that flies this family's maps.
+    pub fn vehicle(self) -> Vehicle {
+        match self {
+            Family::Posts => small_vehicle(),
+            _ => Vehicle::default(),
+        }
+    }
+}
+
+/// A robot-sized vehicle: 2 m/s, a 0.25 m footprint.
+pub fn small_vehicle() -> Vehicle {
+    Vehicle {
+        vx_max: 2.0,
+        vx_min: 0.0,
+        vy_max: 1.0,
+        ax_max: 1.0,
+        ay_max: 1.0,
+        omega_max: 1.57,
+        omega_dot_max: 3.0,
+        transition_speed: 1.0,
+        radius: 0.25,
+        tau_x: 0.5,
+        tau_y: 0.7,
+        tau_omega: 0.3,
+        ..Vehicle::default()
     }
 }
 
 const LENGTH: f64 = 260.0;
 const HALF_WIDTH: f64 = 90.0;
+const PAPER_BOUNDS: Bounds = Bounds { min: [-20.0, -HALF_WIDTH], max: [LENGTH + 10.0, HALF_WIDTH] };
+/// Posts stand in x 1..9, y -3..3; start at x = 0, goal at x = 10.
+const POSTS_BOUNDS: Bounds = Bounds { min: [-2.0, -3.5], max: [12.0, 3.5] };
+
+/// Clearance margins scale with the footprint: 1 m for the paper's 1.5 m radius.
+fn margin(vehicle: &Vehicle) -> f64 {
+    vehicle.radius * 2.0 / 3.0
+}
 
 fn circle(x: f64, y: f64, r: f64) -> ObstacleShape {
     ObstacleShape::Circle { center: [x, y], radius: r }
@@ -76,8 +122,10 @@ fn bar(a: [f64; 2], b: [f64; 2], w: f64) -> ObstacleShape {
     rect((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0, (dx * dx + dy * dy).sqrt(), w, dy.atan2(dx))
 }
 
-fn obstacles(family: Family, rng: &mut Rng) -> Vec<ObstacleShape> {
+/// The obstacles of one draw of `family` and the bounds around them.
+fn obstacles(family: Family, rng: &mut Rng) -> (Vec<ObstacleShape>, Bounds) {
     let mut out = Vec::new();
+    let mut bounds = PAPER_BOUNDS;
     match family {
         Family::Forest => {
             let n = rng.range(40.0, 90.0) as usize;
@@ -160,13 +208,57 @@ fn obstacles(family: Family, rng: &mut Rng) -> Vec<ObstacleShape> {
             ];
             out.push(ObstacleShape::Polygon { vertices });
         }
+        Family::Posts => {
+            // Centres at least 1 m apart leave gaps of 0.6 m and up between posts of radius 0.1-0.2 m;
+            // near the top count the field is jammed and the draw settles for fewer posts.
+            let n = rng.range(15.0, 31.0) as usize;
+            let mut centres: Vec<[f64; 2]> = Vec::new();
+            for _ in 0..100 * n {
+                if centres.len() == n {
+                    break;
+                }
+                let c = [rng.range(1.0, 9.0), rng.range(-3.0, 3.0)];
+                if centres.iter().all(|p| (p[0] - c[0]).hypot(p[1] - c[1]) >= 1.0) {
+                    centres.push(c);
+                }
+            }
+            out.extend(centres.iter().map(|c| circle(c[0], c[1], rng.range(0.1, 0.2))));
+            bounds = POSTS_BOUNDS;
+        }
+        Family::SPassage => {
+            // Rows and columns of circles 6 m apart, radius 2-3 m: gaps of at most 2 m, closed to the
+            // 3 m footprint. `u` is metres toward the corridor's side of the start-goal line.
+            let side = if rng.range(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
+            let (offset, width) = (rng.range(30.0, 55.0), rng.range(12.0, 16.0));
+            let (near, far) = (offset - width / 2.0 - 3.0, offset + width / 2.0 + 3.0);
+            // The near field reaches 30 m past the line, the far one 24 m past the corridor, and the
+            // bounds run through the outermost rows, so no route gets round the fields.
+            let near_rows = ((near + 30.0) / 6.0).ceil() as usize;
+            let rows = (0..=near_rows).map(|k| near - 6.0 * k as f64).chain((0..=4).map(|k| far + 6.0 * k as f64));
+            for u in rows {
+                for i in 0..=16 {
+                    out.push(circle(80.0 + 6.0 * i as f64, side * u, rng.range(2.0, 3.0)));
+                }
+            }
+            let (lo, hi) = (side * (near - 6.0 * near_rows as f64), side * (far + 24.0));
+            bounds = Bounds { min: [PAPER_BOUNDS.min[0], lo.min(hi)], max: [PAPER_BOUNDS.max[0], lo.max(hi)] };
+        }
     }
-    out
+    (out, bounds)
 }
 
-/// Is there a path of free cells (footprint plus `margin` clear) from `a` to `b`?
-fn connected(field: &ClearanceField, bounds: &Bounds, a: [f64; 2], b: [f64; 2], clear: f64) -> bool {
-    let h = 1.0;
+/// Start and goal of one draw, drawn after its obstacles.
+fn ends(family: Family, rng: &mut Rng) -> ([f64; 2], [f64; 2]) {
+    match family {
+        Family::Posts => ([0.0, rng.range(-1.0, 1.0)], [10.0, rng.range(-1.0, 1.0)]),
+        // Close to y = 0, so that the corridor's offset is its offset from the start-goal line.
+        Family::SPassage => ([0.0, rng.range(-5.0, 5.0)], [LENGTH - 10.0, rng.range(-5.0, 5.0)]),
+        _ => ([0.0, rng.range(-10.0, 10.0)], [LENGTH - 10.0, rng.range(-15.0, 15.0)]),
+    }
+}
+
+/// Is there a path of free cells (of size `h`, with clearance over `clear`) from `a` to `b`?
+fn connected(field: &ClearanceField, bounds: &Bounds, a: [f64; 2], b: [f64; 2], clear: f64, h: f64) -> bool {
     let nx = ((bounds.max[0] - bounds.min[0]) / h) as usize + 1;
     let ny = ((bounds.max[1] - bounds.min[1]) / h) as usize + 1;
     let cell = |p: [f64; 2]| (((p[0] - bounds.min[0]) / h) as usize, ((p[1] - bounds.min[1]) / h) as usize);
@@ -194,20 +286,28 @@ fn connected(field: &ClearanceField, bounds: &Bounds, a: [f64; 2], b: [f64; 2], 
     false
 }
 
-/// Map number `index` of `family` from `seed`: start at the south end heading north at 5 m/s, goal
-/// near the north end, and a path at least 1 m wider than the footprint between them.
+/// Map number `index` of `family` from `seed`: start at the south end heading north, goal near the
+/// north end, and a path between them wider than the footprint by a margin on each side (1 m for the
+/// paper's vehicle, scaled to the footprint for others).
 pub fn generate(family: Family, seed: u64, index: usize) -> Scenario {
-    let vehicle = Vehicle::default();
-    let bounds = Bounds { min: [-20.0, -HALF_WIDTH], max: [LENGTH + 10.0, HALF_WIDTH] };
+    let vehicle = family.vehicle();
+    let margin = margin(&vehicle);
+    let (speed, goal_radius, max_time) = match family {
+        Family::Posts => (0.0, 0.3, 120.0),
+        Family::SPassage => (0.0, 5.0, 300.0),
+        _ => (5.0, 5.0, 300.0),
+    };
     let mut rng = Rng::new(seed.wrapping_mul(1_000_003).wrapping_add(index as u64 * 7919 + family as u64 * 104_729));
     for attempt in 0.. {
-        let shapes = obstacles(family, &mut rng);
-        let start = [0.0, rng.range(-10.0, 10.0)];
-        let goal = [LENGTH - 10.0, rng.range(-15.0, 15.0)];
+        let (shapes, bounds) = obstacles(family, &mut rng);
+        let (start, goal) = ends(family, &mut rng);
         let world = World::new(shapes.iter().cloned().map(|s| Obstacle::new(s).expect("generated shapes are valid")).collect(), Some(bounds));
-        let field = ClearanceField::build(&world, 10.0, 0.5, 1_000_000);
-        let clear = vehicle.radius + 1.0;
-        if world.distance(start[0], start[1]) > clear + 2.0 && world.distance(goal[0], goal[1]) > clear && connected(&field, &bounds, start, goal, clear) {
+        let field = ClearanceField::build(&world, 10.0, margin / 2.0, 1_000_000);
+        let clear = vehicle.radius + margin;
+        if world.distance(start[0], start[1]) > clear + 2.0 * margin
+            && world.distance(goal[0], goal[1]) > clear
+            && connected(&field, &bounds, start, goal, clear, margin)
+        {
             return Scenario {
                 name: format!("{}-{seed}-{index}", family.name()),
                 description: format!("generated {} map {index} of seed {seed} (attempt {attempt})", family.name()),
@@ -215,9 +315,9 @@ pub fn generate(family: Family, seed: u64, index: usize) -> Scenario {
                     vehicle,
                     planner: PlannerParams::default(),
                     world: WorldSpec { obstacles: shapes, bounds: Some(bounds) },
-                    start: StateSpec { position: start, heading: 0.0, velocity: Velocity::new(5.0, 0.0, 0.0) },
-                    goal: Goal { position: goal, radius: 5.0 },
-                    max_time: 300.0,
+                    start: StateSpec { position: start, heading: 0.0, velocity: Velocity::new(speed, 0.0, 0.0) },
+                    goal: Goal { position: goal, radius: goal_radius },
+                    max_time,
                 },
             };
         }
@@ -225,26 +325,56 @@ pub fn generate(family: Family, seed: u64, index: usize) -> Scenario {
     unreachable!("the loop only ends by returning")
 }
 
-/// Aggregate of one (family, mode) cell of the suite table.
-#[derive(Clone, Debug, Default)]
-pub struct Cell {
-    pub runs: usize,
-    pub reached: usize,
-    pub collided: usize,
-    pub stalled: usize,
-    pub timeout: usize,
-    pub time_sum: f64,
-    pub min_clearance: f64,
+/// Least time (s) to cover `distance` from forward speed `v0`, accelerating at `a` up to `vmax`, with
+/// no need to stop at the end.
+pub fn least_time(distance: f64, v0: f64, a: f64, vmax: f64) -> f64 {
+    let ramp = (vmax * vmax - v0 * v0) / (2.0 * a);
+    if distance >= ramp {
+        (vmax - v0) / a + (distance - ramp) / vmax
+    } else {
+        ((v0 * v0 + 2.0 * a * distance).sqrt() - v0) / a
+    }
 }
 
-/// Fly every mode on `maps` maps of each family (in parallel on `threads` threads).
-pub fn run(engine: &Engine, seed: u64, maps: usize, families: &[Family], planner: &PlannerParams, threads: usize) -> Vec<(Family, Mode, Cell)> {
-    let jobs: Vec<(Family, usize, Mode)> = families
-        .iter()
-        .flat_map(|&f| (0..maps).flat_map(move |i| Mode::ALL.into_iter().map(move |m| (f, i, m))))
-        .collect();
+/// Length (m) of the shortest footprint-clear path from the start to the goal on `map`'s clearance
+/// field (infinite if there is none). The 8-connected grid makes slanted paths up to 8 % too long.
+pub fn path_length(map: &Map, req: &SimulateRequest) -> f64 {
+    navigation(map, req).at(req.start.position[0], req.start.position[1])
+}
+
+/// Metres to the goal along footprint-clear paths (no extra cost near obstacles: the shortest).
+fn navigation(map: &Map, req: &SimulateRequest) -> Arc<CostToGo> {
+    map.navigation(req.goal.position, req.vehicle.radius, 0.0, scaling::navigation_spacing(&req.vehicle))
+}
+
+/// The map's lower-bound time (s): the shortest footprint-clear path to the edge of the goal radius,
+/// flown at full forward acceleration up to top speed.
+fn lower_bound_time(map: &Map, req: &SimulateRequest) -> f64 {
+    let distance = (path_length(map, req) - req.goal.radius).max(0.0);
+    least_time(distance, req.start.velocity.vx, req.vehicle.ax_max, req.vehicle.vx_max)
+}
+
+/// One flight of the suite.
+#[derive(Clone, Debug)]
+pub struct Record {
+    pub family: Family,
+    /// The map's index within its family.
+    pub index: usize,
+    pub mode: Mode,
+    pub outcome: Outcome,
+    pub time: f64,
+    pub min_clearance: f64,
+    /// The map's lower-bound time, s (see [`least_time`]).
+    pub t_lb: f64,
+}
+
+/// Fly `modes` on `maps` maps of each family (in parallel on `threads` threads), one record per
+/// flight, ordered by family, map and mode.
+pub fn run(engine: &Engine, seed: u64, maps: usize, families: &[Family], modes: &[Mode], planner: &PlannerParams, threads: usize) -> Vec<Record> {
+    let jobs: Vec<(Family, usize, Mode)> =
+        families.iter().flat_map(|&f| (0..maps).flat_map(move |i| modes.iter().map(move |&m| (f, i, m)))).collect();
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let results = std::sync::Mutex::new(Vec::new());
+    let records = std::sync::Mutex::new(Vec::new());
     std::thread::scope(|s| {
         for _ in 0..threads.max(1) {
             s.spawn(|| {
@@ -254,38 +384,109 @@ pub fn run(engine: &Engine, seed: u64, maps: usize, families: &[Family], planner
                     let mut req = generate(family, seed, index).request;
                     req.planner = PlannerParams { mode, ..planner.clone() };
                     let reply = engine.simulate(&req, None).expect("generated maps are valid requests");
-                    results.lock().unwrap().push((family, mode, reply.outcome, reply.time, reply.min_clearance));
+                    // The key the simulation built its map under (Engine::prepare), so this is a cache hit;
+                    // the cost-to-go is cached on the map, so the other modes reuse it.
+                    let reach = req.planner.clearance_horizon(&req.vehicle) + req.vehicle.radius;
+                    let map = engine.map(&req.world, reach, scaling::field_spacing(&req.vehicle)).expect("generated maps are valid");
+                    let t_lb = lower_bound_time(&map, &req);
+                    let record = Record { family, index, mode, outcome: reply.outcome, time: reply.time, min_clearance: reply.min_clearance, t_lb };
+                    records.lock().unwrap().push(record);
                 }
             });
         }
     });
-    let results = results.into_inner().unwrap();
-    let mut table = Vec::new();
-    for &family in families {
-        for mode in Mode::ALL {
-            let mut c = Cell { min_clearance: f64::INFINITY, ..Cell::default() };
-            for (f, m, outcome, time, clearance) in &results {
-                if *f != family || *m != mode {
-                    continue;
-                }
-                c.runs += 1;
-                c.min_clearance = c.min_clearance.min(*clearance);
-                match outcome {
-                    Outcome::Reached => {
-                        c.reached += 1;
-                        c.time_sum += time;
-                    }
-                    Outcome::Collided => c.collided += 1,
-                    Outcome::Stalled => c.stalled += 1,
-                    Outcome::Timeout | Outcome::Cancelled => c.timeout += 1,
-                }
-            }
-            table.push((family, mode, c));
-        }
-    }
-    table
+    let mut records = records.into_inner().unwrap();
+    records.sort_by_key(|r| (r.family as usize, r.index, r.mode as usize));
+    records
 }
 
+fn median(mut values: Vec<f64>) -> Option<f64> {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    (n > 0).then(|| if n % 2 == 1 { values[n / 2] } else { (values[n / 2 - 1] + values[n / 2]) / 2.0 })
+}
+
+/// A table entry: the value to `digits` decimals, or `-` when there is none.
+fn figure(value: Option<f64>, digits: usize) -> String {
+    value.map_or("-".into(), |v| format!("{v:.digits$}"))
+}
+
+/// Hybrid dominance over `records`: of the maps some other mode reached, on how many the hybrid
+/// reached too within 1.05 x the best other mode's time.
+fn dominance(records: &[&Record]) -> (usize, usize) {
+    let mut maps: Vec<(usize, usize)> = records.iter().map(|r| (r.family as usize, r.index)).collect();
+    maps.dedup();
+    let (mut dominated, mut contested) = (0, 0);
+    for key in maps {
+        let time = |mode: Mode| {
+            records.iter().find(|r| (r.family as usize, r.index) == key && r.mode == mode && r.outcome == Outcome::Reached).map(|r| r.time)
+        };
+        let Some(best) = [Mode::Holonomic, Mode::Nonholonomic].into_iter().filter_map(time).reduce(f64::min) else { continue };
+        contested += 1;
+        if time(Mode::Hybrid).is_some_and(|t| t <= 1.05 * best) {
+            dominated += 1;
+        }
+    }
+    (dominated, contested)
+}
+
+/// The suite's two markdown tables: outcomes per family and mode, then the hybrid's dominance and
+/// every mode's time over the map's lower bound, per family. An `all` row totals several families.
+pub fn report(records: &[Record], families: &[Family], modes: &[Mode]) -> String {
+    let mut groups: Vec<(&str, Vec<&Record>)> = families.iter().map(|&f| (f.name(), records.iter().filter(|r| r.family == f).collect())).collect();
+    if families.len() > 1 {
+        groups.push(("all", records.iter().collect()));
+    }
+    let mut out = String::new();
+    out.push_str("| family | mode | success | collided | stalled | timeout | median time to target (s) | median smallest clearance (m) | smallest clearance (m) |\n");
+    out.push_str("|---|---|---|---|---|---|---|---|---|\n");
+    for (name, group) in &groups {
+        for &mode in modes {
+            let flights: Vec<&Record> = group.iter().copied().filter(|r| r.mode == mode).collect();
+            let count = |o: &[Outcome]| flights.iter().filter(|r| o.contains(&r.outcome)).count();
+            let times = flights.iter().filter(|r| r.outcome == Outcome::Reached).map(|r| r.time).collect();
+            let clearances: Vec<f64> = flights.iter().map(|r| r.min_clearance).collect();
+            let smallest = clearances.iter().copied().reduce(f64::min);
+            let _ = writeln!(
+                out,
+                "| {name} | {} | {}/{} | {} | {} | {} | {} | {} | {} |",
+                mode.name(),
+                count(&[Outcome::Reached]),
+                flights.len(),
+                count(&[Outcome::Collided]),
+                count(&[Outcome::Stalled]),
+                count(&[Outcome::Timeout, Outcome::Cancelled]),
+                figure(median(times), 1),
+                figure(median(clearances), 2),
+                figure(smallest, 2),
+            );
+        }
+    }
+    let all_modes = Mode::ALL.iter().all(|m| modes.contains(m));
+    out.push('\n');
+    out.push_str("| family |");
+    if all_modes {
+        out.push_str(" hybrid within 1.05x of the best other mode |");
+    }
+    for mode in modes {
+        let _ = write!(out, " {} time / t_lb (median) |", mode.name());
+    }
+    out.push_str(&format!("\n|---|{}\n", "---|".repeat(modes.len() + all_modes as usize)));
+    for (name, group) in &groups {
+        let _ = write!(out, "| {name} |");
+        if all_modes {
+            let (dominated, contested) = dominance(group);
+            let _ = write!(out, " {dominated}/{contested} |");
+        }
+        for &mode in modes {
+            let reached = group.iter().filter(|r| r.mode == mode && r.outcome == Outcome::Reached);
+            let ratios = reached.filter(|r| r.t_lb > 0.0 && r.t_lb.is_finite()).map(|r| r.time / r.t_lb).collect();
+            let _ = write!(out, " {} |", figure(median(ratios), 2));
+        }
+        out.push('\n');
+    }
+    out
+}
 
 #[cfg(test)]
 mod tests {
@@ -293,12 +494,73 @@ mod tests {
 
     #[test]
     fn generation_is_seeded_and_valid() {
+        let engine = Engine::default();
         for family in Family::ALL {
             let a = generate(family, 7, 3);
             let b = generate(family, 7, 3);
             assert_eq!(a, b, "same seed, same map");
             assert_ne!(a.request.world, generate(family, 8, 3).request.world, "{} ignores the seed", family.name());
-            Engine::default().plan(&a.request.plan_at_start()).expect("generated request is valid");
+            engine.plan(&a.request.plan_at_start()).expect("generated request is valid");
+            let map = engine.map(&a.request.world, 10.0, scaling::field_spacing(&a.request.vehicle)).unwrap();
+            assert!(path_length(&map, &a.request).is_finite(), "{}: no footprint-clear path to the goal", a.name);
         }
+    }
+
+    #[test]
+    fn posts_are_flown_by_the_small_vehicle_through_gaps_from_0_6_m() {
+        for index in 0..5 {
+            let req = generate(Family::Posts, 1, index).request;
+            assert_eq!(req.vehicle, small_vehicle());
+            let posts: Vec<([f64; 2], f64)> = req
+                .world
+                .obstacles
+                .iter()
+                .map(|o| match o {
+                    ObstacleShape::Circle { center, radius } => (*center, *radius),
+                    _ => panic!("posts are circles"),
+                })
+                .collect();
+            assert!((15..=30).contains(&posts.len()), "{} posts", posts.len());
+            for (i, (a, ra)) in posts.iter().enumerate() {
+                for (b, rb) in &posts[i + 1..] {
+                    assert!((a[0] - b[0]).hypot(a[1] - b[1]) - ra - rb >= 0.6 - 1e-9);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_s_passage_blocks_the_straight_line_and_detours_through_the_corridor() {
+        let engine = Engine::default();
+        for index in 0..4 {
+            let req = generate(Family::SPassage, 1, index).request;
+            assert!(req.world.obstacles.len() < 600);
+            let map = engine.map(&req.world, 10.0, scaling::field_spacing(&req.vehicle)).unwrap();
+            let (a, b) = (req.start.position, req.goal.position);
+            let along = |t: f64| map.world.distance(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
+            assert!((0..=1000).any(|k| along(k as f64 / 1000.0) < req.vehicle.radius), "the straight line is open");
+            // No route runs along the line through the fields: the only way is the corridor.
+            let nav = navigation(&map, &req);
+            for x in (85..=175).step_by(5) {
+                let t = (x as f64 - a[0]) / (b[0] - a[0]);
+                assert!(nav.at(x as f64, a[1] + t * (b[1] - a[1])).is_infinite(), "reachable on the line at x = {x}");
+            }
+            // Even the tightest S (the corridor 30 m off, 16 m wide) is 1.7 % longer than the line.
+            let (straight, path) = ((b[0] - a[0]).hypot(b[1] - a[1]), nav.at(a[0], a[1]));
+            assert!(path.is_finite() && path > 1.01 * straight, "path {path:.1} m against {straight:.1} m straight");
+        }
+    }
+
+    #[test]
+    fn least_time_ramps_up_then_cruises() {
+        // Never reaches top speed: sqrt(2 * 100 / 4) = 7.07 s.
+        assert!((least_time(100.0, 0.0, 4.0, 30.0) - 50f64.sqrt()).abs() < 1e-12);
+        // From 5 m/s: 6.25 s to 30 m/s over 109.375 m, then 140.625 m at 30 m/s (4.6875 s).
+        assert!((least_time(250.0, 5.0, 4.0, 30.0) - 10.9375).abs() < 1e-12);
+        // The small vehicle: 2 s and 2 m to 2 m/s, then 8 m in 4 s.
+        assert!((least_time(10.0, 0.0, 1.0, 2.0) - 6.0).abs() < 1e-12);
+        // Already at top speed.
+        assert!((least_time(60.0, 30.0, 4.0, 30.0) - 2.0).abs() < 1e-12);
+        assert_eq!(least_time(0.0, 0.0, 1.0, 2.0), 0.0);
     }
 }

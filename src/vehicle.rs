@@ -222,6 +222,23 @@ impl Response {
         (cos * cd - sin * sd, sin * cd + cos * sd, heading)
     }
 
+    /// Time (s) the lateral lag takes to bring a lateral speed `vy` to exactly zero once the command
+    /// is zero: the rate-limited part, then the first-order part down to the snap. Until then the
+    /// forward speed stays at or below the transition speed, so this is what a side-step costs an
+    /// aircraft that wants to speed up afterwards (about 10 s from 1.5 m/s with tau_y = 2 s).
+    pub fn lateral_settling_time(&self, vy: f64) -> f64 {
+        let vy = vy.abs();
+        if vy <= SNAP_SPEED {
+            return if vy == 0.0 { 0.0 } else { self.dt };
+        }
+        let max_delta = self.vehicle.ay_max * self.dt;
+        // Above this speed the lag asks for more than the rate limit gives.
+        let knee = max_delta / self.alpha_y;
+        let (limited, from) = if vy > knee { ((vy - knee) / max_delta, knee) } else { (0.0, vy) };
+        let lagged = (from / SNAP_SPEED).ln() / -(1.0 - self.alpha_y).ln();
+        (limited + lagged).ceil() * self.dt
+    }
+
     /// Position after one step at body speed `(vx, vy)` with the heading's `cos` and `sin`.
     #[inline]
     pub fn advance(&self, x: f64, y: f64, cos: f64, sin: f64, vx: f64, vy: f64) -> (f64, f64) {
@@ -348,6 +365,21 @@ mod tests {
         // 30 m/s at 4 m/s^2 is 112.5 m of continuous deceleration; stepping with the end-of-step speed
         // flies one step's worth (30 * 0.2 / 2 = 3 m) less, and the lag's tail adds a little back.
         assert!(path > 112.5 - 3.0, "path {path}");
+    }
+
+    #[test]
+    fn lateral_settling_time_matches_stepping() {
+        let r = Response::new(&Vehicle::default(), 0.2, EnvelopeReading::Coordinated);
+        for vy in [0.005, 0.3, 1.5, 5.0] {
+            let mut p = Pose::new(State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(10.0, vy, 0.0) });
+            let mut t = 0.0;
+            while p.state.velocity.vy != 0.0 {
+                p = r.step(&p, &Velocity::new(10.0, 0.0, 0.0));
+                t += 0.2;
+            }
+            let estimate = r.lateral_settling_time(vy);
+            assert!((estimate - t).abs() <= 0.2 + 1e-9, "vy {vy}: stepped {t} s, estimated {estimate} s");
+        }
     }
 
     #[test]

@@ -95,8 +95,23 @@ pub fn candidates(
             }
         }
     }
-    if !out.contains(&Velocity::ZERO) {
-        out.push(Velocity::ZERO);
+    for f in fallbacks(mode, v) {
+        if !out.contains(&f) {
+            out.push(f);
+        }
+    }
+}
+
+/// The commands that are always candidates, inside the window or not: the ways to come to rest that
+/// the braking check tries (`rollout::RolloutSetup::can_stop`). Stopping straight ahead, and, for the
+/// modes that may turn, stopping while turning at the hover rate either way: an aircraft heading
+/// for a wall often cannot stop short of it but can curve away while it slows down. Each is held as
+/// one command, so the rest of a fallback path is that same command again: the safety induction
+/// needs exactly that.
+pub fn fallbacks(mode: Mode, v: &crate::vehicle::Vehicle) -> Vec<Command> {
+    match mode {
+        Mode::Holonomic => vec![Velocity::ZERO],
+        Mode::Nonholonomic | Mode::Hybrid => vec![Velocity::ZERO, Velocity::new(0.0, 0.0, v.omega_max), Velocity::new(0.0, 0.0, -v.omega_max)],
     }
 }
 
@@ -124,6 +139,7 @@ mod tests {
         let (r, res) = setup();
         // Holonomic: vx 0..15 (16 values) x vy -5..5 (11) x omega 0.
         assert_eq!(max_candidates(Mode::Holonomic, &r, res), 16 * 11);
+        // The turning fallbacks (0, 0, +-omega_max) are on the grid already.
         // Non-holonomic: vx 0..15 with 41 rates, then above 15 m/s floor(limit in deg/s) on each side.
         let high: usize = (16..=30).map(|vx| 2 * (9.80665 * 20f64.to_radians().tan() / vx as f64).to_degrees().floor() as usize + 1).sum();
         assert_eq!(max_candidates(Mode::Nonholonomic, &r, res), 16 * 41 + high);
@@ -134,9 +150,11 @@ mod tests {
     fn window_bounds_follow_eq_6() {
         let (r, res) = setup();
         let mut out = Vec::new();
-        // Control-period window at 10 m/s: vx in [10 - 0.8, 10 + 0.8] -> {10} on a 1 m/s grid (and stop).
+        // Control-period window at 10 m/s: vx in [10 - 0.8, 10 + 0.8] -> {10} on a 1 m/s grid (and
+        // the three fallbacks).
         candidates(Mode::Nonholonomic, &r, &Velocity::new(10.0, 0.0, 0.0), res, 0.2, &mut out);
-        assert!(out.iter().all(|c| c.vx == 10.0 || *c == Velocity::ZERO));
+        assert!(out.iter().all(|c| c.vx == 10.0 || (c.vx == 0.0 && c.vy == 0.0)));
+        assert_eq!(out.len(), 25 + 3);
         // omega within 0 +- 60 deg/s^2 * 0.2 s = 12 deg/s: 25 rates.
         assert_eq!(out.iter().filter(|c| c.vx == 10.0).count(), 25);
         assert!(out.contains(&Velocity::ZERO), "stop must always be a candidate");

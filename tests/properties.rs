@@ -76,7 +76,7 @@ proptest! {
                                        x in 0.0f64..240.0, y in -60.0f64..60.0, vx in 0.0f64..30.0, vy in -5.0f64..5.0) {
         let sc = generate(family, seed, 1).request;
         let engine = Engine::default();
-        let map = engine.map(&sc.world, 10.0).unwrap();
+        let map = engine.map(&sc.world, 10.0, 0.25).unwrap();
         let vy = if vx > 15.0 { 0.0 } else { vy };
         prop_assume!(map.world.distance(x, y) > sc.vehicle.radius + 1.0);
         // Far enough from everything to brake to rest whatever the heading (1 m to spare for the

@@ -10,7 +10,7 @@ pub struct Map {
     pub world: World,
     pub field: ClearanceField,
     /// Cost-to-go of the last few (goal, footprint) pairs flown on this map.
-    navigation: Mutex<Vec<([u64; 3], Arc<CostToGo>)>>,
+    navigation: Mutex<Vec<([u64; 5], Arc<CostToGo>)>>,
 }
 
 /// Goals per map whose cost-to-go is kept, and the most nodes one may have.
@@ -22,9 +22,10 @@ impl Map {
         Map { world, field, navigation: Mutex::new(Vec::new()) }
     }
 
-    /// The navigation function toward `goal` for a footprint of `radius`, built on first use.
-    pub fn navigation(&self, goal: [f64; 2], radius: f64) -> Arc<CostToGo> {
-        let key = [goal[0].to_bits(), goal[1].to_bits(), radius.to_bits()];
+    /// The navigation function toward `goal` for a footprint of `radius`, keeping `margin` metres
+    /// where it can, on a grid of spacing `h`, built on first use.
+    pub fn navigation(&self, goal: [f64; 2], radius: f64, margin: f64, h: f64) -> Arc<CostToGo> {
+        let key = [goal[0].to_bits(), goal[1].to_bits(), radius.to_bits(), margin.to_bits(), h.to_bits()];
         if let Some((_, nav)) = self.navigation.lock().unwrap_or_else(|p| p.into_inner()).iter().find(|(k, _)| *k == key) {
             return nav.clone();
         }
@@ -33,7 +34,7 @@ impl Map {
             (None, Some(e)) => e.union(&Bounds { min: goal, max: goal }).expanded(50.0),
             (None, None) => Bounds { min: goal, max: goal }.expanded(50.0),
         };
-        let nav = Arc::new(CostToGo::build(&self.field, &domain, goal, radius, 1.0, NAVIGATION_NODES));
+        let nav = Arc::new(CostToGo::build(&self.field, &domain, goal, radius, margin, h, NAVIGATION_NODES));
         let mut list = self.navigation.lock().unwrap_or_else(|p| p.into_inner());
         if list.len() >= GOALS_PER_MAP {
             list.remove(0);

@@ -31,7 +31,8 @@ pub struct Limits {
     pub min_dt: f64,
     /// Largest clearance scale (m) a request may ask for; it sizes the field's reach.
     pub max_clearance_horizon: f64,
-    /// Finest clearance-field spacing (m) and the most nodes one field may have.
+    /// Finest clearance-field spacing (m) a vehicle may ask for (`scaling::field_spacing`), and the
+    /// most nodes one field may have.
     pub field_spacing: f64,
     pub field_nodes: usize,
     /// Memory for cached maps, bytes.
@@ -52,7 +53,7 @@ impl Default for Limits {
             max_sim_steps: 20_000,
             min_dt: 0.01,
             max_clearance_horizon: 100.0,
-            field_spacing: 0.25,
+            field_spacing: 0.02,
             field_nodes: 4_000_000,
             cache_bytes: 256 << 20,
             field_work: 3.0e8,
@@ -81,13 +82,16 @@ impl Engine {
         self.cache.stats()
     }
 
-    /// The map for a world, from the cache or built. The field reaches as far as `reach` metres.
-    pub fn map(&self, spec: &WorldSpec, reach: f64) -> Result<Arc<Map>, ApiError> {
+    /// The map for a world, from the cache or built. The field reaches as far as `reach` metres, at
+    /// a spacing of `spacing` metres or the finest the limits allow.
+    pub fn map(&self, spec: &WorldSpec, reach: f64, spacing: f64) -> Result<Arc<Map>, ApiError> {
+        let spacing = spacing.max(self.limits.field_spacing);
         validate::world(spec, &self.limits)?;
         // The field's reach is rounded up so that nearby settings share one map.
         let reach = (reach.max(10.0) / 10.0).ceil() * 10.0;
         let mut key = serde_json::to_vec(spec).expect("world serialises");
         key.extend_from_slice(&reach.to_le_bytes());
+        key.extend_from_slice(&spacing.to_le_bytes());
         let mut failure = None;
         let limits = &self.limits;
         let map = self.cache.get_or_build(key, || {
@@ -102,7 +106,7 @@ impl Engine {
                 return None;
             }
             let world = World::new(obstacles, spec.bounds);
-            let cost = ClearanceField::build_cost(&world, reach, limits.field_spacing, limits.field_nodes);
+            let cost = ClearanceField::build_cost(&world, reach, spacing, limits.field_nodes);
             if cost > limits.field_work {
                 failure = Some(ApiError::too_large(
                     "world.obstacles",
@@ -110,7 +114,7 @@ impl Engine {
                 ));
                 return None;
             }
-            let field = ClearanceField::build(&world, reach, limits.field_spacing, limits.field_nodes);
+            let field = ClearanceField::build(&world, reach, spacing, limits.field_nodes);
             Some(Map::new(world, field))
         });
         match (failure, map) {
@@ -123,7 +127,7 @@ impl Engine {
     fn prepare(&self, vehicle: &crate::vehicle::Vehicle, planner: &crate::planner::PlannerParams, world: &WorldSpec) -> Result<Arc<Map>, ApiError> {
         validate::vehicle(vehicle)?;
         validate::planner(planner, vehicle, &self.limits)?;
-        self.map(world, planner.clearance_horizon() + vehicle.radius)
+        self.map(world, planner.clearance_horizon(vehicle) + vehicle.radius, crate::scaling::field_spacing(vehicle))
     }
 
     /// POST /v1/plan.
@@ -149,7 +153,7 @@ impl Engine {
             &map.field,
             &State::from(&req.start),
             &req.goal,
-            Budget::new(req.max_time),
+            Budget::for_vehicle(req.max_time, &req.vehicle),
             cancel,
         );
         Ok(simulate_reply(&planner.objective, &flight))
@@ -162,7 +166,8 @@ pub const MAX_REPORTED_CLEARANCE: f64 = 1.0e6;
 
 /// A planner for one request; the `navigation` objective gets the map's cost-to-go to the goal.
 fn planner_for(vehicle: &crate::vehicle::Vehicle, params: &crate::planner::PlannerParams, map: &Map, goal: &crate::rollout::Goal) -> Planner {
-    let navigation = (params.objective == crate::objective::ObjectiveKind::Navigation).then(|| map.navigation(goal.position, vehicle.radius));
+    let navigation = (params.objective == crate::objective::ObjectiveKind::Navigation)
+        .then(|| map.navigation(goal.position, vehicle.radius, params.clearance_scale(vehicle), crate::scaling::navigation_spacing(vehicle)));
     Planner::with_navigation(vehicle, params, navigation)
 }
 

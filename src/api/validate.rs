@@ -70,13 +70,20 @@ pub fn vehicle(v: &Vehicle) -> Check {
 }
 
 pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
-    positive("planner.speed_resolution", p.speed_resolution)?;
-    positive("planner.turn_rate_resolution", p.turn_rate_resolution)?;
+    if let Some(r) = p.speed_resolution {
+        positive("planner.speed_resolution", r)?;
+    }
+    if let Some(r) = p.turn_rate_resolution {
+        positive("planner.turn_rate_resolution", r)?;
+    }
+    let (speed_resolution, turn_rate_resolution) = (p.speed_resolution(v), p.turn_rate_resolution(v));
     for (name, w) in [
         ("heading", p.weights.heading),
         ("velocity", p.weights.velocity),
         ("distance", p.weights.distance),
         ("hysteresis", p.weights.hysteresis),
+        ("arrival", p.weights.arrival),
+        ("margin", p.weights.margin),
     ] {
         non_negative(&format!("planner.weights.{name}"), w)?;
     }
@@ -89,8 +96,10 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
         return Err(ApiError::invalid("planner.dt", format!("must be at least {} s", limits.min_dt)));
     }
     positive("planner.obstacle_influence", p.obstacle_influence)?;
-    positive("planner.clearance_scale", p.clearance_scale)?;
-    if p.clearance_horizon() > limits.max_clearance_horizon {
+    if let Some(c) = p.clearance_scale {
+        positive("planner.clearance_scale", c)?;
+    }
+    if p.clearance_horizon(v) > limits.max_clearance_horizon {
         let field = match p.objective {
             crate::objective::ObjectiveKind::Paper => "planner.obstacle_influence",
             crate::objective::ObjectiveKind::Progress | crate::objective::ObjectiveKind::Navigation => "planner.clearance_scale",
@@ -106,17 +115,17 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
     }
     // Count the grid before building it: a tiny resolution must be refused, not enumerated.
     let steps = |span: f64, res: f64| span / res + 1.0;
-    let lateral = steps(2.0 * v.vy_max, p.speed_resolution);
-    let turning = steps(2.0 * v.omega_max, p.turn_rate_resolution);
+    let lateral = steps(2.0 * v.vy_max, speed_resolution);
+    let turning = steps(2.0 * v.omega_max, turn_rate_resolution);
     let rough = match p.mode {
-        Mode::Holonomic => steps(v.transition_speed - v.vx_min, p.speed_resolution) * lateral,
-        Mode::Nonholonomic => steps(v.vx_max - v.vx_min, p.speed_resolution) * turning,
-        Mode::Hybrid => steps(v.vx_max - v.vx_min, p.speed_resolution) * lateral * turning,
+        Mode::Holonomic => steps(v.transition_speed - v.vx_min, speed_resolution) * lateral,
+        Mode::Nonholonomic => steps(v.vx_max - v.vx_min, speed_resolution) * turning,
+        Mode::Hybrid => steps(v.vx_max - v.vx_min, speed_resolution) * lateral * turning,
     };
     let count = if rough > 50.0 * limits.max_candidates as f64 {
         rough as usize
     } else {
-        window::max_candidates(p.mode, &Response::new(v, p.dt, p.envelope), p.resolution())
+        window::max_candidates(p.mode, &Response::new(v, p.dt, p.envelope), p.resolution(v))
     };
     if count > limits.max_candidates {
         return Err(ApiError::too_large(

@@ -34,6 +34,41 @@ impl Critic for Clearance {
     }
 }
 
+/// The default objective's clearance: the smallest escape clearance along the rollout (see
+/// `rollout::Escape`) over `scale`, clamped to [0, 1]. Scoring the plain smallest clearance of a 5 s
+/// constant-command rollout, most of which is never flown, punished every speed above a crawl: a
+/// vehicle in open air with the nearest obstacle 7 m away slowed to a stop.
+pub struct EscapeClearance {
+    pub scale: f64,
+}
+
+impl Critic for EscapeClearance {
+    fn name(&self) -> &'static str {
+        "distance"
+    }
+    fn score(&self, _: &CycleContext, r: &Rollout) -> f64 {
+        (r.escape_clearance / self.scale).clamp(0.0, 1.0)
+    }
+}
+
+/// Comfort: the clearance the vehicle will have over the next moments whatever it does (before an
+/// escape can tell), over a comfort margin (`scaling::comfort_margin`), clamped to [0, 1]. The
+/// escape clearance forgives what is met later, which is right for what can still be avoided but let
+/// flights graze corners at 0.2 m, safe only thanks to the braking check; a pilot keeps metres where
+/// the map leaves room.
+pub struct Margin {
+    pub margin: f64,
+}
+
+impl Critic for Margin {
+    fn name(&self) -> &'static str {
+        "margin"
+    }
+    fn score(&self, _: &CycleContext, r: &Rollout) -> f64 {
+        (r.near_clearance / self.margin).clamp(0.0, 1.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,13 +2,15 @@
 //! for one reason; the planner only weights and adds them (paper Eq. 8) and knows none of them.
 //! A new term is a new file here and a line in `objective`.
 
+mod arrival;
 mod distance;
 mod heading;
 mod hysteresis;
 mod navigation;
 mod velocity;
 
-pub use distance::{Clearance, PaperDistance};
+pub use arrival::{Arrival, capped_then_free, least_time};
+pub use distance::{Clearance, EscapeClearance, Margin, PaperDistance};
 pub use heading::{Heading, PaperHeading};
 pub use hysteresis::Hysteresis;
 pub use navigation::{PathHeading, PathProgress};
@@ -31,6 +33,8 @@ pub struct CycleContext<'a> {
 pub trait Critic: Send + Sync {
     /// The term's name on the wire (`score` and `evaluation` entries) and in weights.
     fn name(&self) -> &'static str;
+    /// Called once per cycle before any rollout is scored: for what depends only on the cycle.
+    fn prepare(&mut self, _cx: &CycleContext) {}
     /// The term's value for one rollout, in [0, 1], higher is better.
     fn score(&self, cx: &CycleContext, rollout: &Rollout) -> f64;
 }
@@ -53,6 +57,6 @@ pub(crate) mod tests {
 
     pub fn rollout_ending_at(x: f64, y: f64, heading: f64) -> Rollout {
         let end = State { x, y, heading, velocity: Velocity::ZERO };
-        Rollout { command: Velocity::ZERO, end, first: Pose::new(end), min_clearance: 10.0, arrival: None }
+        Rollout { command: Velocity::ZERO, end, duration: 5.0, first: Pose::new(end), first_clear: true, min_clearance: 10.0, escape_clearance: 10.0, near_clearance: 10.0, arrival: None }
     }
 }

@@ -107,6 +107,11 @@ impl ClearanceField {
     }
 
     /// Memory held by the grid, bytes.
+    /// What a lower bound gives away, m: the truth lies within twice this above it.
+    pub fn slack(&self) -> f64 {
+        self.slack
+    }
+
     pub fn bytes(&self) -> usize {
         self.values.len() * std::mem::size_of::<f32>()
     }

@@ -8,6 +8,7 @@ use std::collections::BinaryHeap;
 
 use super::{Bounds, ClearanceField};
 
+/// Values are metres of path, weighted near obstacles (see `build`).
 pub struct CostToGo {
     origin: [f64; 2],
     h: f64,
@@ -34,15 +35,24 @@ impl Ord for Open {
 impl CostToGo {
     /// Over `domain` at spacing `h` (widened to keep under `max_nodes`), nodes whose clearance lower
     /// bound exceeds `clear` are free. The goal's own node is the source even if it is not free.
-    pub fn build(field: &ClearanceField, domain: &Bounds, goal: [f64; 2], clear: f64, h: f64, max_nodes: usize) -> Self {
+    /// Within `margin` metres of the footprint touching, a step costs up to twice its length
+    /// (quadratically in how far inside the margin it is), so that the shortest path keeps clear of
+    /// walls and corners where the map leaves room, as a pilot would: the path hugging every corner
+    /// is the one a vehicle that cannot pivot cannot follow.
+    pub fn build(field: &ClearanceField, domain: &Bounds, goal: [f64; 2], clear: f64, margin: f64, h: f64, max_nodes: usize) -> Self {
         let (w, hgt) = (domain.max[0] - domain.min[0], domain.max[1] - domain.min[1]);
         let h = h.max((w * hgt / max_nodes as f64).sqrt() * 1.01);
         let (nx, ny) = ((w / h).ceil() as usize + 1, (hgt / h).ceil() as usize + 1);
         let node = |k: usize| (domain.min[0] + (k / ny) as f64 * h, domain.min[1] + (k % ny) as f64 * h);
-        let free: Vec<bool> = (0..nx * ny).map(|k| {
+        let room: Vec<f32> = (0..nx * ny).map(|k| {
             let (x, y) = node(k);
-            field.lower_bound(x, y) > clear
+            (field.lower_bound(x, y) - clear) as f32
         }).collect();
+        let free: Vec<bool> = room.iter().map(|&c| c > 0.0).collect();
+        let weight = |k: usize| {
+            let inside = if margin > 0.0 { (1.0 - room[k] / margin as f32).max(0.0) } else { 0.0 };
+            1.0 + inside * inside
+        };
         let mut values = vec![f32::INFINITY; nx * ny];
         let gi = (((goal[0] - domain.min[0]) / h).round().max(0.0) as usize).min(nx - 1);
         let gj = (((goal[1] - domain.min[1]) / h).round().max(0.0) as usize).min(ny - 1);
@@ -66,7 +76,7 @@ impl CostToGo {
                 if !free[n] || (di != 0 && dj != 0 && !(free[i as usize * ny + nj as usize] || free[ni as usize * ny + j as usize])) {
                     continue;
                 }
-                let nd = d + if di != 0 && dj != 0 { diagonal } else { h as f32 };
+                let nd = d + if di != 0 && dj != 0 { diagonal } else { h as f32 } * 0.5 * (weight(k) + weight(n));
                 if nd < values[n] {
                     values[n] = nd;
                     open.push(Open(nd, n));
@@ -126,7 +136,7 @@ mod tests {
         let room = ObstacleShape::Polygon { vertices: vec![[10.0, 30.0], [30.0, 30.0], [30.0, 48.0], [10.0, 48.0], [10.0, 46.0], [28.0, 46.0], [28.0, 32.0], [12.0, 32.0], [12.0, 46.0], [10.0, 46.0]] };
         let world = World::new(vec![Obstacle::new(wall).unwrap(), Obstacle::new(room).unwrap()], Some(bounds));
         let field = ClearanceField::build(&world, 10.0, 0.25, 1_000_000);
-        let nav = CostToGo::build(&field, &bounds, [90.0, 0.0], 1.5, 1.0, 1_000_000);
+        let nav = CostToGo::build(&field, &bounds, [90.0, 0.0], 1.5, 0.0, 1.0, 1_000_000);
         // Straight line from (10, 0) is 80 m; round the wall's end (y = 30 + clearance) is longer.
         let behind = nav.at(10.0, 0.0);
         assert!(behind > 80.0 + 2.0 * (31.0f64.hypot(40.0) - 40.0) - 2.0 && behind < 120.0, "{behind}");

@@ -26,16 +26,18 @@ export const VEHICLE_FIELDS = [
 ];
 
 export const PLANNER_FIELDS = [
-  F('planner.speed_resolution', 'Speed resolution', 'm/s', 1, 1),
-  F('planner.turn_rate_resolution', 'Turn-rate resolution', '°/s', DEG, 1 * DEG, 1),
+  X('planner.speed_resolution', 'Speed resolution', 'm/s', 1, 'blank: follows the vehicle (1 m/s for the default one)'),
+  { ...F('planner.turn_rate_resolution', 'Turn-rate resolution', '°/s', DEG, 1 * DEG, 1), blank: true, hint: 'blank: ω max / 20' },
   F('planner.weights.heading', 'Weight: heading', '', 1, 1.0),
+  F('planner.weights.arrival', 'Weight: arrival', '', 1, 1.0),
+  F('planner.weights.margin', 'Weight: comfort margin', '', 1, 0.5),
   F('planner.weights.velocity', 'Weight: velocity', '', 1, 1.0),
   F('planner.weights.distance', 'Weight: distance', '', 1, 0.5),
   F('planner.horizon', 'Prediction horizon', 's', 1, 5),
   F('planner.dt', 'Sampling time dt', 's', 1, 0.2, 3),
   F('planner.obstacle_influence', 'Obstacle influence R max', 'm', 1, 30),
-  X('planner.clearance_scale', 'Clearance scale (progress)', 'm', 4),
-  X('planner.weights.hysteresis', 'Weight: hysteresis (progress)', '', 0.05),
+  X('planner.clearance_scale', 'Clearance scale', 'm', 4, 'blank: 8/3 of the footprint radius'),
+  X('planner.weights.hysteresis', 'Weight: hysteresis', '', 0.05),
 ];
 
 const ALL = [...VEHICLE_FIELDS, ...PLANNER_FIELDS];

@@ -1,0 +1,137 @@
+//! Arrival: how soon will the vehicle be at the target if it flies this rollout and then does the
+//! best it can? A terminal value: the rollout's duration plus an estimate of the time to go from its
+//! end state along the shortest obstacle-free path (the navigation function). A rollout that leaves
+//! the vehicle slow, pointing off the path or drifting sideways pays for the time it will need to
+//! fix that, so each cycle prefers what arrives soonest rather than what gains most within the
+//! horizon (which made the hybrid planner slower than its own non-holonomic subset).
+
+use std::sync::Arc;
+
+use super::{Critic, CycleContext, bearing};
+use crate::rollout::{Goal, Rollout};
+use crate::vehicle::{Response, State, wrap_angle};
+use crate::world::CostToGo;
+
+pub struct Arrival {
+    navigation: Arc<CostToGo>,
+    response: Response,
+    /// The mode may yaw; a holonomic planner holds its heading and must fly the path as it points.
+    can_turn: bool,
+    /// Time to go from the cycle's own state, s (set by `prepare`).
+    reference: f64,
+}
+
+impl Arrival {
+    pub fn new(navigation: Arc<CostToGo>, response: Response, can_turn: bool) -> Self {
+        Arrival { navigation, response, can_turn, reference: 0.0 }
+    }
+
+    /// Estimated time (s) from `s` to the target: turn onto the path, shed lateral speed, then fly the
+    /// remaining path length at the vehicle's acceleration and top speed. Off the navigation grid (or
+    /// where the target cannot be reached from), the straight line stands in for the path.
+    pub fn time_to_go(&self, s: &State, goal: &Goal) -> f64 {
+        let nav = &self.navigation;
+        let (length, way) = match (nav.at(s.x, s.y), nav.descent(s.x, s.y)) {
+            (d, Some(way)) if d.is_finite() => (d, way),
+            _ => (goal.distance(s.x, s.y), bearing((s.x, s.y), goal.position)),
+        };
+        let remaining = (length - goal.radius).max(0.0);
+        if remaining == 0.0 {
+            return 0.0;
+        }
+        let v = &s.velocity;
+        let (sin, cos) = s.heading.sin_cos();
+        let (north, east) = (v.vx * cos - v.vy * sin, v.vx * sin + v.vy * cos);
+        let along = (north * way.cos() + east * way.sin()).max(0.0);
+        let off = wrap_angle(way - s.heading);
+        let car = &self.response.vehicle;
+        if self.can_turn {
+            // Turn at the current speed's rate, or slow to the transition speed first and turn at
+            // the hover rate, whichever is sooner.
+            let vc = car.transition_speed.min(car.vx_max);
+            let slowing = (v.vx - vc).max(0.0) / car.ax_max;
+            let turning = (off.abs() / self.response.turn_limit(v.vx.max(0.0))).min(slowing + off.abs() / car.omega_max);
+            // While lateral speed dies out the vehicle stays in TRC, at or below v_c.
+            let settling = self.response.lateral_settling_time(v.vy);
+            turning + capped_then_free(remaining, along, car.ax_max, vc, settling, car.vx_max)
+        } else {
+            // Heading held: the path's direction is fixed in the body frame, and so are the speed and
+            // acceleration the vehicle can make along it.
+            let (c, l) = (off.cos(), off.sin().abs());
+            let forward_top = if c > 0.0 { car.transition_speed.min(car.vx_max) / c } else if c < 0.0 { -car.vx_min / -c } else { f64::INFINITY };
+            let lateral_top = if l > 0.0 { car.vy_max / l } else { f64::INFINITY };
+            let top = forward_top.min(lateral_top);
+            let accel = (car.ax_max / c.abs().max(1e-9)).min(car.ay_max / l.max(1e-9));
+            if top < 1e-3 * car.vx_max {
+                return f64::INFINITY;
+            }
+            least_time(remaining, along.min(top), accel, top)
+        }
+    }
+}
+
+/// Least time (s) to cover `length` m starting at speed `u` with acceleration `a` up to `top` (m/s),
+/// not needing to stop at the end.
+pub fn least_time(length: f64, u: f64, a: f64, top: f64) -> f64 {
+    if u >= top {
+        return length / top;
+    }
+    let ramp = (top * top - u * u) / (2.0 * a);
+    if length >= ramp { (top - u) / a + (length - ramp) / top } else { ((u * u + 2.0 * a * length).sqrt() - u) / a }
+}
+
+/// Least time (s) to cover `length` m from speed `u` at acceleration `a` when the speed may not exceed
+/// `cap` for the first `capped` seconds and `top` after that.
+pub fn capped_then_free(length: f64, u: f64, a: f64, cap: f64, capped: f64, top: f64) -> f64 {
+    if capped <= 0.0 || cap >= top {
+        return least_time(length, u, a, top);
+    }
+    let u = u.min(cap);
+    let ramp = (cap - u) / a;
+    let (covered, speed) =
+        if capped >= ramp { ((cap * cap - u * u) / (2.0 * a) + cap * (capped - ramp), cap) } else { (u * capped + 0.5 * a * capped * capped, u + a * capped) };
+    if covered >= length { least_time(length, u, a, cap) } else { capped + least_time(length - covered, speed, a, top) }
+}
+
+impl Critic for Arrival {
+    fn name(&self) -> &'static str {
+        "arrival"
+    }
+    fn prepare(&mut self, cx: &CycleContext) {
+        self.reference = self.time_to_go(cx.state, cx.goal);
+    }
+    /// 0.5 for a rollout that keeps the arrival time estimated from the cycle's own state, plus or
+    /// minus 0.5 per horizon gained or lost (hovering loses one: 0). The estimate from the current
+    /// state is only a yardstick and may be beaten (it cannot see a turn the rollout makes), hence the
+    /// room above it: clamping at it made every such rollout tie at 1.
+    fn score(&self, cx: &CycleContext, r: &Rollout) -> f64 {
+        let (elapsed, to_go) = match r.arrival {
+            Some(t) => (t, 0.0),
+            None => (r.duration, self.time_to_go(&r.end, cx.goal)),
+        };
+        let lost = elapsed + to_go - self.reference;
+        if !lost.is_finite() {
+            return 0.0;
+        }
+        (0.5 - 0.5 * lost / cx.horizon).clamp(0.0, 1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn least_time_by_hand() {
+        // From rest, 4 m/s^2 to 30 m/s takes 7.5 s over 112.5 m; 200 m is 7.5 + 87.5 / 30 s.
+        assert!((least_time(200.0, 0.0, 4.0, 30.0) - (7.5 + 87.5 / 30.0)).abs() < 1e-12);
+        // 50 m from rest never reaches top speed: sqrt(2 * 50 / 4) = 5 s.
+        assert!((least_time(50.0, 0.0, 4.0, 30.0) - 5.0).abs() < 1e-12);
+        assert!((least_time(60.0, 30.0, 4.0, 30.0) - 2.0).abs() < 1e-12);
+        // Held at 15 m/s for 10 s (150 m), then 4 m/s^2 to 30 m/s (84.375 m in 3.75 s): 300 m take
+        // 10 + 3.75 + 65.625 / 30 s.
+        let t = capped_then_free(300.0, 15.0, 4.0, 15.0, 10.0, 30.0);
+        assert!((t - (13.75 + 65.625 / 30.0)).abs() < 1e-12, "{t}");
+        assert!((capped_then_free(100.0, 15.0, 4.0, 15.0, 10.0, 30.0) - 100.0 / 15.0).abs() < 1e-12);
+    }
+}
