@@ -169,7 +169,6 @@ components:
         distance: { type: number, minimum: 0, default: 0.5 }
         hysteresis: { type: number, minimum: 0, default: 0.05, description: "The progress and navigation objectives' side-keeping term." }
         arrival: { type: number, minimum: 0, default: 1.0, description: "The navigation objective's estimated-time-of-arrival term." }
-        margin: { type: number, minimum: 0, default: 0.5, description: "The navigation objective's comfort-margin term." }
     Planner:
       type: object
       additionalProperties: false
@@ -183,7 +182,7 @@ components:
         dt: { type: number, exclusiveMinimum: 0, default: 0.2, description: "Sampling time: rollout step and control period, s (at least 0.01 s, at most horizon)." }
         obstacle_influence: { type: number, exclusiveMinimum: 0, default: 30, description: "R_max of Eq. 11, m: the paper objective's clearance scale." }
         clearance_scale: { type: number, exclusiveMinimum: 0, default: 4, description: "Clearance scale of the progress and navigation objectives, m. Left out: 8/3 of the footprint radius." }
-        objective: { enum: [navigation, progress, paper], default: navigation, description: "navigation (default): guided by the shortest obstacle-free path to the goal (a navigation function, as in global DWA): heading along it, estimated time of arrival from each rollout's end, clearance discounted by what the vehicle can still escape, a comfort margin, hysteresis. progress: straight-line guidance (heading with arrival, signed progress, clearance over clearance_scale, hysteresis). paper: Eq. 8-11 as written." }
+        objective: { enum: [navigation, progress, paper], default: navigation, description: "navigation (default): guided by the shortest obstacle-free path to the goal (a navigation function, as in global DWA): heading along it, estimated time of arrival from each rollout's end, clearance discounted by what the vehicle can still escape, and hysteresis. progress: straight-line guidance (heading with arrival, signed progress, clearance over clearance_scale, hysteresis). paper: Eq. 8-11 as written." }
         window: { enum: [horizon, control_period], default: horizon, description: "Dynamic-window half-width a_max * horizon (the paper's Eq. 6) or a_max * dt (Fox et al.)." }
         envelope: { enum: [coordinated, paper], default: coordinated, description: "Turn limit above the transition speed: g tan(bank_max)/vx, or the paper's literal g tan(bank_max)/vx_max." }
     Circle:
@@ -269,7 +268,7 @@ components:
         max_time: { type: number, exclusiveMinimum: 0, default: 300, description: "Simulated-time budget, s (at most 1200, configurable)." }
     Score:
       type: object
-      description: "Term values in [0, 1] by name and their weighted `total`: heading and distance (every objective), velocity (progress and paper), arrival and margin (navigation), hysteresis (navigation and progress)."
+      description: "Term values in [0, 1] by name and their weighted `total`: heading and distance (every objective), velocity (progress and paper), arrival (navigation), hysteresis (navigation and progress)."
       required: [heading, distance, total]
       additionalProperties: { type: number }
     PredictedPoint:

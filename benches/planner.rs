@@ -7,8 +7,7 @@
 //! cargo bench --bench planner
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use hybrid_dwa::api::Engine;
-use hybrid_dwa::planner::Planner;
+use hybrid_dwa::api::{Engine, planner_for};
 use hybrid_dwa::scenarios;
 use hybrid_dwa::sim::{self, Budget};
 use hybrid_dwa::vehicle::State;
@@ -21,13 +20,13 @@ fn cycles(c: &mut Criterion) {
     let map = engine.map(&req.world, req.planner.clearance_horizon(&req.vehicle) + req.vehicle.radius, hybrid_dwa::scaling::field_spacing(&req.vehicle)).expect("valid map");
     let start = State::from(&req.start);
     // A cruise state: where the hybrid flight is after 8 s.
-    let mut hybrid = Planner::new(&req.vehicle, &req.planner);
+    let mut hybrid = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
     let flight = sim::simulate(&mut hybrid, &map.world, &map.field, &start, &req.goal, Budget::new(8.0), None);
     let cruise = flight.steps.last().expect("steps").state;
     // A fast state, above the transition speed: the non-holonomic flight at its top speed.
     let mut params = req.planner.clone();
     params.mode = Mode::Nonholonomic;
-    let mut fast_planner = Planner::new(&req.vehicle, &params);
+    let mut fast_planner = planner_for(&req.vehicle, &params, &map, &req.goal);
     let flight = sim::simulate(&mut fast_planner, &map.world, &map.field, &start, &req.goal, Budget::new(60.0), None);
     let fast = flight.steps.iter().max_by(|a, b| a.state.velocity.vx.total_cmp(&b.state.velocity.vx)).expect("steps").state;
     assert!(fast.velocity.vx > req.vehicle.transition_speed, "the fast state is fast");
@@ -37,7 +36,7 @@ fn cycles(c: &mut Criterion) {
         for mode in Mode::ALL {
             let mut params = req.planner.clone();
             params.mode = mode;
-            let mut planner = Planner::new(&req.vehicle, &params);
+            let mut planner = planner_for(&req.vehicle, &params, &map, &req.goal);
             let n = planner.plan(&state, &req.goal, &map.field, false).evaluated;
             group.throughput(Throughput::Elements((n * params.rollout_steps()) as u64));
             group.bench_function(BenchmarkId::new(label, mode.name()), |b| {

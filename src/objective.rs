@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 use crate::critics::{
-    Arrival, Clearance, Critic, CycleContext, EscapeClearance, Heading, Margin, Hysteresis, PaperDistance, PaperHeading, PaperVelocity, PathHeading, Progress,
+    Arrival, Clearance, Critic, CycleContext, EscapeClearance, Heading, Hysteresis, PaperDistance, PaperHeading, PaperVelocity, PathHeading, Progress,
 };
 use crate::vehicle::{Response, Vehicle};
 use crate::window::Mode;
@@ -39,14 +39,13 @@ pub struct Weights {
     pub velocity: f64,
     pub distance: f64,
     pub hysteresis: f64,
-    /// The `navigation` objective's time-of-arrival and comfort-margin terms.
+    /// The `navigation` objective's time-of-arrival term.
     pub arrival: f64,
-    pub margin: f64,
 }
 
 impl Default for Weights {
     fn default() -> Self {
-        Weights { heading: 1.0, velocity: 1.0, distance: 0.5, hysteresis: 0.05, arrival: 1.0, margin: 0.5 }
+        Weights { heading: 1.0, velocity: 1.0, distance: 0.5, hysteresis: 0.05, arrival: 1.0 }
     }
 }
 
@@ -55,12 +54,14 @@ impl Default for Weights {
 const CONTACT_ONLY: f64 = 0.1;
 
 /// Most terms an objective may have; terms are kept in a fixed array to stay off the heap per candidate.
-pub const MAX_TERMS: usize = 5;
+pub const MAX_TERMS: usize = 4;
 
 pub struct Objective {
     terms: Vec<(Box<dyn Critic>, f64)>,
     /// What the terms need measured along each rollout.
     pub needs: RolloutNeeds,
+    /// One term's values over a cycle's rollouts, reused.
+    column: Vec<f64>,
 }
 
 /// What an objective's terms read from a rollout, so that the rollout measures that and no more.
@@ -94,7 +95,6 @@ impl Objective {
                 (Box::new(PathHeading(nav.clone())), w.heading),
                 (Box::new(Arrival::new(nav, Response::new(vehicle, p.dt, p.envelope), p.mode != Mode::Holonomic)), w.arrival),
                 (Box::new(EscapeClearance { scale }), w.distance),
-                (Box::new(Margin { margin: scaling::comfort_margin(vehicle) }), w.margin),
                 (Box::new(Hysteresis), w.hysteresis),
             ],
             (kind, _) => match kind {
@@ -121,7 +121,7 @@ impl Objective {
             },
             _ => RolloutNeeds { clearance_reach: scale, escape: None, stop_at_goal: true },
         };
-        Objective { terms, needs }
+        Objective { terms, needs, column: Vec::new() }
     }
 
     /// Term names in order, as they appear on the wire.
@@ -136,13 +136,20 @@ impl Objective {
         }
     }
 
-    pub fn score(&self, cx: &CycleContext, r: &Rollout) -> Score {
-        let mut s = Score::default();
-        for (i, (critic, weight)) in self.terms.iter().enumerate() {
-            let v = critic.score(cx, r);
-            s.terms[i] = v;
-            s.total += weight * v;
+    /// Score every rollout of a cycle: each term over all of them (so that a term may place its
+    /// values relative to the cycle's best, see `Critic::normalise`), then the weighted sums.
+    pub fn score_all(&mut self, cx: &CycleContext, rollouts: &mut [(Rollout, Score)]) {
+        for (_, s) in rollouts.iter_mut() {
+            *s = Score::default();
         }
-        s
+        for (i, (critic, weight)) in self.terms.iter().enumerate() {
+            self.column.clear();
+            self.column.extend(rollouts.iter().map(|(r, _)| critic.score(cx, r)));
+            critic.normalise(&mut self.column);
+            for ((_, s), &v) in rollouts.iter_mut().zip(&self.column) {
+                s.terms[i] = v;
+                s.total += weight * v;
+            }
+        }
     }
 }

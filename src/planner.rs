@@ -208,9 +208,9 @@ impl Planner {
         for c in &self.candidates {
             let poses = self.fan.poses(&self.response, &start, c);
             let r = setup.evaluate(&start, start_lb, c, &mut self.scratch, |_| {}, poses);
-            let s = self.objective.score(&cx, &r);
-            self.rollouts.push((r, s));
+            self.rollouts.push((r, Score::default()));
         }
+        self.objective.score_all(&cx, &mut self.rollouts);
         let rollouts = &self.rollouts;
         self.order.clear();
         // Safety needs the first period clear and a way to rest after it (checked below); a command

@@ -45,9 +45,6 @@ pub struct Rollout {
     pub duration: f64,
     /// State after one control period: where the braking check starts.
     pub first: Pose,
-    /// Smallest clearance (m) before the escape of [`Escape`] starts to tell, as sampled at step
-    /// ends; meaningful only with an escape model.
-    pub near_clearance: f64,
     /// The first control period's segment keeps the footprint clear, by the same test the braking
     /// check applies to each of its segments (so a fallback found safe stays safe next cycle).
     pub first_clear: bool,
@@ -152,9 +149,6 @@ impl RolloutSetup<'_> {
         let mut escape_best = f64::INFINITY;
         let mut duration = 0.0;
         let mut first_clear = false;
-        // Smallest centre distance before the escape starts to tell: what the vehicle will fly
-        // past whatever it does next.
-        let mut near = f64::INFINITY;
         let escape_cap = self.escape.map_or(f64::NEG_INFINITY, |e| e.reach + radius);
         scratch.clear();
         scratch.push([start.state.x, start.state.y, start_lb]);
@@ -184,9 +178,7 @@ impl RolloutSetup<'_> {
             scratch.push([next.state.x, next.state.y, here]);
             best = best.min(here);
             escape_best = escape_best.min(here + bonus);
-            if bonus == 0.0 {
-                near = near.min(here);
-            }
+
             record(&next.state);
             if k == 1 {
                 first = next;
@@ -235,7 +227,7 @@ impl RolloutSetup<'_> {
             low = best;
         }
         let escape_clearance = if self.escape.is_some() { escape_best.min(escape_cap) - radius } else { low - radius };
-        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, near_clearance: near.min(escape_cap) - radius, arrival }
+        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, arrival }
     }
 
     /// Does the footprint stay clear along the straight segment from `a` to `b` (with lower bounds

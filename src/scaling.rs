@@ -42,23 +42,27 @@ pub fn navigation_spacing(v: &Vehicle) -> f64 {
 }
 
 /// Stall rule: a flight has stalled when it gets no closer to the target by this many metres within
-/// `STALL_WINDOW` seconds; two thirds of the footprint radius (1 m for the paper's vehicle).
+/// `stall_window` seconds; two thirds of the footprint radius (1 m for the paper's vehicle).
 pub fn stall_progress(v: &Vehicle) -> f64 {
     v.radius / 1.5
 }
 
-/// Seconds of the stall window.
-pub const STALL_WINDOW: f64 = 10.0;
+/// Seconds of the stall window: 10 s, or longer for a vehicle that needs longer to turn round (a
+/// fast aircraft that overshoots comes back on a loop that gains nothing for a while, and a 10 s
+/// window called such flights stalled): the quicker of a half turn at top speed in the coordinated
+/// envelope, and braking to the transition speed then a half turn at the hover rate (16.5 s for
+/// the paper's vehicle).
+pub fn stall_window(v: &Vehicle) -> f64 {
+    use std::f64::consts::PI;
+    let envelope = crate::envelope::turn_limit(v, v.vx_max, crate::envelope::EnvelopeReading::Coordinated);
+    let turn_round = (PI / envelope).min((v.vx_max - v.transition_speed).max(0.0) / v.ax_max + PI / v.omega_max);
+    turn_round.max(10.0)
+}
 
 /// The lateral acceleration (m/s^2) the vehicle can use to get away from an obstacle at any speed:
 /// the lateral channel at low speed, a banked turn at high speed; the weaker of the two.
 pub fn escape_acceleration(v: &Vehicle) -> f64 {
     v.ay_max.min(G * v.bank_max.tan())
-}
-
-/// Comfort margin, m: one footprint radius of air kept around the footprint where the map leaves room.
-pub fn comfort_margin(v: &Vehicle) -> f64 {
-    v.radius
 }
 
 /// How long (s) the vehicle takes to start an escape once commanded: the quicker of its lateral and
@@ -80,6 +84,7 @@ mod tests {
         assert_eq!(field_spacing(&v), 0.25);
         assert_eq!(navigation_spacing(&v), 1.0);
         assert_eq!(stall_progress(&v), 1.0);
+        assert!((stall_window(&v) - (15.0 / 4.0 + 9.0)).abs() < 1e-9);
     }
 
     #[test]

@@ -2,10 +2,11 @@
 
 use crate::api::{Scenario, parse};
 
-const FILES: [&str; 3] = [
+const FILES: [&str; 4] = [
     include_str!("../web/scenarios/aligned.json"),
     include_str!("../web/scenarios/narrow-passage.json"),
     include_str!("../web/scenarios/wall-before-target.json"),
+    include_str!("../web/scenarios/s-passage.json"),
 ];
 
 /// Every built-in scenario, in a fixed order.

@@ -50,13 +50,13 @@ pub struct Budget {
 }
 
 impl Budget {
-    /// `max_time` seconds with the paper vehicle's stall rule (1 m in 10 s).
+    /// `max_time` seconds with the paper vehicle's stall rule (1 m in 16.5 s).
     pub fn new(max_time: f64) -> Self {
         Budget::for_vehicle(max_time, &crate::vehicle::Vehicle::default())
     }
     /// `max_time` seconds with the stall rule scaled to `vehicle` (`scaling::stall_progress`).
     pub fn for_vehicle(max_time: f64, vehicle: &crate::vehicle::Vehicle) -> Self {
-        Budget { max_time, stall_window: crate::scaling::STALL_WINDOW, stall_progress: crate::scaling::stall_progress(vehicle) }
+        Budget { max_time, stall_window: crate::scaling::stall_window(vehicle), stall_progress: crate::scaling::stall_progress(vehicle) }
     }
 }
 

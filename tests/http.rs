@@ -59,7 +59,7 @@ async fn plan_in_each_mode_and_the_evaluation_map() {
             _ => assert!(cmd[0] <= 15.0 || cmd[1] == 0.0),
         }
         assert_eq!(r["predicted"].as_array().unwrap().len(), 25, "horizon 5 s at dt 0.2 s");
-        for term in ["heading", "arrival", "distance", "margin", "total"] {
+        for term in ["heading", "arrival", "distance", "total"] {
             assert!(r["score"][term].is_f64(), "score.{term} missing: {}", r["score"]);
         }
         assert!(r.get("evaluation").is_none(), "evaluation only when asked");

@@ -1,6 +1,7 @@
-//! Properties over random seeded maps and starts, in all three modes: every command lies in its mode's
-//! search space and the turn envelope; the flown footprint never touches an obstacle; the same input
-//! gives the same output.
+//! Properties over random seeded maps and starts, in all three modes and at both vehicle scales (the
+//! suite's posts family flies a robot-sized vehicle): every command lies in its mode's search space
+//! and the turn envelope; the flown footprint never touches an obstacle; the same input gives the
+//! same output; the hybrid's choice is never worse than its non-holonomic subset's best.
 
 use hybrid_dwa::api::{Engine, PlanRequest, StateSpec};
 use hybrid_dwa::envelope::{EnvelopeReading, turn_limit};
@@ -33,6 +34,34 @@ fn in_space(mode: Mode, v: &Vehicle, c: &Velocity) -> bool {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
+    /// The hybrid search space contains every non-holonomic command, so in any cycle its choice
+    /// scores at least as well as the best admissible non-holonomic candidate of that same cycle.
+    #[test]
+    fn the_hybrid_choice_never_scores_below_the_best_non_holonomic_candidate(family in family(), seed in 0u64..1000, t in 0.0f64..20.0) {
+        let mut req = generate(family, seed, 0).request;
+        req.planner.mode = Mode::Hybrid;
+        req.max_time = t.max(0.2);
+        let engine = Engine::default();
+        // A state somewhere along the hybrid's own flight.
+        let flight = engine.simulate(&req, None).unwrap();
+        let at = flight.trajectory.last().unwrap();
+        let plan = PlanRequest {
+            vehicle: req.vehicle.clone(),
+            planner: req.planner.clone(),
+            world: req.world.clone(),
+            state: StateSpec { position: at.position, heading: at.heading, velocity: at.velocity },
+            goal: req.goal,
+            evaluation: true,
+        };
+        let reply = engine.plan(&plan).unwrap();
+        let total = |e: &hybrid_dwa::api::EvaluationEntry| e.score["total"];
+        let best_nonholonomic = reply.evaluation.as_ref().unwrap().iter()
+            .filter(|e| e.admissible && in_space(Mode::Nonholonomic, &req.vehicle, &e.command))
+            .map(total)
+            .fold(f64::NEG_INFINITY, f64::max);
+        prop_assert!(reply.score["total"] >= best_nonholonomic, "chosen {} < non-holonomic {}", reply.score["total"], best_nonholonomic);
+    }
+
     /// Whole flights on generated maps from random starts and speeds.
     #[test]
     fn flights_stay_clear_and_in_the_search_space(family in family(), seed in 0u64..1000, mode in mode(),
@@ -41,7 +70,8 @@ proptest! {
         let mut req = generate(family, seed, 0).request;
         req.planner.mode = mode;
         req.planner.objective = objective;
-        req.start.velocity = Velocity::new(speed, 0.0, 0.0);
+        // Start speeds in proportion to the vehicle (the posts family flies a 2 m/s robot).
+        req.start.velocity = Velocity::new(speed * req.vehicle.vx_max / 30.0, 0.0, 0.0);
         req.start.heading = heading;
         req.max_time = 60.0;
         let engine = Engine::default();

@@ -1,5 +1,8 @@
-//! The three paper scenarios flown in all three modes, as a ground station would over the engine:
-//! nobody ever touches an obstacle, and the hybrid planner reaches the target on every map.
+//! The built-in scenarios flown in all three modes, as a ground station would over the engine:
+//! nobody ever touches an obstacle, the hybrid planner reaches the target on every map, and the
+//! outcomes the paper reports hold in shape: on the S-shaped passage all three arrive and the hybrid
+//! first; in front of the wall the non-holonomic planner stops or is slower while the hybrid
+//! side-steps.
 
 use hybrid_dwa::api::Engine;
 use hybrid_dwa::scenarios;
@@ -41,6 +44,37 @@ fn narrow_passage() {
 #[test]
 fn wall_before_target() {
     check_all_modes("wall-before-target");
+}
+
+#[test]
+fn s_passage() {
+    check_all_modes("s-passage");
+    let times: Vec<(Mode, f64)> = Mode::ALL
+        .into_iter()
+        .map(|mode| {
+            let r = fly("s-passage", mode);
+            assert_eq!(r.outcome, Outcome::Reached, "s-passage/{}: {:?}", mode.name(), r.outcome);
+            (mode, r.time)
+        })
+        .collect();
+    let hybrid = times.iter().find(|(m, _)| *m == Mode::Hybrid).unwrap().1;
+    for (mode, t) in &times {
+        assert!(hybrid <= *t, "s-passage: hybrid {hybrid} s, {} {t} s", mode.name());
+    }
+}
+
+#[test]
+fn in_front_of_the_wall_the_hybrid_side_steps_and_the_non_holonomic_planner_stops_or_is_slower() {
+    let hybrid = fly("wall-before-target", Mode::Hybrid);
+    let nonholonomic = fly("wall-before-target", Mode::Nonholonomic);
+    assert_eq!(hybrid.outcome, Outcome::Reached);
+    assert!(hybrid.stats.max_lateral_speed > 1.0, "the hybrid never side-stepped: |vy| <= {}", hybrid.stats.max_lateral_speed);
+    assert!(
+        nonholonomic.outcome != Outcome::Reached || nonholonomic.time > hybrid.time,
+        "non-holonomic reached in {} s, hybrid in {} s",
+        nonholonomic.time,
+        hybrid.time
+    );
 }
 
 #[test]

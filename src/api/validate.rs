@@ -83,7 +83,6 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
         ("distance", p.weights.distance),
         ("hysteresis", p.weights.hysteresis),
         ("arrival", p.weights.arrival),
-        ("margin", p.weights.margin),
     ] {
         non_negative(&format!("planner.weights.{name}"), w)?;
     }

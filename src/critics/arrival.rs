@@ -100,10 +100,9 @@ impl Critic for Arrival {
     fn prepare(&mut self, cx: &CycleContext) {
         self.reference = self.time_to_go(cx.state, cx.goal);
     }
-    /// 0.5 for a rollout that keeps the arrival time estimated from the cycle's own state, plus or
-    /// minus 0.5 per horizon gained or lost (hovering loses one: 0). The estimate from the current
-    /// state is only a yardstick and may be beaten (it cannot see a turn the rollout makes), hence the
-    /// room above it: clamping at it made every such rollout tie at 1.
+    /// 1 - 0.5 x for a rollout that loses x horizons against the estimate from the cycle's own
+    /// state (the same slope as the progress term, so the weights keep their meaning); `normalise`
+    /// then places the cycle's soonest arrival at 1.
     fn score(&self, cx: &CycleContext, r: &Rollout) -> f64 {
         let (elapsed, to_go) = match r.arrival {
             Some(t) => (t, 0.0),
@@ -111,9 +110,19 @@ impl Critic for Arrival {
         };
         let lost = elapsed + to_go - self.reference;
         if !lost.is_finite() {
-            return 0.0;
+            return f64::NEG_INFINITY;
         }
-        (0.5 - 0.5 * lost / cx.horizon).clamp(0.0, 1.0)
+        1.0 - 0.5 * lost / cx.horizon
+    }
+    /// Relative to the cycle's soonest arrival, clamped to [0, 1]: measured against the estimate
+    /// from the current state alone, every candidate scored 0 when that estimate was optimistic (a
+    /// fast approach that will overshoot the target), and the term stopped choosing.
+    fn normalise(&self, values: &mut [f64]) {
+        let best = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let shift = if best.is_finite() { 1.0 - best } else { 0.0 };
+        for v in values {
+            *v = (*v + shift).clamp(0.0, 1.0);
+        }
     }
 }
 

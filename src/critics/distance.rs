@@ -51,24 +51,6 @@ impl Critic for EscapeClearance {
     }
 }
 
-/// Comfort: the clearance the vehicle will have over the next moments whatever it does (before an
-/// escape can tell), over a comfort margin (`scaling::comfort_margin`), clamped to [0, 1]. The
-/// escape clearance forgives what is met later, which is right for what can still be avoided but let
-/// flights graze corners at 0.2 m, safe only thanks to the braking check; a pilot keeps metres where
-/// the map leaves room.
-pub struct Margin {
-    pub margin: f64,
-}
-
-impl Critic for Margin {
-    fn name(&self) -> &'static str {
-        "margin"
-    }
-    fn score(&self, _: &CycleContext, r: &Rollout) -> f64 {
-        (r.near_clearance / self.margin).clamp(0.0, 1.0)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

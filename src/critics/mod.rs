@@ -10,7 +10,7 @@ mod navigation;
 mod velocity;
 
 pub use arrival::{Arrival, capped_then_free, least_time};
-pub use distance::{Clearance, EscapeClearance, Margin, PaperDistance};
+pub use distance::{Clearance, EscapeClearance, PaperDistance};
 pub use heading::{Heading, PaperHeading};
 pub use hysteresis::Hysteresis;
 pub use navigation::{PathHeading, PathProgress};
@@ -35,8 +35,11 @@ pub trait Critic: Send + Sync {
     fn name(&self) -> &'static str;
     /// Called once per cycle before any rollout is scored: for what depends only on the cycle.
     fn prepare(&mut self, _cx: &CycleContext) {}
-    /// The term's value for one rollout, in [0, 1], higher is better.
+    /// The term's value for one rollout, in [0, 1] (before `normalise`), higher is better.
     fn score(&self, cx: &CycleContext, rollout: &Rollout) -> f64;
+    /// Called with the term's values for every rollout of a cycle, to place them relative to each
+    /// other; the results must lie in [0, 1]. Most terms are absolute and leave them as they are.
+    fn normalise(&self, _values: &mut [f64]) {}
 }
 
 /// Bearing (rad, from north, clockwise) from one point to another.
@@ -57,6 +60,6 @@ pub(crate) mod tests {
 
     pub fn rollout_ending_at(x: f64, y: f64, heading: f64) -> Rollout {
         let end = State { x, y, heading, velocity: Velocity::ZERO };
-        Rollout { command: Velocity::ZERO, end, duration: 5.0, first: Pose::new(end), first_clear: true, min_clearance: 10.0, escape_clearance: 10.0, near_clearance: 10.0, arrival: None }
+        Rollout { command: Velocity::ZERO, end, duration: 5.0, first: Pose::new(end), first_clear: true, min_clearance: 10.0, escape_clearance: 10.0, arrival: None }
     }
 }

@@ -30,7 +30,6 @@ export const PLANNER_FIELDS = [
   { ...F('planner.turn_rate_resolution', 'Turn-rate resolution', '°/s', DEG, 1 * DEG, 1), blank: true, hint: 'blank: ω max / 20' },
   F('planner.weights.heading', 'Weight: heading', '', 1, 1.0),
   F('planner.weights.arrival', 'Weight: arrival', '', 1, 1.0),
-  F('planner.weights.margin', 'Weight: comfort margin', '', 1, 0.5),
   F('planner.weights.velocity', 'Weight: velocity', '', 1, 1.0),
   F('planner.weights.distance', 'Weight: distance', '', 1, 0.5),
   F('planner.horizon', 'Prediction horizon', 's', 1, 5),
