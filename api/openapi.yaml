@@ -268,8 +268,8 @@ components:
         max_time: { type: number, exclusiveMinimum: 0, default: 300, description: "Simulated-time budget, s (at most 1200, configurable)." }
     Score:
       type: object
-      description: "Term values in [0, 1] by name and their weighted `total`: heading and distance (every objective), velocity (progress and paper), arrival (navigation), hysteresis (navigation and progress)."
-      required: [heading, distance, total]
+      description: "Term values in [0, 1] by name and their weighted `total`: distance (every objective), heading and velocity (progress and paper), arrival (navigation), hysteresis (navigation and progress)."
+      required: [distance, total]
       additionalProperties: { type: number }
     PredictedPoint:
       type: object
@@ -282,7 +282,7 @@ components:
         velocity: { $ref: "#/components/schemas/Velocity" }
     EvaluationEntry:
       type: object
-      required: [command, admissible, heading, distance, total]
+      required: [command, admissible, distance, total]
       properties:
         command: { $ref: "#/components/schemas/Velocity" }
         admissible: { type: boolean, description: "Clear over the horizon and able to brake to rest after one control period." }

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 use crate::critics::{
-    Arrival, Clearance, Critic, CycleContext, EscapeClearance, Heading, Hysteresis, PaperDistance, PaperHeading, PaperVelocity, PathHeading, Progress,
+    Arrival, Clearance, Critic, CycleContext, EscapeClearance, Heading, Hysteresis, PaperDistance, PaperHeading, PaperVelocity, Progress,
 };
 use crate::vehicle::{Response, Vehicle};
 use crate::window::Mode;
@@ -26,8 +26,9 @@ pub enum ObjectiveKind {
     Paper,
     #[default]
     /// The default: guided by the shortest obstacle-free path to the target (a navigation function,
-    /// as in global DWA): heading along that path, the estimated time of arrival from the rollout's
-    /// end, clearance discounted by what the vehicle can still escape, and hysteresis.
+    /// as in global DWA): the estimated time of arrival from the rollout's end along that path (which
+    /// charges turning onto it, so no separate heading term), clearance discounted by what the
+    /// vehicle can still escape, and hysteresis.
     Navigation,
 }
 
@@ -92,7 +93,6 @@ impl Objective {
         let has_navigation = navigation.is_some();
         let terms: Vec<(Box<dyn Critic>, f64)> = match (p.objective, navigation) {
             (ObjectiveKind::Navigation, Some(nav)) => vec![
-                (Box::new(PathHeading(nav.clone())), w.heading),
                 (Box::new(Arrival::new(nav, Response::new(vehicle, p.dt, p.envelope), p.mode != Mode::Holonomic)), w.arrival),
                 (Box::new(EscapeClearance { scale }), w.distance),
                 (Box::new(Hysteresis), w.hysteresis),

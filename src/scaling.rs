@@ -50,7 +50,7 @@ pub fn stall_progress(v: &Vehicle) -> f64 {
 /// Seconds of the stall window: 10 s, or longer for a vehicle that needs longer to turn round (a
 /// fast aircraft that overshoots comes back on a loop that gains nothing for a while, and a 10 s
 /// window called such flights stalled): the quicker of a half turn at top speed in the coordinated
-/// envelope, and braking to the transition speed then a half turn at the hover rate (16.5 s for
+/// envelope, and braking to the transition speed then a half turn at the hover rate (12.75 s for
 /// the paper's vehicle).
 pub fn stall_window(v: &Vehicle) -> f64 {
     use std::f64::consts::PI;

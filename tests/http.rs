@@ -22,7 +22,7 @@ async fn health_scenarios_metrics_and_the_page() {
 
     let list: Value = c.get(s.url("/v1/scenarios")).send().await.unwrap().json().await.unwrap();
     let names: Vec<&str> = list.as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["aligned", "narrow-passage", "wall-before-target"]);
+    assert_eq!(names, ["aligned", "narrow-passage", "wall-before-target", "s-passage"]);
     assert!(list[1]["request"]["world"]["obstacles"].as_array().unwrap().len() == 299);
 
     let page = c.get(s.url("/")).send().await.unwrap();
@@ -59,7 +59,7 @@ async fn plan_in_each_mode_and_the_evaluation_map() {
             _ => assert!(cmd[0] <= 15.0 || cmd[1] == 0.0),
         }
         assert_eq!(r["predicted"].as_array().unwrap().len(), 25, "horizon 5 s at dt 0.2 s");
-        for term in ["heading", "arrival", "distance", "total"] {
+        for term in ["arrival", "distance", "hysteresis", "total"] {
             assert!(r["score"][term].is_f64(), "score.{term} missing: {}", r["score"]);
         }
         assert!(r.get("evaluation").is_none(), "evaluation only when asked");

@@ -6,14 +6,12 @@ mod arrival;
 mod distance;
 mod heading;
 mod hysteresis;
-mod navigation;
 mod velocity;
 
 pub use arrival::{Arrival, capped_then_free, least_time};
 pub use distance::{Clearance, EscapeClearance, PaperDistance};
 pub use heading::{Heading, PaperHeading};
 pub use hysteresis::Hysteresis;
-pub use navigation::{PathHeading, PathProgress};
 pub use velocity::{PaperVelocity, Progress};
 
 use crate::rollout::{Goal, Rollout};
