@@ -90,37 +90,38 @@ impl Objective {
     pub fn new(p: &PlannerParams, vehicle: &Vehicle, navigation: Option<Arc<CostToGo>>) -> Self {
         let w = &p.weights;
         let scale = p.clearance_scale(vehicle);
-        let has_navigation = navigation.is_some();
-        let terms: Vec<(Box<dyn Critic>, f64)> = match (p.objective, navigation) {
-            (ObjectiveKind::Navigation, Some(nav)) => vec![
-                (Box::new(Arrival::new(nav, Response::new(vehicle, p.dt, p.envelope), p.mode != Mode::Holonomic)), w.arrival),
-                (Box::new(EscapeClearance { scale }), w.distance),
-                (Box::new(Hysteresis), w.hysteresis),
-            ],
-            (kind, _) => match kind {
-            ObjectiveKind::Paper => vec![
-                (Box::new(PaperHeading), w.heading),
-                (Box::new(PaperVelocity), w.velocity),
-                (Box::new(PaperDistance { influence: p.obstacle_influence }), w.distance),
-            ],
-            ObjectiveKind::Progress | ObjectiveKind::Navigation => vec![
-                (Box::new(Heading), w.heading),
-                (Box::new(Progress), w.velocity),
-                (Box::new(Clearance { scale }), w.distance),
-                (Box::new(Hysteresis), w.hysteresis),
-            ],
-            },
+        let (terms, needs): (Vec<(Box<dyn Critic>, f64)>, _) = match (p.objective, navigation) {
+            (ObjectiveKind::Navigation, Some(nav)) => (
+                vec![
+                    (Box::new(Arrival::new(nav, Response::new(vehicle, p.dt, p.envelope), p.mode != Mode::Holonomic)), w.arrival),
+                    (Box::new(EscapeClearance { scale }), w.distance),
+                    (Box::new(Hysteresis), w.hysteresis),
+                ],
+                RolloutNeeds {
+                    clearance_reach: CONTACT_ONLY,
+                    escape: Some(Escape { acceleration: scaling::escape_acceleration(vehicle), after: p.dt + scaling::escape_lag(vehicle), reach: scale }),
+                    stop_at_goal: true,
+                },
+            ),
+            (ObjectiveKind::Paper, _) => (
+                vec![
+                    (Box::new(PaperHeading), w.heading),
+                    (Box::new(PaperVelocity), w.velocity),
+                    (Box::new(PaperDistance { influence: p.obstacle_influence }), w.distance),
+                ],
+                RolloutNeeds { clearance_reach: p.obstacle_influence, escape: None, stop_at_goal: false },
+            ),
+            (ObjectiveKind::Progress | ObjectiveKind::Navigation, _) => (
+                vec![
+                    (Box::new(Heading), w.heading),
+                    (Box::new(Progress), w.velocity),
+                    (Box::new(Clearance { scale }), w.distance),
+                    (Box::new(Hysteresis), w.hysteresis),
+                ],
+                RolloutNeeds { clearance_reach: scale, escape: None, stop_at_goal: true },
+            ),
         };
         assert!(terms.len() <= MAX_TERMS);
-        let needs = match (p.objective, has_navigation) {
-            (ObjectiveKind::Paper, _) => RolloutNeeds { clearance_reach: p.obstacle_influence, escape: None, stop_at_goal: false },
-            (ObjectiveKind::Navigation, true) => RolloutNeeds {
-                clearance_reach: CONTACT_ONLY,
-                escape: Some(Escape { acceleration: scaling::escape_acceleration(vehicle), after: p.dt + scaling::escape_lag(vehicle), reach: scale }),
-                stop_at_goal: true,
-            },
-            _ => RolloutNeeds { clearance_reach: scale, escape: None, stop_at_goal: true },
-        };
         Objective { terms, needs, column: Vec::new() }
     }
 

@@ -78,8 +78,7 @@ pub struct RolloutSetup<'a> {
 /// because the planner replans every control period and can swerve meanwhile. At time t the clearance
 /// c(t) counts as c(t) + a (t - t0)^2 / 2: what a lateral escape at acceleration `a` would add, begun
 /// after the first control period (which is flown for sure) plus the time the vehicle's lags take to
-/// respond (`t0`). Safety does not rest on it: the
-/// braking check does.
+/// respond (`t0`). Safety does not rest on it: the braking check does.
 #[derive(Clone, Copy, Debug)]
 pub struct Escape {
     /// m/s^2 (`scaling::escape_acceleration`).

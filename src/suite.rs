@@ -6,6 +6,7 @@ use std::fmt::Write;
 use std::sync::Arc;
 
 use crate::api::{Engine, Map, Scenario, SimulateRequest, StateSpec, WorldSpec};
+use crate::critics::least_time;
 use crate::planner::PlannerParams;
 use crate::rollout::Goal;
 use crate::scaling;
@@ -323,17 +324,6 @@ pub fn generate(family: Family, seed: u64, index: usize) -> Scenario {
         }
     }
     unreachable!("the loop only ends by returning")
-}
-
-/// Least time (s) to cover `distance` from forward speed `v0`, accelerating at `a` up to `vmax`, with
-/// no need to stop at the end.
-pub fn least_time(distance: f64, v0: f64, a: f64, vmax: f64) -> f64 {
-    let ramp = (vmax * vmax - v0 * v0) / (2.0 * a);
-    if distance >= ramp {
-        (vmax - v0) / a + (distance - ramp) / vmax
-    } else {
-        ((v0 * v0 + 2.0 * a * distance).sqrt() - v0) / a
-    }
 }
 
 /// Length (m) of the shortest footprint-clear path from the start to the goal on `map`'s clearance

@@ -31,7 +31,7 @@ impl Arrival {
     /// where the target cannot be reached from), the straight line stands in for the path.
     pub fn time_to_go(&self, s: &State, goal: &Goal) -> f64 {
         let nav = &self.navigation;
-        let (length, way) = match (nav.at(s.x, s.y), nav.descent(s.x, s.y)) {
+        let (length, way) = match nav.at_and_descent(s.x, s.y) {
             (d, Some(way)) if d.is_finite() => (d, way),
             _ => (goal.distance(s.x, s.y), bearing((s.x, s.y), goal.position)),
         };

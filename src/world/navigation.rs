@@ -114,12 +114,17 @@ impl CostToGo {
     /// Direction (rad, from north, clockwise) in which the cost-to-go falls fastest at `(x, y)`:
     /// where the shortest path leads.
     pub fn descent(&self, x: f64, y: f64) -> Option<f64> {
+        self.at_and_descent(x, y).1
+    }
+
+    /// [`at`](Self::at) and [`descent`](Self::descent) together, sharing the lookup at `(x, y)`.
+    pub fn at_and_descent(&self, x: f64, y: f64) -> (f64, Option<f64>) {
         let e = self.h;
         let (xp, xm, yp, ym) = (self.at(x + e, y), self.at(x - e, y), self.at(x, y + e), self.at(x, y - e));
         let c = self.at(x, y);
         let dx = if xp.is_finite() && xm.is_finite() { (xp - xm) / 2.0 } else if xp.is_finite() { xp - c } else { c - xm };
         let dy = if yp.is_finite() && ym.is_finite() { (yp - ym) / 2.0 } else if yp.is_finite() { yp - c } else { c - ym };
-        (dx.is_finite() && dy.is_finite() && (dx != 0.0 || dy != 0.0)).then(|| (-dy).atan2(-dx))
+        (c, (dx.is_finite() && dy.is_finite() && (dx != 0.0 || dy != 0.0)).then(|| (-dy).atan2(-dx)))
     }
 }
 
