@@ -1,6 +1,7 @@
-//! hybrid-dwa: the hybrid dynamic window approach for VTOL UAVs (see the paper in `shared/paper` and
-//! design.md), as a pure library with no I/O. Every front end — the `hdwa` command line, the HTTP
-//! service, zenoh, the web page — is a thin adapter over [`api`], which speaks the JSON of contract.md.
+//! hybrid-dwa: the hybrid dynamic window approach of *A Hybrid Dynamic Window Approach for Collision
+//! Avoidance of VTOL UAVs* (our reading of it: README, How it works). Every front end — the `hdwa`
+//! command line, the HTTP service, zenoh, the web page — is a thin adapter over [`api`], which speaks
+//! the JSON of `api/openapi.yaml`.
 //!
 //! Frames and units everywhere: x north, y east (m); heading from north, clockwise (rad); body
 //! velocity `[vx, vy, omega]` (m/s, m/s, rad/s).

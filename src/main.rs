@@ -1,4 +1,4 @@
-//! `hdwa`: the command line over the hybrid-dwa library (contract.md).
+//! `hdwa`: the command line over the hybrid-dwa library (wire types: `api/openapi.yaml`).
 
 use std::io::Read;
 use std::path::PathBuf;

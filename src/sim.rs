@@ -1,4 +1,4 @@
-//! The closed loop of design.md: plan every control period, hold the command for that period through
+//! The closed loop: plan every control period, hold the command for that period through
 //! the response model, referee the flown segment with the exact distance, and stop with an outcome.
 
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -1,4 +1,4 @@
-//! A seeded generator of map families (design.md's suite) and the runner that flies every mode on
+//! A seeded generator of map families (the README's map suite) and the runner that flies every mode on
 //! them. The suite's tables, not three anecdotes, are how a planner change is judged.
 
 use std::collections::VecDeque;

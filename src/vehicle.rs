@@ -4,7 +4,7 @@
 //! `heading` is radians from north, positive clockwise. Body velocity is `[vx, vy, omega]`: forward
 //! and starboard speed in m/s and turn rate (d heading/dt) in rad/s.
 //!
-//! The response model is design.md's: each channel follows its command through a first-order lag whose
+//! The response model is ours (README, How it works): each channel follows its command through a first-order lag whose
 //! rate is clipped by that channel's acceleration limit. Two couplings make it a VTOL: the turn rate is
 //! held inside the coordinated-turn envelope (Eq. 13), and there is no lateral speed above the
 //! transition speed (the autopilot stays in TRC, capping forward speed at `transition_speed`, until the
@@ -17,7 +17,7 @@ use crate::envelope::{EnvelopeReading, TurnEnvelope};
 /// Standard gravity, m/s^2.
 pub const G: f64 = 9.80665;
 
-/// Vehicle limits and response constants. Missing fields take the paper's Table 1 (and design.md).
+/// Vehicle limits and response constants. Missing fields take the paper's Table 1 (and our additions).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Vehicle {

@@ -109,7 +109,7 @@ fn scenario_files_and_the_contract_examples_are_valid_requests() {
     for s in hybrid_dwa::scenarios::builtin() {
         check(&spec, "Scenario", &serde_json::to_value(&s).unwrap());
     }
-    // contract.md's shared pieces, verbatim.
+    // The spec's shared pieces, verbatim.
     let example = json!({
         "vehicle": { "vx_max": 30, "vx_min": 0, "vy_max": 5, "ax_max": 4, "ay_max": 4,
                      "omega_max": 0.349, "omega_dot_max": 1.047, "bank_max": 0.349,

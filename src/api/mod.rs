@@ -1,4 +1,4 @@
-//! The JSON interface of contract.md over the core: parse, validate, plan or fly, answer. HTTP, zenoh
+//! The JSON interface of `api/openapi.yaml` over the core: parse, validate, plan or fly, answer. HTTP, zenoh
 //! and the command line all call [`Engine`]; none of them plans on its own.
 
 mod cache;

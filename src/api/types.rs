@@ -1,5 +1,5 @@
-//! Wire types of contract.md: /v1/plan and /v1/simulate requests and replies, and scenario files.
-//! Every optional field takes the paper's default (design.md); the core's own parameter structs
+//! Wire types of `api/openapi.yaml`: /v1/plan and /v1/simulate requests and replies, and scenario files.
+//! Every optional field takes the paper's default (README, How it works); the core's own parameter structs
 //! (`Vehicle`, `PlannerParams`, `Goal`, `ObstacleShape`) are the wire shapes, so names cannot drift.
 
 use std::collections::BTreeMap;

@@ -3,7 +3,7 @@
 use super::{Critic, CycleContext};
 use crate::rollout::Rollout;
 
-/// Paper Eq. 11 as design.md reads it: the smallest clearance along the rollout over the obstacle
+/// Paper Eq. 11 as we read it: the smallest clearance along the rollout over the obstacle
 /// influence distance R_max, clamped to [0, 1].
 pub struct PaperDistance {
     pub influence: f64,
@@ -19,7 +19,7 @@ impl Critic for PaperDistance {
 }
 
 /// The same shape with a scale of about a corridor's usable half-width (`clearance_scale`, default
-/// 4 m) instead of R_max = 30 m, which repelled every mode from walls 30 m away (design.md,
+/// 4 m) instead of R_max = 30 m, which repelled every mode from walls 30 m away (the third failure mechanism,
 /// mechanism 3).
 pub struct Clearance {
     pub scale: f64,

@@ -20,7 +20,7 @@ impl Critic for PaperHeading {
 
 /// Eq. 9, except that a rollout that enters the target radius has arrived and scores 1: a fast
 /// rollout that overflies the target would otherwise end pointing past it and score near 0
-/// (design.md, mechanism 2).
+/// (the second failure mechanism of the literal objective, README).
 pub struct Heading;
 
 impl Critic for Heading {

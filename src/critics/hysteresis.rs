@@ -6,7 +6,7 @@ use crate::rollout::Rollout;
 /// 1 when the candidate keeps the sign of the current lateral speed and of the current turn rate (a
 /// zero on either side agrees with anything), 0.5 when it keeps one of them, 0 when it reverses both.
 /// Reads the side from the vehicle's current velocity, so it needs no memory between requests.
-/// Without it the planner alternated sides each cycle in front of a wall and stalled (design.md).
+/// Without it the planner alternated sides each cycle in front of a wall and stalled (measured on a prototype).
 pub struct Hysteresis;
 
 fn keeps(current: f64, candidate: f64) -> bool {

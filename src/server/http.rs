@@ -1,4 +1,4 @@
-//! The HTTP adapter (axum 0.8): routes of contract.md, the embedded web page, bearer token, CORS,
+//! The HTTP adapter (axum 0.8): routes of `api/openapi.yaml`, the embedded web page, bearer token, CORS,
 //! body cap, one log line per request, graceful shutdown.
 
 use std::net::SocketAddr;

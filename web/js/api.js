@@ -1,4 +1,4 @@
-// The HTTP client of the service (contract.md). Every call has a timeout, so the page never hangs.
+// The HTTP client of the service (api/openapi.yaml). Every call has a timeout, so the page never hangs.
 // A call resolves to { ok: true, data } or { ok: false, error: { code, message, field, status } }.
 
 async function call(method, path, body, timeoutMs) {

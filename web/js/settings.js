@@ -5,10 +5,10 @@
 import { DEG, KT, fmt } from './geom.js';
 
 const F = (path, label, unit, factor, wire, decimals = 2) => ({ path, label, unit, factor, wire, decimals });
-// A service extension beyond contract.md: left blank (not sent) unless a person or a loaded map sets it.
+// A setting beyond the paper's tables: left blank (not sent) unless a person or a loaded map sets it.
 const X = (path, label, unit, wire, hint) => ({ ...F(path, label, unit, 1, wire), blank: true, hint });
 
-// Defaults are the paper's tables (design.md; contract.md rounds the angles to 0.349 rad etc.).
+// Defaults are the paper's tables (Table 1 and 2; the angles go out in radians).
 export const VEHICLE_FIELDS = [
   F('vehicle.vx_max', 'Top forward speed vx max', 'm/s', 1, 30),
   F('vehicle.vx_min', 'Least forward speed vx min', 'm/s', 1, 0),
