@@ -139,14 +139,14 @@ impl Objective {
 
     /// Score every rollout of a cycle: each term over all of them (so that a term may place its
     /// values relative to the cycle's best, see `Critic::normalise`), then the weighted sums.
-    pub fn score_all(&mut self, cx: &CycleContext, rollouts: &mut [(Rollout, Score)]) {
+    pub fn score_all(&mut self, cx: &CycleContext, rollouts: &mut [(Rollout, Score)], eligible: &[bool]) {
         for (_, s) in rollouts.iter_mut() {
             *s = Score::default();
         }
         for (i, (critic, weight)) in self.terms.iter().enumerate() {
             self.column.clear();
             self.column.extend(rollouts.iter().map(|(r, _)| critic.score(cx, r)));
-            critic.normalise(&mut self.column);
+            critic.normalise(&mut self.column, eligible);
             for ((_, s), &v) in rollouts.iter_mut().zip(&self.column) {
                 s.terms[i] = v;
                 s.total += weight * v;

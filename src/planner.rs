@@ -130,6 +130,8 @@ pub struct Planner {
     candidates: Vec<Command>,
     rollouts: Vec<(Rollout, Score)>,
     order: Vec<usize>,
+    /// Per rollout: clear, so the planner may choose it (what relative terms measure against).
+    eligible: Vec<bool>,
     scratch: Vec<[f64; 3]>,
     fan: Fan,
     fallbacks: Vec<Command>,
@@ -163,6 +165,7 @@ impl Planner {
             candidates: Vec::new(),
             rollouts: Vec::new(),
             order: Vec::new(),
+            eligible: Vec::new(),
             scratch: Vec::new(),
             fan: Fan::default(),
         }
@@ -210,17 +213,16 @@ impl Planner {
             let r = setup.evaluate(&start, start_lb, c, &mut self.scratch, |_| {}, poses);
             self.rollouts.push((r, Score::default()));
         }
-        self.objective.score_all(&cx, &mut self.rollouts);
-        let rollouts = &self.rollouts;
-        self.order.clear();
         // Safety needs the first period clear and a way to rest after it (checked below); a command
         // that touches later in its rollout is dropped too, except a fallback, whose rollout is its
         // own braking path and was proven clear by the braking check of the cycle before.
         let fallbacks = &self.fallbacks;
-        self.order.extend((0..rollouts.len()).filter(|&i| {
-            let r = &rollouts[i].0;
-            r.first_clear && (r.min_clearance > 0.0 || fallbacks.contains(&r.command))
-        }));
+        self.eligible.clear();
+        self.eligible.extend(self.rollouts.iter().map(|(r, _)| r.first_clear && (r.min_clearance > 0.0 || fallbacks.contains(&r.command))));
+        self.objective.score_all(&cx, &mut self.rollouts, &self.eligible);
+        let rollouts = &self.rollouts;
+        self.order.clear();
+        self.order.extend((0..rollouts.len()).filter(|&i| self.eligible[i]));
         let clear_count = self.order.len();
         // Admissibility in score order: the first candidate that can still stop is the choice. Most
         // cycles the best one can, so try it before paying for a sort.

@@ -47,16 +47,17 @@ pub fn stall_progress(v: &Vehicle) -> f64 {
     v.radius / 1.5
 }
 
-/// Seconds of the stall window: 10 s, or longer for a vehicle that needs longer to turn round (a
-/// fast aircraft that overshoots comes back on a loop that gains nothing for a while, and a 10 s
-/// window called such flights stalled): the quicker of a half turn at top speed in the coordinated
-/// envelope, and braking to the transition speed then a half turn at the hover rate (12.75 s for
-/// the paper's vehicle).
+/// Seconds of the stall window: 10 s, or longer for a vehicle that needs longer to come back from
+/// an overshoot (a fast aircraft that misses the target gains nothing while it turns round, and
+/// shorter windows called such flights stalled seconds before they arrived): the quicker of a half
+/// turn at top speed in the coordinated envelope, and braking from top speed to rest, a half turn
+/// at the hover rate and the flight back over the braking distance (24 s for the paper's vehicle).
 pub fn stall_window(v: &Vehicle) -> f64 {
     use std::f64::consts::PI;
     let envelope = crate::envelope::turn_limit(v, v.vx_max, crate::envelope::EnvelopeReading::Coordinated);
-    let turn_round = (PI / envelope).min((v.vx_max - v.transition_speed).max(0.0) / v.ax_max + PI / v.omega_max);
-    turn_round.max(10.0)
+    // Braking from vx_max and flying the braking distance back from rest take vx_max / ax each.
+    let brake_and_return = 2.0 * v.vx_max / v.ax_max + PI / v.omega_max;
+    (PI / envelope).min(brake_and_return).max(10.0)
 }
 
 /// The lateral acceleration (m/s^2) the vehicle can use to get away from an obstacle at any speed:
@@ -84,7 +85,7 @@ mod tests {
         assert_eq!(field_spacing(&v), 0.25);
         assert_eq!(navigation_spacing(&v), 1.0);
         assert_eq!(stall_progress(&v), 1.0);
-        assert!((stall_window(&v) - (15.0 / 4.0 + 9.0)).abs() < 1e-9);
+        assert!((stall_window(&v) - (2.0 * 30.0 / 4.0 + 9.0)).abs() < 1e-9);
     }
 
     #[test]

@@ -50,7 +50,7 @@ pub struct Budget {
 }
 
 impl Budget {
-    /// `max_time` seconds with the paper vehicle's stall rule (1 m in 12.75 s).
+    /// `max_time` seconds with the paper vehicle's stall rule (1 m in 24 s).
     pub fn new(max_time: f64) -> Self {
         Budget::for_vehicle(max_time, &crate::vehicle::Vehicle::default())
     }

@@ -7,6 +7,7 @@
 
 use std::sync::Arc;
 
+use super::turn_circle::arc_then_line;
 use super::{Critic, CycleContext, bearing};
 use crate::rollout::{Goal, Rollout};
 use crate::vehicle::{Response, State, wrap_angle};
@@ -53,7 +54,10 @@ impl Arrival {
             let turning = (off.abs() / self.response.turn_limit(v.vx.max(0.0))).min(slowing + off.abs() / car.omega_max);
             // While lateral speed dies out the vehicle stays in TRC, at or below v_c.
             let settling = self.response.lateral_settling_time(v.vy);
-            turning + capped_then_free(remaining, along, car.ax_max, vc, settling, car.vx_max)
+            let along_path = turning + capped_then_free(remaining, along, car.ax_max, vc, settling, car.vx_max);
+            // The circle is drawn over open ground: only where the path runs straight to the target.
+            let in_sight = length <= 1.05 * goal.distance(s.x, s.y) + goal.radius;
+            if in_sight { along_path.max(self.through_turn_circle(s, goal)) } else { along_path }
         } else {
             // Heading held: the path's direction is fixed in the body frame, and so are the speed and
             // acceleration the vehicle can make along it.
@@ -67,6 +71,37 @@ impl Arrival {
             }
             least_time(remaining, along.min(top), accel, top)
         }
+    }
+}
+
+impl Arrival {
+    /// Near the target, the time (s) to reach it over open ground through a turn circle, at the
+    /// current speed or after slowing to a fraction of it (a smaller circle), whichever is sooner.
+    /// The path-length estimate turns on the spot; a vehicle whose circle holds the target never
+    /// gets there by turning, so without this an orbit round the target looked one turn away
+    /// forever and the planner never chose to slow down (non-holonomic stalls in the forest).
+    fn through_turn_circle(&self, s: &State, goal: &Goal) -> f64 {
+        let car = &self.response.vehicle;
+        let u = s.velocity.vx.max(0.0);
+        let (dx, dy) = (goal.position[0] - s.x, goal.position[1] - s.y);
+        let distance = dx.hypot(dy);
+        let radius_now = u / self.response.turn_limit(u);
+        // Far from the target the circle bends the path little; the path-length estimate holds.
+        if u <= 0.0 || distance > 4.0 * radius_now + goal.radius {
+            return 0.0;
+        }
+        let (sin, cos) = s.heading.sin_cos();
+        let (ahead, side) = (dx * cos + dy * sin, -dx * sin + dy * cos);
+        let vc = car.transition_speed.min(car.vx_max);
+        let mut speeds = vec![u, 0.5 * u, 0.25 * u, 0.125 * u];
+        if u > vc {
+            speeds.push(vc);
+        }
+        let on_the_spot = u / car.ax_max + side.atan2(ahead).abs() / car.omega_max + least_time((distance - goal.radius).max(0.0), 0.0, car.ax_max, car.vx_max);
+        speeds.into_iter().fold(on_the_spot, |best, speed| {
+            let (arc, line) = arc_then_line(ahead, side, speed / self.response.turn_limit(speed), goal.radius);
+            best.min((u - speed) / car.ax_max + arc / speed + least_time(line, speed, car.ax_max, car.vx_max))
+        })
     }
 }
 
@@ -100,9 +135,8 @@ impl Critic for Arrival {
     fn prepare(&mut self, cx: &CycleContext) {
         self.reference = self.time_to_go(cx.state, cx.goal);
     }
-    /// 1 - 0.5 x for a rollout that loses x horizons against the estimate from the cycle's own
-    /// state (the same slope as the progress term, so the weights keep their meaning); `normalise`
-    /// then places the cycle's soonest arrival at 1.
+    /// Minus the horizons this rollout loses against the estimate from the cycle's own state;
+    /// `normalise` places it against the cycle's soonest arrival.
     fn score(&self, cx: &CycleContext, r: &Rollout) -> f64 {
         let (elapsed, to_go) = match r.arrival {
             Some(t) => (t, 0.0),
@@ -112,16 +146,23 @@ impl Critic for Arrival {
         if !lost.is_finite() {
             return f64::NEG_INFINITY;
         }
-        1.0 - 0.5 * lost / cx.horizon
+        -lost / cx.horizon
     }
-    /// Relative to the cycle's soonest arrival, clamped to [0, 1]: measured against the estimate
-    /// from the current state alone, every candidate scored 0 when that estimate was optimistic (a
-    /// fast approach that will overshoot the target), and the term stopped choosing.
-    fn normalise(&self, values: &mut [f64]) {
-        let best = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let shift = if best.is_finite() { 1.0 - best } else { 0.0 };
+    /// 1 / (1 + 0.5 x) for a rollout that arrives x horizons after the soonest eligible one: the
+    /// progress term's slope of 0.5 per horizon near the best, so the weights keep their meaning,
+    /// and never flat. Measured against the estimate from the current state alone, every candidate
+    /// scored 0 when that estimate was optimistic (a fast approach that will overshoot); measured
+    /// against every candidate, a straight line out of bounds set the best and every command that
+    /// could be flown clamped to 0, so the term stopped choosing and the vehicle turned away from
+    /// the target at its full rate (forest maps, non-holonomic).
+    fn normalise(&self, values: &mut [f64], eligible: &[bool]) {
+        let best_of = |only_eligible: bool| {
+            values.iter().zip(eligible).filter(|(_, e)| **e || !only_eligible).map(|(v, _)| *v).fold(f64::NEG_INFINITY, f64::max)
+        };
+        let best = Some(best_of(true)).filter(|b| b.is_finite()).unwrap_or_else(|| best_of(false));
         for v in values {
-            *v = (*v + shift).clamp(0.0, 1.0);
+            let behind = if best.is_finite() { (best - *v).max(0.0) } else { 0.0 };
+            *v = if v.is_finite() { 1.0 / (1.0 + 0.5 * behind) } else { 0.0 };
         }
     }
 }

@@ -6,6 +6,7 @@ mod arrival;
 mod distance;
 mod heading;
 mod hysteresis;
+mod turn_circle;
 mod velocity;
 
 pub use arrival::{Arrival, capped_then_free, least_time};
@@ -33,11 +34,14 @@ pub trait Critic: Send + Sync {
     fn name(&self) -> &'static str;
     /// Called once per cycle before any rollout is scored: for what depends only on the cycle.
     fn prepare(&mut self, _cx: &CycleContext) {}
-    /// The term's value for one rollout, in [0, 1] (before `normalise`), higher is better.
+    /// The term's value for one rollout, higher is better: in [0, 1], or any finite value if
+    /// `normalise` maps it there.
     fn score(&self, cx: &CycleContext, rollout: &Rollout) -> f64;
     /// Called with the term's values for every rollout of a cycle, to place them relative to each
-    /// other; the results must lie in [0, 1]. Most terms are absolute and leave them as they are.
-    fn normalise(&self, _values: &mut [f64]) {}
+    /// other; the results must lie in [0, 1]. `eligible` marks the rollouts the planner may choose
+    /// (clear of obstacles): a relative term measures against the best of those, not against a
+    /// command that will never be flown. Most terms are absolute and leave the values as they are.
+    fn normalise(&self, _values: &mut [f64], _eligible: &[bool]) {}
 }
 
 /// Bearing (rad, from north, clockwise) from one point to another.
