@@ -69,7 +69,7 @@ fn main() {
             }
         };
         let over_http = |body: String| async {
-            let r = http.post(&url).body(body).send().await.unwrap();
+            let r = http.post(&url).header("content-type", "application/json").body(body).send().await.unwrap();
             r.bytes().await.unwrap().len()
         };
 

@@ -206,8 +206,9 @@ fn serve(args: ServeArgs) -> Result<(), ApiError> {
         ..Limits::default()
     };
     let mut config = Config { max_body_bytes: args.max_body, token: args.token, cors_origin: args.cors, ..Config::default() };
-    if !(args.deadline > 0.0 && args.deadline.is_finite()) {
-        return Err(ApiError::invalid("--deadline", "must be a positive number of seconds"));
+    // Past a day a deadline no longer protects anything (and Duration overflows near 1.8e19 s).
+    if !(args.deadline > 0.0 && args.deadline <= 86_400.0) {
+        return Err(ApiError::invalid("--deadline", "must be a positive number of seconds, at most 86400 (one day)"));
     }
     config.deadline = std::time::Duration::from_secs_f64(args.deadline);
     if let Some(w) = args.workers {

@@ -71,6 +71,13 @@ impl PlannerParams {
     pub fn rollout_steps(&self) -> usize {
         (self.horizon / self.dt).round().max(1.0) as usize
     }
+    /// Seconds of acceleration the dynamic window allows (Eq. 6): the horizon, or one period.
+    pub fn window_time(&self) -> f64 {
+        match self.window {
+            WindowReading::Horizon => self.horizon,
+            WindowReading::ControlPeriod => self.dt,
+        }
+    }
     pub fn speed_resolution(&self, v: &Vehicle) -> f64 {
         self.speed_resolution.unwrap_or_else(|| scaling::speed_resolution(v))
     }
@@ -179,10 +186,7 @@ impl Planner {
     pub fn plan(&mut self, state: &State, goal: &Goal, field: &ClearanceField, evaluation: bool) -> Plan {
         let p = &self.params;
         let vehicle = &self.response.vehicle;
-        let window_time = match p.window {
-            WindowReading::Horizon => p.horizon,
-            WindowReading::ControlPeriod => p.dt,
-        };
+        let window_time = p.window_time();
         window::candidates(p.mode, &self.response, &state.velocity, p.resolution(vehicle), window_time, &mut self.candidates);
 
         let setup = RolloutSetup {

@@ -9,6 +9,12 @@ const CLEARANCE_TOL: f64 = 0.05;
 /// Braking is given up on (inadmissible) after this long without coming to rest, s.
 const MAX_BRAKING_TIME: f64 = 60.0;
 
+/// Steps the braking check takes at most for one fallback: the vehicle's braking-time bound (or the
+/// 60 s cap) in periods. The request caps count exactly this.
+pub fn braking_steps(vehicle: &crate::vehicle::Vehicle, dt: f64) -> usize {
+    (crate::vehicle::braking_time_bound(vehicle, dt).min(MAX_BRAKING_TIME) / dt).ceil() as usize + 1
+}
+
 /// Where a target is and how close counts as reached.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -252,7 +258,7 @@ impl RolloutSetup<'_> {
         let radius = self.response.vehicle.radius;
         let field = self.field;
         let lb = |x: f64, y: f64| field.lower_bound(x, y);
-        let max_steps = (MAX_BRAKING_TIME / self.response.dt).ceil() as usize;
+        let max_steps = braking_steps(&self.response.vehicle, self.response.dt);
         let mut pose = *from;
         let mut here = lb(pose.state.x, pose.state.y);
         for _ in 0..max_steps {

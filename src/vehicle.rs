@@ -284,6 +284,16 @@ pub fn wrap_angle(a: f64) -> f64 {
 
 /// Upper bound on the distance (m) flown while braking from body speed `velocity` to rest with the
 /// stop command: per channel, v*tau + v^2/(2a) (lag then rate limit) plus one step of discretisation.
+/// An upper bound (s) on the time the response model needs to bring `vehicle` from any speed it
+/// can fly to rest: per channel, the rate-limited part (top speed over acceleration) plus the lag
+/// part (tau times the e-foldings from top speed down to the snap speed), plus one period. The
+/// braking check never steps longer than this (nor longer than its own 60 s cap), so the request
+/// caps count it before any work starts.
+pub fn braking_time_bound(vehicle: &Vehicle, dt: f64) -> f64 {
+    let channel = |v: f64, a: f64, tau: f64| v / a + tau * (v.max(SNAP_SPEED) / SNAP_SPEED).ln();
+    channel(vehicle.vx_max.max(-vehicle.vx_min), vehicle.ax_max, vehicle.tau_x).max(channel(vehicle.vy_max, vehicle.ay_max, vehicle.tau_y)) + dt
+}
+
 pub fn braking_distance_bound(vehicle: &Vehicle, velocity: &Velocity, dt: f64) -> f64 {
     let channel = |v: f64, tau: f64, a: f64| {
         let v = v.abs();

@@ -115,12 +115,27 @@ pub fn fallbacks(mode: Mode, v: &crate::vehicle::Vehicle) -> Vec<Command> {
     }
 }
 
-/// The most candidates `mode` can produce in any state (the window left out): what the request caps
-/// are checked against before any work starts.
-pub fn max_candidates(mode: Mode, response: &Response, res: Resolution) -> usize {
+/// The most candidates `mode` can produce in any state with a window of `window_time` seconds: what
+/// the request caps are checked against before any work starts. The smaller of the whole search
+/// space and what a window of that width can hold on the grid (so that a fine grid with a narrow
+/// window, the DWA of the textbooks, is counted at the few hundred it evaluates).
+pub fn max_candidates(mode: Mode, response: &Response, res: Resolution, window_time: f64) -> usize {
     let mut out = Vec::new();
     candidates(mode, response, &Velocity::ZERO, res, f64::INFINITY, &mut out);
-    out.len()
+    (out.len() as f64).min(window_bound(mode, &response.vehicle, res, window_time)) as usize
+}
+
+/// Grid points a window of `window_time` seconds can hold in any state, an upper bound: per axis the
+/// window is 2 a T wide, which holds at most 2 a T / resolution + 2 grid values, plus the fallbacks.
+pub fn window_bound(mode: Mode, v: &crate::vehicle::Vehicle, res: Resolution, window_time: f64) -> f64 {
+    let axis = |a: f64, r: f64| (2.0 * a * window_time / r).floor() + 2.0;
+    let (vx, vy, omega) = (axis(v.ax_max, res.speed), axis(v.ay_max, res.speed), axis(v.omega_dot_max, res.turn_rate));
+    let grid = match mode {
+        Mode::Holonomic => vx * vy,
+        Mode::Nonholonomic => vx * omega,
+        Mode::Hybrid => vx * vy * omega,
+    };
+    grid + fallbacks(mode, v).len() as f64
 }
 
 #[cfg(test)]
@@ -138,12 +153,12 @@ mod tests {
     fn paper_defaults_give_the_expected_counts_per_mode() {
         let (r, res) = setup();
         // Holonomic: vx 0..15 (16 values) x vy -5..5 (11) x omega 0.
-        assert_eq!(max_candidates(Mode::Holonomic, &r, res), 16 * 11);
+        assert_eq!(max_candidates(Mode::Holonomic, &r, res, f64::INFINITY), 16 * 11);
         // The turning fallbacks (0, 0, +-omega_max) are on the grid already.
         // Non-holonomic: vx 0..15 with 41 rates, then above 15 m/s floor(limit in deg/s) on each side.
         let high: usize = (16..=30).map(|vx| 2 * (9.80665 * 20f64.to_radians().tan() / vx as f64).to_degrees().floor() as usize + 1).sum();
-        assert_eq!(max_candidates(Mode::Nonholonomic, &r, res), 16 * 41 + high);
-        assert_eq!(max_candidates(Mode::Hybrid, &r, res), 16 * 11 * 41 + high);
+        assert_eq!(max_candidates(Mode::Nonholonomic, &r, res, f64::INFINITY), 16 * 41 + high);
+        assert_eq!(max_candidates(Mode::Hybrid, &r, res, f64::INFINITY), 16 * 11 * 41 + high);
     }
 
     #[test]

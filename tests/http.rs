@@ -158,12 +158,12 @@ async fn bad_input_gets_a_4xx_naming_the_field() {
         }
     }
     // A number JSON can write but f64 cannot hold.
-    let r = c.post(s.url("/v1/plan")).body(r#"{"world":{},"state":{"position":[1e999,0]},"goal":{"position":[1,1]}}"#).send().await.unwrap();
+    let r = c.post(s.url("/v1/plan")).header("content-type", "application/json").body(r#"{"world":{},"state":{"position":[1e999,0]},"goal":{"position":[1,1]}}"#).send().await.unwrap();
     assert_eq!(r.status(), 400);
     let v: Value = r.json().await.unwrap();
     assert_eq!(v["error"]["field"], "state.position.0", "{v}");
     // Not JSON at all.
-    let r = c.post(s.url("/v1/plan")).body("{not json").send().await.unwrap();
+    let r = c.post(s.url("/v1/plan")).header("content-type", "application/json").body("{not json").send().await.unwrap();
     assert_eq!(r.status(), 400);
     let v: Value = r.json().await.unwrap();
     assert!(v["error"]["message"].as_str().unwrap().contains("not valid JSON"));

@@ -103,7 +103,7 @@ async fn queryables_answer_exactly_what_http_answers() {
     let mut plan = aligned().plan_at_start();
     plan.evaluation = true;
     let body = serde_json::to_string(&plan).unwrap();
-    let over_http = web.post(format!("{base}/v1/plan")).body(body.clone()).send().await.unwrap();
+    let over_http = web.post(format!("{base}/v1/plan")).header("content-type", "application/json").body(body.clone()).send().await.unwrap();
     assert_eq!(over_http.status(), 200);
     let over_http = over_http.text().await.unwrap();
     for key in ["t1/plan", "t1/instance/only/plan"] {
@@ -115,7 +115,7 @@ async fn queryables_answer_exactly_what_http_answers() {
     let mut sim = aligned();
     sim.max_time = 4.0;
     let body = serde_json::to_string(&sim).unwrap();
-    let over_http: Value = web.post(format!("{base}/v1/simulate")).body(body.clone()).send().await.unwrap().json().await.unwrap();
+    let over_http: Value = web.post(format!("{base}/v1/simulate")).header("content-type", "application/json").body(body.clone()).send().await.unwrap().json().await.unwrap();
     for key in ["t1/simulate", "t1/instance/only/simulate"] {
         let over_zenoh: Value = serde_json::from_str(&ask(&querier(&c, key).await, body.clone()).await.expect("simulate succeeds")).unwrap();
         assert_eq!(without_timing(over_zenoh), without_timing(over_http.clone()), "{key}");
@@ -253,6 +253,39 @@ async fn twenty_states_get_twenty_commands_in_order() {
     }
     assert_eq!(seqs, (0..20).collect::<Vec<_>>());
     assert!(pose.state.x > 20.0, "the vehicle moved toward the goal: {:?}", pose.state);
+    t.close().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_state_older_than_one_answered_is_refused_naming_seq() {
+    let port = free_port();
+    let (_svc, t) = instance("t7", "only", port, &[]).await;
+    let c = client(&[port]).await;
+    let commands = c.declare_subscriber("t7/vehicle/uav1/command").await.unwrap();
+    let errors = c.declare_subscriber("t7/vehicle/uav1/error").await.unwrap();
+    let publisher = matched_publisher(&c, "t7/vehicle/uav1/state").await;
+    let req = aligned();
+    let state = StateSpec::from(&hybrid_dwa::vehicle::State::from(&req.start));
+    publisher.put(state_msg(&req, state, 9, true)).await.unwrap();
+    let s = tokio::time::timeout(WAIT, commands.recv_async()).await.expect("a command for seq 9").unwrap();
+    assert_eq!(payload(&s)["seq"], 9);
+    // Delivered late (reordered, or replayed by someone on the network): seq 5, then 9 again.
+    for stale in [5u64, 9] {
+        publisher.put(state_msg(&req, state, stale, false)).await.unwrap();
+        let e = tokio::time::timeout(WAIT, errors.recv_async()).await.expect("an error for the stale state").unwrap();
+        let v = payload(&e);
+        assert_eq!((v["error"]["field"].as_str(), v["seq"].as_u64()), (Some("seq"), Some(stale)), "{v}");
+    }
+    // A newer one is planned as usual, and no command ever answered the stale ones.
+    publisher.put(state_msg(&req, state, 10, false)).await.unwrap();
+    let s = tokio::time::timeout(WAIT, commands.recv_async()).await.expect("a command for seq 10").unwrap();
+    assert_eq!(payload(&s)["seq"], 10);
+    assert!(commands.try_recv().unwrap().is_none());
+    // A ground station that restarts counts from 0 again, sending its context with the first state.
+    publisher.put(state_msg(&req, state, 0, true)).await.unwrap();
+    let s = tokio::time::timeout(WAIT, commands.recv_async()).await.expect("a command after the restart").unwrap();
+    assert_eq!(payload(&s)["seq"], 0);
+    assert_eq!(t.stream_stats().stale, 2);
     t.close().await;
 }
 

@@ -32,6 +32,7 @@ impl ApiError {
         match self.code {
             "invalid_request" => 400,
             "too_large" => 413,
+            "unsupported_media_type" => 415,
             "unprocessable" => 422,
             "overloaded" => 503,
             "timeout" => 504,

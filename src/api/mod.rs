@@ -29,6 +29,13 @@ pub struct Limits {
     pub max_sim_time: f64,
     pub max_sim_steps: usize,
     pub min_dt: f64,
+    /// Longest control period, s, and longest horizon, s.
+    pub max_dt: f64,
+    pub max_horizon: f64,
+    /// Model steps one planning cycle may take at most (rollouts plus braking checks, counted
+    /// before the cycle starts), and rows its rollout tables may hold (32 bytes each).
+    pub max_cycle_steps: f64,
+    pub max_table_rows: f64,
     /// Largest clearance scale (m) a request may ask for; it sizes the field's reach.
     pub max_clearance_horizon: f64,
     /// Finest clearance-field spacing (m) a vehicle may ask for (`scaling::field_spacing`), and the
@@ -52,6 +59,10 @@ impl Default for Limits {
             max_sim_time: 1_200.0,
             max_sim_steps: 20_000,
             min_dt: 0.01,
+            max_dt: 1.0,
+            max_horizon: 60.0,
+            max_cycle_steps: 3.0e7,
+            max_table_rows: 2.0e6,
             max_clearance_horizon: 100.0,
             field_spacing: 0.02,
             field_nodes: 4_000_000,

@@ -14,6 +14,11 @@ type Check = Result<(), ApiError>;
 
 /// No physical quantity of this API comes near this magnitude (m, s, m/s, rad, ...).
 const MAX_MAGNITUDE: f64 = 1.0e6;
+/// Fastest vehicle the service plans for, m/s (three times the speed of sound: no VTOL aircraft).
+const MAX_SPEED: f64 = 1000.0;
+/// Slowest response lag, s: a vehicle that takes longer to follow a command cannot be planned for
+/// with a braking check that must finish, and a lag of 1e6 s made one cycle step for minutes.
+const MAX_LAG: f64 = 60.0;
 
 fn finite(field: &str, v: f64) -> Check {
     if v.is_finite() && v.abs() <= MAX_MAGNITUDE {
@@ -64,9 +69,18 @@ pub fn vehicle(v: &Vehicle) -> Check {
         return Err(ApiError::invalid("vehicle.transition_speed", "must not exceed vehicle.vx_max"));
     }
     positive("vehicle.radius", v.radius)?;
-    positive("vehicle.tau_x", v.tau_x)?;
-    positive("vehicle.tau_y", v.tau_y)?;
-    positive("vehicle.tau_omega", v.tau_omega)
+    for (name, speed) in [("vehicle.vx_max", v.vx_max), ("vehicle.vy_max", v.vy_max)] {
+        if speed > MAX_SPEED {
+            return Err(ApiError::too_large(name, format!("must be at most {MAX_SPEED} m/s")));
+        }
+    }
+    for (name, tau) in [("vehicle.tau_x", v.tau_x), ("vehicle.tau_y", v.tau_y), ("vehicle.tau_omega", v.tau_omega)] {
+        positive(name, tau)?;
+        if tau > MAX_LAG {
+            return Err(ApiError::too_large(name, format!("must be at most {MAX_LAG} s")));
+        }
+    }
+    Ok(())
 }
 
 pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
@@ -91,8 +105,11 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
     if p.dt > p.horizon {
         return Err(ApiError::invalid("planner.dt", "must not exceed planner.horizon"));
     }
-    if p.dt < limits.min_dt {
-        return Err(ApiError::invalid("planner.dt", format!("must be at least {} s", limits.min_dt)));
+    if p.dt < limits.min_dt || p.dt > limits.max_dt {
+        return Err(ApiError::invalid("planner.dt", format!("must be between {} s and {} s", limits.min_dt, limits.max_dt)));
+    }
+    if p.horizon > limits.max_horizon {
+        return Err(ApiError::too_large("planner.horizon", format!("must be at most {} s", limits.max_horizon)));
     }
     positive("planner.obstacle_influence", p.obstacle_influence)?;
     if let Some(c) = p.clearance_scale {
@@ -105,14 +122,15 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
         };
         return Err(ApiError::too_large(field, format!("must be at most {} m", limits.max_clearance_horizon)));
     }
-    let steps = p.rollout_steps();
-    if steps > limits.max_rollout_steps {
+    let steps_per_rollout = p.rollout_steps();
+    if steps_per_rollout > limits.max_rollout_steps {
         return Err(ApiError::too_large(
             "planner.horizon",
-            format!("horizon / dt = {steps} rollout steps, over the cap of {}: shorten the horizon or raise dt", limits.max_rollout_steps),
+            format!("horizon / dt = {steps_per_rollout} rollout steps, over the cap of {}: shorten the horizon or raise dt", limits.max_rollout_steps),
         ));
     }
     // Count the grid before building it: a tiny resolution must be refused, not enumerated.
+    let window = window::window_bound(p.mode, v, p.resolution(v), p.window_time());
     let steps = |span: f64, res: f64| span / res + 1.0;
     let lateral = steps(2.0 * v.vy_max, speed_resolution);
     let turning = steps(2.0 * v.omega_max, turn_rate_resolution);
@@ -120,11 +138,12 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
         Mode::Holonomic => steps(v.transition_speed - v.vx_min, speed_resolution) * lateral,
         Mode::Nonholonomic => steps(v.vx_max - v.vx_min, speed_resolution) * turning,
         Mode::Hybrid => steps(v.vx_max - v.vx_min, speed_resolution) * lateral * turning,
-    };
+    }
+    .min(window);
     let count = if rough > 50.0 * limits.max_candidates as f64 {
         rough as usize
     } else {
-        window::max_candidates(p.mode, &Response::new(v, p.dt, p.envelope), p.resolution(v))
+        window::max_candidates(p.mode, &Response::new(v, p.dt, p.envelope), p.resolution(v), p.window_time())
     };
     if count > limits.max_candidates {
         return Err(ApiError::too_large(
@@ -134,6 +153,28 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
                 p.mode.name(),
                 limits.max_candidates
             ),
+        ));
+    }
+    // The work of one cycle, counted before it starts: every candidate's rollout, and in the worst
+    // case the braking check of every fallback from every candidate (it runs in score order until
+    // one passes, usually the first). The rollout tables hold at most one row per candidate step.
+    let fallbacks = window::fallbacks(p.mode, v).len();
+    let braking = crate::rollout::braking_steps(v, p.dt);
+    let work = count as f64 * (steps_per_rollout as f64 + (fallbacks * braking) as f64);
+    if work > limits.max_cycle_steps {
+        return Err(ApiError::too_large(
+            "planner.dt",
+            format!(
+                "one cycle would take up to {work:.3e} model steps ({count} candidates x ({steps_per_rollout} rollout + {fallbacks} x {braking} braking steps)), over the cap of {:.0e}: raise planner.dt, shorten planner.horizon or coarsen the resolutions",
+                limits.max_cycle_steps
+            ),
+        ));
+    }
+    let rows = count as f64 * steps_per_rollout as f64;
+    if rows > limits.max_table_rows {
+        return Err(ApiError::too_large(
+            "planner.turn_rate_resolution",
+            format!("the rollout tables would hold {rows:.3e} rows, over the cap of {:.0e}: coarsen the resolutions or raise planner.dt", limits.max_table_rows),
         ));
     }
     Ok(())

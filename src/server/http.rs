@@ -52,31 +52,53 @@ fn reply<T: serde::Serialize>(r: Result<T, ApiError>) -> Response {
     }
 }
 
-/// Body bytes, or the contract's 413 past the cap.
-fn body_or_error(body: Result<Bytes, axum::extract::rejection::BytesRejection>) -> Result<Bytes, ApiError> {
-    body.map_err(|e| {
-        if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
-            ApiError::too_large("body", "the request body is over the size cap")
+/// The body, read only once a pool place is held (a client that sends slowly holds no worker, and
+/// one that is refused sends nothing more), or the contract's 413 past the cap.
+async fn read_body(body: Body, cap: usize) -> Result<Bytes, ApiError> {
+    axum::body::to_bytes(body, cap).await.map_err(|e| {
+        let too_large = std::error::Error::source(&e).is_some_and(|s| s.is::<http_body_util::LengthLimitError>());
+        if too_large {
+            ApiError::too_large("body", format!("the request body is over the size cap of {cap} bytes"))
         } else {
             ApiError::new("invalid_request", format!("cannot read the body: {e}"))
         }
     })
 }
 
-async fn plan(State(svc): State<Arc<Service>>, body: Result<Bytes, axum::extract::rejection::BytesRejection>) -> Response {
+/// Only JSON bodies are planned. A page in the operator's browser may send a cross-site "simple"
+/// request (text/plain, no preflight) to a service on loopback; refusing it before any work keeps
+/// such a page from making the service plan.
+fn json_body(headers: &axum::http::HeaderMap) -> Result<(), ApiError> {
+    let given = headers.get(header::CONTENT_TYPE).and_then(|v| v.to_str().ok()).unwrap_or("");
+    let essence = given.split(';').next().unwrap_or("").trim().to_ascii_lowercase();
+    if essence == "application/json" || (essence.starts_with("application/") && essence.ends_with("+json")) {
+        Ok(())
+    } else {
+        let shown = if given.is_empty() { "none".to_string() } else { format!("{given:?}") };
+        Err(ApiError {
+            code: "unsupported_media_type",
+            message: format!("send the body as JSON with Content-Type: application/json (got {shown})"),
+            field: None,
+        })
+    }
+}
+
+async fn plan(State(svc): State<Arc<Service>>, req: Request) -> Response {
     let r = async {
+        json_body(req.headers())?;
         let slot = svc.admit(Source::Http)?;
-        let body = body_or_error(body)?;
+        let body = read_body(req.into_body(), svc.config.max_body_bytes).await?;
         let req: PlanRequest = parse(&body)?;
         svc.run_in(slot, "/v1/plan", move |engine, _| engine.plan(&req)).await
     };
     reply(r.await)
 }
 
-async fn simulate(State(svc): State<Arc<Service>>, body: Result<Bytes, axum::extract::rejection::BytesRejection>) -> Response {
+async fn simulate(State(svc): State<Arc<Service>>, req: Request) -> Response {
     let r = async {
+        json_body(req.headers())?;
         let slot = svc.admit(Source::Http)?;
-        let body = body_or_error(body)?;
+        let body = read_body(req.into_body(), svc.config.max_body_bytes).await?;
         let req: SimulateRequest = parse(&body)?;
         svc.run_in(slot, "/v1/simulate", move |engine, cancel| engine.simulate(&req, Some(cancel))).await
     };
@@ -139,7 +161,7 @@ async fn observe(State(svc): State<Arc<Service>>, req: Request, next: Next) -> R
 async fn authorize(State(svc): State<Arc<Service>>, req: Request, next: Next) -> Response {
     if let Some(token) = &svc.config.token {
         let given = req.headers().get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|v| v.strip_prefix("Bearer "));
-        if given != Some(token.as_str()) {
+        if !given.is_some_and(|g| same_secret(g.as_bytes(), token.as_bytes())) {
             let e = ApiError { code: "unauthorized", message: "send Authorization: Bearer <token> (hdwa serve --token)".into(), field: None };
             let mut r = error_response(&e).with_status(StatusCode::UNAUTHORIZED);
             r.headers_mut().insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
@@ -147,6 +169,12 @@ async fn authorize(State(svc): State<Arc<Service>>, req: Request, next: Next) ->
         }
     }
     next.run(req).await
+}
+
+/// Equal, in time that depends on the lengths only (not on where the first difference is), so that
+/// timing the refusals does not spell out the token a byte at a time.
+fn same_secret(given: &[u8], token: &[u8]) -> bool {
+    given.len() == token.len() && given.iter().zip(token).fold(0u8, |acc, (a, b)| acc | (a ^ b)) == 0
 }
 
 async fn method_not_allowed() -> Response {

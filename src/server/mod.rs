@@ -84,6 +84,10 @@ impl Service {
         let began = std::time::Instant::now();
         let rx = slot
             .submit(move || {
+                // A job whose caller gave up while it queued (deadline, disconnect) never starts.
+                if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                    return Err(ApiError::new("timeout", "the caller gave up before the job started"));
+                }
                 let r = work(&me.engine, &cancel);
                 me.metrics.work(route, began.elapsed().as_secs_f64());
                 r

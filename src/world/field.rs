@@ -81,8 +81,7 @@ impl ClearanceField {
             (None, Some(e)) => e.expanded(cap),
             (None, None) => Bounds { min: [-1.0, -1.0], max: [1.0, 1.0] },
         };
-        let area = (domain.max[0] - domain.min[0]) * (domain.max[1] - domain.min[1]);
-        (domain, h_min.max((area / max_nodes as f64).sqrt() * 1.01))
+        (domain, super::grid_spacing(domain.max[0] - domain.min[0], domain.max[1] - domain.min[1], h_min, max_nodes))
     }
 
     /// What [`build`](Self::build) would cost, in distance evaluations weighted by the obstacle's

@@ -48,6 +48,18 @@ impl World {
     }
 }
 
+/// Grid spacing (m) for a `width` x `height` m domain: the finest from `h_min` up whose node count,
+/// (ceil(width / h) + 1) x (ceil(height / h) + 1), stays within `max_nodes`. Counted as built: from
+/// the area alone, a thin domain (0.01 m x 1e6 m) came to 20 million nodes against a cap of 4.
+pub fn grid_spacing(width: f64, height: f64, h_min: f64, max_nodes: usize) -> f64 {
+    let nodes = |h: f64| ((width / h).ceil() + 1.0) * ((height / h).ceil() + 1.0);
+    let mut h = h_min.max((width * height / max_nodes as f64).sqrt() * 1.01);
+    while nodes(h) > max_nodes as f64 {
+        h *= 1.25;
+    }
+    h
+}
+
 /// Smallest distance along the segment from `a` to `b`, given the (lower bounds of the) distances `da`
 /// and `db` at its ends, refined by bisection with `dist` until it is known to within `tol` or proven
 /// to be at least `enough`. Sound because a distance function is 1-Lipschitz: a point on the segment

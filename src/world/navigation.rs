@@ -41,7 +41,7 @@ impl CostToGo {
     /// is the one a vehicle that cannot pivot cannot follow.
     pub fn build(field: &ClearanceField, domain: &Bounds, goal: [f64; 2], clear: f64, margin: f64, h: f64, max_nodes: usize) -> Self {
         let (w, hgt) = (domain.max[0] - domain.min[0], domain.max[1] - domain.min[1]);
-        let h = h.max((w * hgt / max_nodes as f64).sqrt() * 1.01);
+        let h = super::grid_spacing(w, hgt, h, max_nodes);
         let (nx, ny) = ((w / h).ceil() as usize + 1, (hgt / h).ceil() as usize + 1);
         let node = |k: usize| (domain.min[0] + (k / ny) as f64 * h, domain.min[1] + (k % ny) as f64 * h);
         let room: Vec<f32> = (0..nx * ny).map(|k| {

@@ -45,13 +45,17 @@ impl Default for Settings {
     }
 }
 
-/// zenoh's configuration for `hdwa serve`: zenoh's own JSON5 file if given (else zenoh's defaults,
-/// which are peer mode), with `--zenoh-listen` / `--zenoh-connect` endpoints replacing the file's.
+/// zenoh's configuration for `hdwa serve`: zenoh's own JSON5 file if given, with `--zenoh-listen` /
+/// `--zenoh-connect` endpoints replacing the file's. Without a file the session is closed to the
+/// network: peer mode listening on loopback only, multicast scouting off. zenoh's own defaults
+/// listen on every interface and announce themselves on the LAN, so anyone who could reach the
+/// machine could publish states and commands for real vehicles; opening up is a decision the
+/// operator writes down (a file, or `--zenoh-listen`), with TLS and access control where it matters.
 pub fn config(file: Option<&Path>, listen: &[String], connect: &[String]) -> Result<zenoh::Config, ApiError> {
     let mut config = match file {
         Some(f) => zenoh::Config::from_file(f)
             .map_err(|e| ApiError::invalid("--zenoh-config", format!("cannot load {}: {e}", f.display())))?,
-        None => zenoh::Config::default(),
+        None => closed(),
     };
     for (key, flag, eps) in [("listen/endpoints", "--zenoh-listen", listen), ("connect/endpoints", "--zenoh-connect", connect)] {
         if eps.is_empty() {
@@ -61,6 +65,31 @@ pub fn config(file: Option<&Path>, listen: &[String], connect: &[String]) -> Res
         config.insert_json5(key, &json).map_err(|e| ApiError::invalid(flag, format!("bad endpoint in {eps:?}: {e}")))?;
     }
     Ok(config)
+}
+
+/// Peer mode on loopback, no multicast scouting: reachable from this machine only.
+fn closed() -> zenoh::Config {
+    let mut c = zenoh::Config::default();
+    for (key, value) in [("mode", r#""peer""#), ("listen/endpoints", r#"["tcp/127.0.0.1:0"]"#), ("scouting/multicast/enabled", "false")] {
+        c.insert_json5(key, value).expect("a fixed, valid setting");
+    }
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn without_a_file_the_session_is_closed_to_the_network() {
+        let c = config(None, &[], &[]).unwrap();
+        assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
+        let listen = c.get_json("listen/endpoints").unwrap();
+        assert!(listen.contains("tcp/127.0.0.1:0") && !listen.contains("0.0.0.0") && !listen.contains("[::]"), "{listen}");
+        // An endpoint given on the command line is the operator opening up, and wins.
+        let c = config(None, &["tcp/0.0.0.0:7447".into()], &[]).unwrap();
+        assert!(c.get_json("listen/endpoints").unwrap().contains("0.0.0.0:7447"));
+    }
 }
 
 /// A chunk (or `/`-separated chunks) usable inside a concrete key expression.

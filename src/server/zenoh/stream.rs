@@ -80,6 +80,8 @@ pub struct StreamStats {
     pub errors: u64,
     /// Vehicles whose context is stored now.
     pub vehicles: usize,
+    /// States refused for a seq not newer than one already taken (reordered or replayed).
+    pub stale: u64,
 }
 
 type Job = (StateSpec, Option<u64>);
@@ -93,6 +95,9 @@ struct Entry {
     /// A plan for this vehicle is in flight (a drain task runs); it picks up `pending` when done.
     busy: bool,
     pending: Option<Job>,
+    /// The newest `seq` taken for planning: an older or repeated one is a reordered or replayed
+    /// message, and answering it would command the vehicle from where it no longer is.
+    newest_seq: Option<u64>,
 }
 
 pub struct Streams {
@@ -107,6 +112,7 @@ pub struct Streams {
     planned: AtomicU64,
     coalesced: AtomicU64,
     errors: AtomicU64,
+    stale: AtomicU64,
 }
 
 /// Subscribe to every vehicle's states and start the sweeper that forgets quiet vehicles.
@@ -124,6 +130,7 @@ pub async fn start(session: &Session, svc: &Arc<Service>, settings: &Settings, m
         planned: AtomicU64::new(0),
         coalesced: AtomicU64::new(0),
         errors: AtomicU64::new(0),
+        stale: AtomicU64::new(0),
     });
     // The default handler is a bounded FIFO (256): if this loop ever fell behind, zenoh would apply
     // backpressure rather than buffer without bound. The loop only parses and files states.
@@ -155,6 +162,7 @@ impl Streams {
             coalesced: self.coalesced.load(Ordering::Relaxed),
             errors: self.errors.load(Ordering::Relaxed),
             vehicles: self.vehicles.lock().unwrap_or_else(|p| p.into_inner()).len(),
+            stale: self.stale.load(Ordering::Relaxed),
         }
     }
 
@@ -212,10 +220,31 @@ impl Streams {
                 last_seen: now,
                 busy: false,
                 pending: None,
+                newest_seq: None,
             };
             map.insert(id.to_string(), fresh);
         }
         let e = map.get_mut(id).expect("inserted above");
+        // A message with world and goal starts the context over (a restarted ground station may
+        // count from 0 again); any other state must be newer than the newest one taken.
+        let restart = msg.world.is_some() && msg.goal.is_some();
+        if let (Some(seq), Some(newest), false) = (msg.seq, e.newest_seq, restart) {
+            if seq <= newest {
+                drop(map);
+                self.stale.fetch_add(1, Ordering::Relaxed);
+                if owns {
+                    let text = format!(
+                        "seq {seq} is not newer than {newest}, the newest state taken for vehicle `{id}`: \
+                         states must carry increasing seq (send world and goal with a state to start over)"
+                    );
+                    self.publish_error(id, &ApiError::invalid("seq", text), Some(seq));
+                }
+                return;
+            }
+        }
+        if msg.seq.is_some() {
+            e.newest_seq = msg.seq;
+        }
         e.last_seen = now;
         if let Some(w) = msg.world {
             e.world = Some(Arc::new(w));
@@ -274,9 +303,13 @@ impl Streams {
                     engine.plan(&req)
                 })
                 .await;
-            match result {
-                Ok(reply) => self.publish_command(&id, &reply, seq).await,
-                Err(e) => self.publish_error(&id, &e, seq),
+            // Ownership may have moved while the plan ran (an instance joined): the new owner
+            // answers from now on, and a second command for the same state would race its own.
+            if self.members.owns(&id) {
+                match result {
+                    Ok(reply) => self.publish_command(&id, &reply, seq).await,
+                    Err(e) => self.publish_error(&id, &e, seq),
+                }
             }
             let mut map = self.vehicles.lock().unwrap_or_else(|p| p.into_inner());
             let e = map.get_mut(&id).expect("busy entries are never removed");
