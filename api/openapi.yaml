@@ -32,6 +32,7 @@ paths:
         "400": { $ref: "#/components/responses/Invalid" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "413": { $ref: "#/components/responses/TooLarge" }
+        "415": { $ref: "#/components/responses/NotJson" }
         "503": { $ref: "#/components/responses/Overloaded" }
         "504": { $ref: "#/components/responses/Timeout" }
   /v1/simulate:
@@ -52,6 +53,7 @@ paths:
         "400": { $ref: "#/components/responses/Invalid" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "413": { $ref: "#/components/responses/TooLarge" }
+        "415": { $ref: "#/components/responses/NotJson" }
         "503": { $ref: "#/components/responses/Overloaded" }
         "504": { $ref: "#/components/responses/Timeout" }
   /v1/scenarios:
@@ -109,8 +111,13 @@ components:
       content:
         application/json:
           schema: { $ref: "#/components/schemas/Error" }
+    NotJson:
+      description: The body was not sent as `Content-Type application/json` (code `unsupported_media_type`); nothing was planned.
+      content:
+        application/json:
+          schema: { $ref: "#/components/schemas/Error" }
     TooLarge:
-      description: Over a cap of the service (body size, obstacle count, candidates per cycle, rollout steps, simulated time).
+      description: Over a cap of the service (body size, obstacle count, candidates per cycle, model steps per cycle, rollout table rows, rollout steps, response lags, speeds, simulated time).
       content:
         application/json:
           schema: { $ref: "#/components/schemas/Error" }
@@ -146,9 +153,9 @@ components:
       additionalProperties: false
       description: Vehicle limits (paper Table 1) and response constants. Every field is optional.
       properties:
-        vx_max: { type: number, exclusiveMinimum: 0, default: 30, description: "Maximum forward speed, m/s." }
+        vx_max: { type: number, exclusiveMinimum: 0, maximum: 1000, default: 30, description: "Maximum forward speed, m/s." }
         vx_min: { type: number, maximum: 0, default: 0, description: "Minimum forward speed, m/s; must be <= 0 (the safety check needs a vehicle that can stop)." }
-        vy_max: { type: number, minimum: 0, default: 5, description: "Maximum lateral speed, m/s." }
+        vy_max: { type: number, minimum: 0, maximum: 1000, default: 5, description: "Maximum lateral speed, m/s." }
         ax_max: { type: number, exclusiveMinimum: 0, default: 4, description: "Maximum forward acceleration, m/s^2." }
         ay_max: { type: number, exclusiveMinimum: 0, default: 4, description: "Maximum lateral acceleration, m/s^2." }
         omega_max: { type: number, exclusiveMinimum: 0, default: 0.3490658503988659, description: "Maximum turn rate, rad/s (20 deg/s)." }
@@ -156,9 +163,9 @@ components:
         bank_max: { type: number, exclusiveMinimum: 0, exclusiveMaximum: 1.5707963267948966, default: 0.3490658503988659, description: "Maximum bank angle, rad (20 deg); caps the turn rate above the transition speed: g tan(bank_max) / vx." }
         transition_speed: { type: number, minimum: 0, default: 15, description: "Speed above which the vehicle flies like an aircraft (coordinated turns, no lateral speed), m/s (about 29 kt)." }
         radius: { type: number, exclusiveMinimum: 0, default: 1.5, description: "Footprint radius, m; clearances are measured from this circle." }
-        tau_x: { type: number, exclusiveMinimum: 0, default: 1.0, description: "Forward-speed response time constant, s." }
-        tau_y: { type: number, exclusiveMinimum: 0, default: 2.0, description: "Lateral-speed response time constant, s." }
-        tau_omega: { type: number, exclusiveMinimum: 0, default: 0.5, description: "Turn-rate response time constant, s." }
+        tau_x: { type: number, exclusiveMinimum: 0, maximum: 60, default: 1.0, description: "Forward-speed response time constant, s." }
+        tau_y: { type: number, exclusiveMinimum: 0, maximum: 60, default: 2.0, description: "Lateral-speed response time constant, s." }
+        tau_omega: { type: number, exclusiveMinimum: 0, maximum: 60, default: 0.5, description: "Turn-rate response time constant, s." }
     Weights:
       type: object
       additionalProperties: false
@@ -178,8 +185,8 @@ components:
         speed_resolution: { type: number, exclusiveMinimum: 0, default: 1, description: "Grid step of vx and vy, m/s. Left out: the coarsest of vx_max/30, min(transition_speed, vx_max)/15 and vy_max/5." }
         turn_rate_resolution: { type: number, exclusiveMinimum: 0, default: 0.017453292519943295, description: "Grid step of omega, rad/s. Left out: omega_max/20 (1 deg/s for the default vehicle)." }
         weights: { $ref: "#/components/schemas/Weights" }
-        horizon: { type: number, exclusiveMinimum: 0, default: 5, description: "Prediction horizon, s." }
-        dt: { type: number, exclusiveMinimum: 0, default: 0.2, description: "Sampling time: rollout step and control period, s (at least 0.01 s, at most horizon)." }
+        horizon: { type: number, exclusiveMinimum: 0, maximum: 60, default: 5, description: "Prediction horizon, s (at most 60 s and 200 steps of dt)." }
+        dt: { type: number, minimum: 0.01, maximum: 1, default: 0.2, description: "Sampling time: rollout step and control period, s (0.01 s to 1 s, at most horizon)." }
         obstacle_influence: { type: number, exclusiveMinimum: 0, default: 30, description: "R_max of Eq. 11, m: the paper objective's clearance scale." }
         clearance_scale: { type: number, exclusiveMinimum: 0, default: 4, description: "Clearance scale of the progress and navigation objectives, m. Left out: 8/3 of the footprint radius." }
         objective: { enum: [navigation, progress, paper], default: navigation, description: "navigation (default): guided by the shortest obstacle-free path to the goal (a navigation function, as in global DWA): heading along it, estimated time of arrival from each rollout's end, clearance discounted by what the vehicle can still escape, and hysteresis. progress: straight-line guidance (heading with arrival, signed progress, clearance over clearance_scale, hysteresis). paper: Eq. 8-11 as written." }
