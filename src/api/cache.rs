@@ -34,7 +34,9 @@ impl Map {
             (None, Some(e)) => e.union(&Bounds { min: goal, max: goal }).expanded(50.0),
             (None, None) => Bounds { min: goal, max: goal }.expanded(50.0),
         };
-        let nav = Arc::new(CostToGo::build(&self.field, &domain, goal, radius, margin, h, NAVIGATION_NODES));
+        let nav = Arc::new(
+            CostToGo::build(&self.field, &domain, goal, radius, margin, h, NAVIGATION_NODES).with_goal_clearance(self.world.distance(goal[0], goal[1])),
+        );
         let mut list = self.navigation.lock().unwrap_or_else(|p| p.into_inner());
         if list.len() >= GOALS_PER_MAP {
             list.remove(0);

@@ -54,7 +54,8 @@ impl Arrival {
             let turning = (off.abs() / self.response.turn_limit(v.vx.max(0.0))).min(slowing + off.abs() / car.omega_max);
             // While lateral speed dies out the vehicle stays in TRC, at or below v_c.
             let settling = self.response.lateral_settling_time(v.vy);
-            let along_path = turning + capped_then_free(remaining, along, car.ax_max, vc, settling, car.vx_max);
+            let held = capped_then_free(remaining, along, car.ax_max, vc, settling, car.vx_max);
+            let along_path = turning + held.max(least_time_ending(remaining, along, car.ax_max, car.vx_max, self.arrival_speed(goal)));
             // The circle is drawn over open ground: only where the path runs straight to the target.
             let in_sight = length <= 1.05 * goal.distance(s.x, s.y) + goal.radius;
             if in_sight { along_path.max(self.through_turn_circle(s, goal)) } else { along_path }
@@ -69,9 +70,35 @@ impl Arrival {
             if top < 1e-3 * car.vx_max {
                 return f64::INFINITY;
             }
-            least_time(remaining, along.min(top), accel, top)
+            least_time(remaining, along.min(top), accel, top).max(least_time_ending(remaining, along.min(top), accel, top, self.arrival_speed(goal)))
         }
     }
+
+    /// Fastest forward speed (m/s) at which the vehicle may enter the target's disc and still come
+    /// to rest inside the room the target leaves: the braking distance over the disc's radius plus
+    /// the target's clearance. A target 20 m short of a wall cannot be crossed at top speed; the
+    /// braking check forbids it in the last seconds, and an estimate that allowed it sent the
+    /// vehicle at 30 m/s at the target and then round a loop back to it.
+    fn arrival_speed(&self, goal: &Goal) -> f64 {
+        let room = self.navigation.goal_clearance - self.response.vehicle.radius + goal.radius;
+        (2.0 * self.response.vehicle.ax_max * room.max(0.0)).sqrt()
+    }
+}
+
+/// Least time (s) to cover `length` m from speed `u` at acceleration (and deceleration) `a` up to
+/// `top`, arriving no faster than `v_end`. If the vehicle cannot slow to `v_end` within the
+/// length, it overshoots: the time to brake to rest and come back over the overshoot from rest.
+pub fn least_time_ending(length: f64, u: f64, a: f64, top: f64, v_end: f64) -> f64 {
+    if v_end >= top {
+        return least_time(length, u, a, top);
+    }
+    if u > v_end && (u * u - v_end * v_end) / (2.0 * a) > length {
+        let overshoot = u * u / (2.0 * a) - length;
+        return u / a + 2.0 * (overshoot / a).sqrt();
+    }
+    let peak = ((2.0 * a * length + u * u + v_end * v_end) / 2.0).sqrt().min(top).max(u);
+    let ramps = (peak * peak - u * u) / (2.0 * a) + (peak * peak - v_end * v_end) / (2.0 * a);
+    (peak - u) / a + (peak - v_end) / a + (length - ramps).max(0.0) / peak
 }
 
 impl Arrival {
@@ -139,7 +166,9 @@ impl Critic for Arrival {
     /// `normalise` places it against the cycle's soonest arrival.
     fn score(&self, cx: &CycleContext, r: &Rollout) -> f64 {
         let (elapsed, to_go) = match r.arrival {
-            Some(t) => (t, 0.0),
+            // Entering the disc faster than the target's room allows is not arriving: the excess
+            // speed must be shed past it and the way back flown (twice the time to shed it).
+            Some(t) => (t, 2.0 * (r.end.velocity.vx - self.arrival_speed(cx.goal)).max(0.0) / self.response.vehicle.ax_max),
             None => (r.duration, self.time_to_go(&r.end, cx.goal)),
         };
         let lost = elapsed + to_go - self.reference;
@@ -183,5 +212,17 @@ mod tests {
         let t = capped_then_free(300.0, 15.0, 4.0, 15.0, 10.0, 30.0);
         assert!((t - (13.75 + 65.625 / 30.0)).abs() < 1e-12, "{t}");
         assert!((capped_then_free(100.0, 15.0, 4.0, 15.0, 10.0, 30.0) - 100.0 / 15.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn least_time_ending_by_hand() {
+        // No end limit below the top speed: the plain least time.
+        assert_eq!(least_time_ending(200.0, 0.0, 4.0, 30.0, 30.0), least_time(200.0, 0.0, 4.0, 30.0));
+        // From rest to rest over 100 m at 4 m/s^2, top 30: a triangle peaking at 20 m/s, 10 s.
+        assert!((least_time_ending(100.0, 0.0, 4.0, 30.0, 0.0) - 10.0).abs() < 1e-12);
+        // 300 m from 30 m/s, ending at 10 m/s: cruise, then 7.5 - 2.5 = 5 s braking over 100 m.
+        assert!((least_time_ending(300.0, 30.0, 4.0, 30.0, 10.0) - (200.0 / 30.0 + 5.0)).abs() < 1e-12);
+        // 50 m at 30 m/s cannot end at rest (112.5 m needed): brake 7.5 s, come back 62.5 m from rest.
+        assert!((least_time_ending(50.0, 30.0, 4.0, 30.0, 0.0) - (7.5 + 2.0 * (62.5f64 / 4.0).sqrt())).abs() < 1e-12);
     }
 }

@@ -16,6 +16,9 @@ pub struct CostToGo {
     ny: usize,
     /// Metres to the goal; infinite where the goal cannot be reached.
     values: Vec<f32>,
+    /// Distance (m) from the goal to the nearest obstacle or bound: the room a vehicle has to come
+    /// to rest in once it is there (infinite unless given, see `with_goal_clearance`).
+    pub goal_clearance: f64,
 }
 
 #[derive(PartialEq)]
@@ -83,7 +86,13 @@ impl CostToGo {
                 }
             }
         }
-        CostToGo { origin: domain.min, h, nx, ny, values }
+        CostToGo { origin: domain.min, h, nx, ny, values, goal_clearance: f64::INFINITY }
+    }
+
+    /// The same, knowing how far the goal is from the nearest obstacle or bound (m).
+    pub fn with_goal_clearance(mut self, clearance: f64) -> Self {
+        self.goal_clearance = clearance;
+        self
     }
 
     /// Metres to the goal from `(x, y)`: bilinear over the reachable corners of its cell (infinite
