@@ -139,13 +139,13 @@ components:
     Point:
       description: World position `[x north, y east]`, m.
       type: array
-      items: { type: number }
+      items: { type: number, maximum: 1000000, minimum: -1000000 }
       minItems: 2
       maxItems: 2
     Velocity:
       description: Body velocity or command `[vx forward m/s, vy starboard m/s, omega turn rate rad/s]`.
       type: array
-      items: { type: number }
+      items: { type: number, maximum: 1000000, minimum: -1000000 }
       minItems: 3
       maxItems: 3
     Vehicle:
@@ -156,13 +156,13 @@ components:
         vx_max: { type: number, exclusiveMinimum: 0, maximum: 1000, default: 30, description: "Maximum forward speed, m/s." }
         vx_min: { type: number, maximum: 0, default: 0, description: "Minimum forward speed, m/s; must be <= 0 (the safety check needs a vehicle that can stop)." }
         vy_max: { type: number, minimum: 0, maximum: 1000, default: 5, description: "Maximum lateral speed, m/s." }
-        ax_max: { type: number, exclusiveMinimum: 0, default: 4, description: "Maximum forward acceleration, m/s^2." }
-        ay_max: { type: number, exclusiveMinimum: 0, default: 4, description: "Maximum lateral acceleration, m/s^2." }
-        omega_max: { type: number, exclusiveMinimum: 0, default: 0.3490658503988659, description: "Maximum turn rate, rad/s (20 deg/s)." }
-        omega_dot_max: { type: number, exclusiveMinimum: 0, default: 1.0471975511965976, description: "Maximum turn acceleration, rad/s^2 (60 deg/s^2)." }
+        ax_max: { type: number, exclusiveMinimum: 0, default: 4, description: "Maximum forward acceleration, m/s^2.", maximum: 1000000 }
+        ay_max: { type: number, exclusiveMinimum: 0, default: 4, description: "Maximum lateral acceleration, m/s^2.", maximum: 1000000 }
+        omega_max: { type: number, exclusiveMinimum: 0, default: 0.3490658503988659, description: "Maximum turn rate, rad/s (20 deg/s).", maximum: 1000000 }
+        omega_dot_max: { type: number, exclusiveMinimum: 0, default: 1.0471975511965976, description: "Maximum turn acceleration, rad/s^2 (60 deg/s^2).", maximum: 1000000 }
         bank_max: { type: number, exclusiveMinimum: 0, exclusiveMaximum: 1.5707963267948966, default: 0.3490658503988659, description: "Maximum bank angle, rad (20 deg); caps the turn rate above the transition speed: g tan(bank_max) / vx." }
-        transition_speed: { type: number, minimum: 0, default: 15, description: "Speed above which the vehicle flies like an aircraft (coordinated turns, no lateral speed), m/s (about 29 kt)." }
-        radius: { type: number, exclusiveMinimum: 0, default: 1.5, description: "Footprint radius, m; clearances are measured from this circle." }
+        transition_speed: { type: number, minimum: 0, default: 15, description: "Speed above which the vehicle flies like an aircraft (coordinated turns, no lateral speed), m/s (about 29 kt).", maximum: 1000000 }
+        radius: { type: number, exclusiveMinimum: 0, default: 1.5, description: "Footprint radius, m; clearances are measured from this circle.", maximum: 1000000 }
         tau_x: { type: number, exclusiveMinimum: 0, maximum: 60, default: 1.0, description: "Forward-speed response time constant, s." }
         tau_y: { type: number, exclusiveMinimum: 0, maximum: 60, default: 2.0, description: "Lateral-speed response time constant, s." }
         tau_omega: { type: number, exclusiveMinimum: 0, maximum: 60, default: 0.5, description: "Turn-rate response time constant, s." }
@@ -171,24 +171,24 @@ components:
       additionalProperties: false
       description: Term weights of J = sum weight * term (paper Table 2).
       properties:
-        heading: { type: number, minimum: 0, default: 1.0 }
-        velocity: { type: number, minimum: 0, default: 1.0 }
-        distance: { type: number, minimum: 0, default: 0.5 }
-        hysteresis: { type: number, minimum: 0, default: 0.05, description: "The progress and navigation objectives' side-keeping term." }
-        arrival: { type: number, minimum: 0, default: 1.0, description: "The navigation objective's estimated-time-of-arrival term." }
+        heading: { type: number, minimum: 0, default: 1.0, maximum: 1000000 }
+        velocity: { type: number, minimum: 0, default: 1.0, maximum: 1000000 }
+        distance: { type: number, minimum: 0, default: 0.5, maximum: 1000000 }
+        hysteresis: { type: number, minimum: 0, default: 0.05, description: "The progress and navigation objectives' side-keeping term.", maximum: 1000000 }
+        arrival: { type: number, minimum: 0, default: 1.0, description: "The navigation objective's estimated-time-of-arrival term.", maximum: 1000000 }
     Planner:
       type: object
       additionalProperties: false
       description: "Planner settings (paper Table 2 and our readings of it). Every field is optional. Left out, speed_resolution, turn_rate_resolution and clearance_scale follow the vehicle (README, 'Defaults that follow the vehicle'); for the default vehicle they are Table 2's values given here as defaults."
       properties:
         mode: { enum: [holonomic, nonholonomic, hybrid], default: hybrid, description: "Search space: holonomic (vx <= transition_speed, vy free, omega 0), nonholonomic (vy 0), hybrid (both regions)." }
-        speed_resolution: { type: number, exclusiveMinimum: 0, default: 1, description: "Grid step of vx and vy, m/s. Left out: the coarsest of vx_max/30, min(transition_speed, vx_max)/15 and vy_max/5." }
-        turn_rate_resolution: { type: number, exclusiveMinimum: 0, default: 0.017453292519943295, description: "Grid step of omega, rad/s. Left out: omega_max/20 (1 deg/s for the default vehicle)." }
+        speed_resolution: { type: number, exclusiveMinimum: 0, default: 1, description: "Grid step of vx and vy, m/s. Left out: the coarsest of vx_max/30, min(transition_speed, vx_max)/15 and vy_max/5.", maximum: 1000000 }
+        turn_rate_resolution: { type: number, exclusiveMinimum: 0, default: 0.017453292519943295, description: "Grid step of omega, rad/s. Left out: omega_max/20 (1 deg/s for the default vehicle).", maximum: 1000000 }
         weights: { $ref: "#/components/schemas/Weights" }
         horizon: { type: number, exclusiveMinimum: 0, maximum: 60, default: 5, description: "Prediction horizon, s (at most 60 s and 200 steps of dt)." }
         dt: { type: number, minimum: 0.01, maximum: 1, default: 0.2, description: "Sampling time: rollout step and control period, s (0.01 s to 1 s, at most horizon)." }
-        obstacle_influence: { type: number, exclusiveMinimum: 0, default: 30, description: "R_max of Eq. 11, m: the paper objective's clearance scale." }
-        clearance_scale: { type: number, exclusiveMinimum: 0, default: 4, description: "Clearance scale of the progress and navigation objectives, m. Left out: 8/3 of the footprint radius." }
+        obstacle_influence: { type: number, exclusiveMinimum: 0, default: 30, description: "R_max of Eq. 11, m: the paper objective's clearance scale.", maximum: 1000000 }
+        clearance_scale: { type: number, exclusiveMinimum: 0, default: 4, description: "Clearance scale of the progress and navigation objectives, m. Left out: 8/3 of the footprint radius.", maximum: 1000000 }
         objective: { enum: [navigation, progress, paper], default: navigation, description: "navigation (default): guided by the shortest obstacle-free path to the goal (a navigation function, as in global DWA): heading along it, estimated time of arrival from each rollout's end, clearance discounted by what the vehicle can still escape, and hysteresis. progress: straight-line guidance (heading with arrival, signed progress, clearance over clearance_scale, hysteresis). paper: Eq. 8-11 as written." }
         window: { enum: [horizon, control_period], default: horizon, description: "Dynamic-window half-width a_max * horizon (the paper's Eq. 6) or a_max * dt (Fox et al.)." }
         envelope: { enum: [coordinated, paper], default: coordinated, description: "Turn limit above the transition speed: g tan(bank_max)/vx, or the paper's literal g tan(bank_max)/vx_max." }
@@ -199,7 +199,7 @@ components:
       properties:
         type: { const: circle }
         center: { $ref: "#/components/schemas/Point" }
-        radius: { type: number, exclusiveMinimum: 0, description: "m" }
+        radius: { type: number, exclusiveMinimum: 0, description: "m", maximum: 1000000 }
     Rectangle:
       type: object
       additionalProperties: false
@@ -207,8 +207,8 @@ components:
       properties:
         type: { const: rectangle }
         center: { $ref: "#/components/schemas/Point" }
-        size: { description: "[length along x, width along y] before rotation, m.", type: array, items: { type: number, exclusiveMinimum: 0 }, minItems: 2, maxItems: 2 }
-        rotation: { type: number, default: 0, description: "rad, clockwise like heading." }
+        size: { description: "[length along x, width along y] before rotation, m.", type: array, items: { type: number, exclusiveMinimum: 0, maximum: 1000000 }, minItems: 2, maxItems: 2 }
+        rotation: { type: number, default: 0, description: "rad, clockwise like heading.", maximum: 1000000, minimum: -1000000 }
     Polygon:
       type: object
       additionalProperties: false
@@ -221,7 +221,9 @@ components:
         - { $ref: "#/components/schemas/Circle" }
         - { $ref: "#/components/schemas/Rectangle" }
         - { $ref: "#/components/schemas/Polygon" }
-      discriminator: { propertyName: type }
+      discriminator:
+        propertyName: type
+        mapping: { circle: "#/components/schemas/Circle", rectangle: "#/components/schemas/Rectangle", polygon: "#/components/schemas/Polygon" }
     Bounds:
       type: object
       additionalProperties: false
@@ -242,7 +244,7 @@ components:
       required: [position]
       properties:
         position: { $ref: "#/components/schemas/Point" }
-        heading: { type: number, default: 0, description: "rad from north, clockwise." }
+        heading: { type: number, default: 0, description: "rad from north, clockwise.", maximum: 1000000, minimum: -1000000 }
         velocity: { $ref: "#/components/schemas/Velocity" }
     Goal:
       type: object
@@ -250,7 +252,7 @@ components:
       required: [position]
       properties:
         position: { $ref: "#/components/schemas/Point" }
-        radius: { type: number, exclusiveMinimum: 0, default: 5, description: "Reached within this distance, m (R_t)." }
+        radius: { type: number, exclusiveMinimum: 0, default: 5, description: "Reached within this distance, m (R_t).", maximum: 1000000 }
     PlanRequest:
       type: object
       additionalProperties: false
@@ -272,7 +274,7 @@ components:
         world: { $ref: "#/components/schemas/World" }
         start: { $ref: "#/components/schemas/State" }
         goal: { $ref: "#/components/schemas/Goal" }
-        max_time: { type: number, exclusiveMinimum: 0, default: 300, description: "Simulated-time budget, s (at most 1200, configurable)." }
+        max_time: { type: number, exclusiveMinimum: 0, default: 300, description: "Simulated-time budget, s (at most 1200 by default, configurable).", maximum: 1200 }
     Score:
       type: object
       description: "Term values in [0, 1] by name and their weighted `total`: distance (every objective), heading and velocity (progress and paper), arrival (navigation), hysteresis (navigation and progress)."
@@ -370,6 +372,6 @@ components:
           additionalProperties: false
           required: [code, message]
           properties:
-            code: { enum: [invalid_request, too_large, unauthorized, overloaded, timeout, not_found, method_not_allowed, internal] }
+            code: { enum: [invalid_request, too_large, unsupported_media_type, unauthorized, overloaded, timeout, not_found, method_not_allowed, internal] }
             message: { type: string }
             field: { type: string, description: "Dotted path of the field at fault, e.g. planner.dt or world.obstacles.3.radius." }

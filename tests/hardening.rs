@@ -133,3 +133,41 @@ fn an_absurd_deadline_is_refused_with_a_message_not_a_panic() {
     assert!(!out.status.success(), "accepted --deadline 1e300");
     assert!(stderr.contains("--deadline"), "{stderr}");
 }
+
+/// Move every world-frame point of a request by `by` metres on both axes.
+fn shift(v: &mut Value, by: f64) {
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m.iter_mut() {
+                match (k.as_str(), x) {
+                    ("center" | "position" | "min" | "max", Value::Array(p)) if p.len() == 2 => {
+                        for c in p.iter_mut() {
+                            *c = json!(c.as_f64().unwrap() + by);
+                        }
+                    }
+                    (_, x) => shift(x, by),
+                }
+            }
+        }
+        Value::Array(a) => a.iter_mut().for_each(|x| shift(x, by)),
+        _ => {}
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_flight_a_million_metres_out_is_the_flight_at_home() {
+    // Coordinates up to 1e6 m are accepted, so the geometry must keep its millimetre there too.
+    let s = Server::default().await;
+    let c = client();
+    let home = common::scenario("wall-before-target");
+    let mut away = home.clone();
+    shift(&mut away, 999_000.0);
+    let (_, _, a) = post(&c, &s.url("/v1/simulate"), &home).await;
+    let (got, _, b) = post(&c, &s.url("/v1/simulate"), &away).await;
+    assert_eq!(got, 200, "{b}");
+    assert_eq!((a["outcome"].as_str(), b["outcome"].as_str()), (Some("reached"), Some("reached")));
+    let (ca, cb) = (a["min_clearance"].as_f64().unwrap(), b["min_clearance"].as_f64().unwrap());
+    assert!(cb > 0.0, "touched: {cb}");
+    assert!((a["time"].as_f64().unwrap() - b["time"].as_f64().unwrap()).abs() <= 1.0, "{} s at home, {} s away", a["time"], b["time"]);
+    assert!((ca - cb).abs() < 0.3, "smallest clearance {ca} m at home, {cb} m away");
+}

@@ -57,10 +57,10 @@ fn s_passage() {
             (mode, r.time)
         })
         .collect();
-    // The paper has the hybrid first; ours arrives within 10 % of the fastest (README, reproduction).
+    // The paper has the hybrid first, and so do we (README, reproduction).
     let hybrid = times.iter().find(|(m, _)| *m == Mode::Hybrid).unwrap().1;
-    let best = times.iter().map(|(_, t)| *t).fold(f64::INFINITY, f64::min);
-    assert!(hybrid <= 1.1 * best, "s-passage: hybrid {hybrid} s against the fastest {best} s");
+    let others = times.iter().filter(|(m, _)| *m != Mode::Hybrid).map(|(_, t)| *t).fold(f64::INFINITY, f64::min);
+    assert!(hybrid < others, "s-passage: hybrid {hybrid} s, not first (the others' best {others} s)");
 }
 
 #[test]

@@ -67,7 +67,8 @@ impl ClearanceField {
             nx,
             ny,
             values,
-            // f32 storage rounds by ~1e-5 m at these magnitudes; 1 mm covers it.
+            // The nodes' distances are stored in f32 (about 1e-5 m at the reach's magnitudes; the
+            // geometry itself is f64); 1 mm covers it.
             slack: h * std::f64::consts::FRAC_1_SQRT_2 + 1e-3,
             cap,
             bounds: world.bounds,

@@ -1,9 +1,9 @@
 //! One obstacle: its wire description and the parry2d shape that answers distance queries.
 
-use parry2d::math::{Isometry, Point, Vector};
-use parry2d::query::PointQuery;
-use parry2d::shape::{Cuboid, Polyline};
-use parry2d::utils::point_in_poly2d;
+use parry2d_f64::math::{Isometry, Point, Vector};
+use parry2d_f64::query::PointQuery;
+use parry2d_f64::shape::{Cuboid, Polyline};
+use parry2d_f64::utils::point_in_poly2d;
 use serde::{Deserialize, Serialize};
 
 /// An obstacle as it appears on the wire.
@@ -57,8 +57,8 @@ impl Bounds {
 #[derive(Clone, Debug)]
 enum Geometry {
     Circle { center: [f64; 2], radius: f64 },
-    Rectangle { iso: Isometry<f32>, cuboid: Cuboid },
-    Polygon { outline: Polyline, vertices: Vec<Point<f32>> },
+    Rectangle { iso: Isometry<f64>, cuboid: Cuboid },
+    Polygon { outline: Polyline, vertices: Vec<Point<f64>> },
 }
 
 /// An obstacle ready for distance queries.
@@ -81,8 +81,8 @@ impl Obstacle {
             ObstacleShape::Rectangle { center, size, rotation } => {
                 // A positive parry angle takes +x toward +y: in our (north, east) frame that is
                 // clockwise seen from above, the sense of heading.
-                let iso = Isometry::new(Vector::new(center[0] as f32, center[1] as f32), *rotation as f32);
-                let cuboid = Cuboid::new(Vector::new(size[0] as f32 / 2.0, size[1] as f32 / 2.0));
+                let iso = Isometry::new(Vector::new(center[0], center[1]), *rotation);
+                let cuboid = Cuboid::new(Vector::new(size[0] / 2.0, size[1] / 2.0));
                 let (c, s) = (rotation.cos(), rotation.sin());
                 let hx = 0.5 * (size[0] * c.abs() + size[1] * s.abs());
                 let hy = 0.5 * (size[0] * s.abs() + size[1] * c.abs());
@@ -95,7 +95,7 @@ impl Obstacle {
                 if vertices.len() < 3 {
                     return Err("a polygon needs at least 3 vertices".into());
                 }
-                let pts: Vec<Point<f32>> = vertices.iter().map(|v| Point::new(v[0] as f32, v[1] as f32)).collect();
+                let pts: Vec<Point<f64>> = vertices.iter().map(|v| Point::new(v[0], v[1])).collect();
                 let n = pts.len() as u32;
                 let indices = (0..n).map(|i| [i, (i + 1) % n]).collect();
                 let outline = Polyline::new(pts.clone(), Some(indices));
@@ -121,15 +121,42 @@ impl Obstacle {
                 (dx * dx + dy * dy).sqrt() - radius
             }
             Geometry::Rectangle { iso, cuboid } => {
-                let p = Point::new(x as f32, y as f32);
+                let p = Point::new(x, y);
                 let proj = cuboid.project_point(iso, &p, false);
-                let d = (proj.point - p).norm() as f64;
+                let d = (proj.point - p).norm();
                 if proj.is_inside { -d } else { d }
             }
             Geometry::Polygon { outline, vertices } => {
-                let p = Point::new(x as f32, y as f32);
-                let d = outline.distance_to_point(&Isometry::identity(), &p, false) as f64;
+                let p = Point::new(x, y);
+                let d = outline.distance_to_point(&Isometry::identity(), &p, false);
                 if point_in_poly2d(&p, vertices) { -d } else { d }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The same shapes and the same relative point at the origin and a million metres out: the
+    /// safety slack is 1 mm, so the distances must agree far closer than that everywhere a request
+    /// may put them (coordinates up to 1e6 m are accepted).
+    #[test]
+    fn distances_hold_a_million_metres_from_the_origin() {
+        let shapes = |o: f64| {
+            vec![
+                ObstacleShape::Rectangle { center: [o + 3.0, o - 2.0], size: [4.0, 1.5], rotation: 0.7 },
+                ObstacleShape::Polygon { vertices: vec![[o, o + 5.0], [o + 6.0, o + 5.0], [o + 6.0, o + 9.0], [o + 3.0, o + 6.5], [o, o + 9.0]] },
+                ObstacleShape::Circle { center: [o - 4.0, o + 1.0], radius: 2.0 },
+            ]
+        };
+        let far = 999_000.0;
+        for (near, away) in shapes(0.0).into_iter().zip(shapes(far)) {
+            let (near, away) = (Obstacle::new(near).unwrap(), Obstacle::new(away).unwrap());
+            for (px, py) in [(0.3, 0.1), (1.37, -0.4), (3.0, 7.0), (-4.0, 3.5), (2.2, -1.9)] {
+                let (a, b) = (near.signed_distance(px, py), away.signed_distance(far + px, far + py));
+                assert!((a - b).abs() < 1e-6, "({px}, {py}): {a} at the origin, {b} at {far} m");
             }
         }
     }
