@@ -142,6 +142,12 @@ components:
       items: { type: number, maximum: 1000000, minimum: -1000000 }
       minItems: 2
       maxItems: 2
+    Position:
+      description: World position `[x north, y east]`, m, as flown (a flight may leave the range a request may give).
+      type: array
+      items: { type: number }
+      minItems: 2
+      maxItems: 2
     Velocity:
       description: Body velocity or command `[vx forward m/s, vy starboard m/s, omega turn rate rad/s]`.
       type: array
@@ -286,7 +292,7 @@ components:
       required: [t, position, heading, velocity]
       properties:
         t: { type: number, description: "s from now" }
-        position: { $ref: "#/components/schemas/Point" }
+        position: { $ref: "#/components/schemas/Position" }
         heading: { type: number }
         velocity: { $ref: "#/components/schemas/Velocity" }
     EvaluationEntry:
@@ -319,7 +325,7 @@ components:
       required: [t, position, heading, velocity, command, clearance, score]
       properties:
         t: { type: number, description: "s" }
-        position: { $ref: "#/components/schemas/Point" }
+        position: { $ref: "#/components/schemas/Position" }
         heading: { type: number }
         velocity: { $ref: "#/components/schemas/Velocity" }
         command: { $ref: "#/components/schemas/Velocity", description: "Held from this step to the next." }

@@ -51,6 +51,12 @@ fn expensive() -> Vec<(&'static str, Value, u16, &'static str)> {
             "planner.dt",
         ),
         (
+            "a turn rate of 1e6 rad/s: a search space of 4e10 commands (validation once enumerated it)",
+            json!({"vehicle":{"omega_max":999999},"planner":{"turn_rate_resolution":0.0017453292519943295},"world":{"obstacles":[]},"state":{"position":[0,0]},"goal":{"position":[100,0]}}),
+            413,
+            "planner.turn_rate_resolution",
+        ),
+        (
             "a vehicle faster than anything that hovers",
             json!({"vehicle":{"vx_max":1e5,"transition_speed":10},"world":{"obstacles":[]},"state":{"position":[0,0]},"goal":{"position":[100,0]}}),
             413,

@@ -17,8 +17,14 @@ use crate::world::{Bounds, ObstacleShape};
 pub struct WorldSpec {
     #[serde(default)]
     pub obstacles: Vec<ObstacleShape>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Left out: no fence. `null` is refused, as the spec says (an object or nothing).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "present")]
     pub bounds: Option<Bounds>,
+}
+
+/// An optional field that, when present, must hold a value (not `null`).
+fn present<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<Option<T>, D::Error> {
+    T::deserialize(d).map(Some)
 }
 
 /// A vehicle state on the wire.

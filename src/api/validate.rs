@@ -134,14 +134,16 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
     let steps = |span: f64, res: f64| span / res + 1.0;
     let lateral = steps(2.0 * v.vy_max, speed_resolution);
     let turning = steps(2.0 * v.omega_max, turn_rate_resolution);
-    let rough = match p.mode {
+    let whole = match p.mode {
         Mode::Holonomic => steps(v.transition_speed - v.vx_min, speed_resolution) * lateral,
         Mode::Nonholonomic => steps(v.vx_max - v.vx_min, speed_resolution) * turning,
         Mode::Hybrid => steps(v.vx_max - v.vx_min, speed_resolution) * lateral * turning,
-    }
-    .min(window);
-    let count = if rough > 50.0 * limits.max_candidates as f64 {
-        rough as usize
+    };
+    // The whole space is enumerated (exactly, to take the envelope's corners off) only when that
+    // is cheap; a huge space with a narrow window is counted by the window's bound alone. An
+    // omega_max of 1e6 rad/s once made validation itself enumerate 4e10 commands.
+    let count = if whole > 50.0 * limits.max_candidates as f64 {
+        whole.min(window) as usize
     } else {
         window::max_candidates(p.mode, &Response::new(v, p.dt, p.envelope), p.resolution(v), p.window_time())
     };

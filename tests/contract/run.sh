@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# The OpenAPI contract checked the way a user's tools would: schemathesis with every check against
+# the real binary on a loopback port. Usage: tests/contract/run.sh [HDWA_BIN]. Installs schemathesis
+# into target/schemathesis-venv (PyPI) on first use. Fails on any failure schemathesis reports.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+bin="${1:-target/debug/hdwa}"
+venv=target/schemathesis-venv
+if [ ! -x "$venv/bin/schemathesis" ]; then
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install -q "schemathesis>=4,<5"
+fi
+log=$(mktemp)
+"$bin" serve --http 127.0.0.1:0 --no-zenoh > "$log" 2>&1 &
+pid=$!
+trap 'kill $pid 2>/dev/null || true; rm -f "$log"' EXIT
+for _ in $(seq 1 100); do
+  url=$(sed -n 's/^listening on //p' "$log" | head -1)
+  [ -n "$url" ] && break
+  sleep 0.1
+done
+[ -n "$url" ] || { echo "hdwa serve did not start:"; cat "$log"; exit 1; }
+# A fixed seed: the same cases every run, so a red run is reproducible (SCHEMATHESIS_SEED overrides).
+"$venv/bin/schemathesis" --config-file tests/contract/schemathesis.toml run api/openapi.yaml \
+  --url "$url" --checks all --max-examples "${SCHEMATHESIS_EXAMPLES:-100}" --seed "${SCHEMATHESIS_SEED:-1}"
