@@ -113,17 +113,16 @@ impl Arrival {
         let (dx, dy) = (goal.position[0] - s.x, goal.position[1] - s.y);
         let distance = dx.hypot(dy);
         let radius_now = u / self.response.turn_limit(u);
-        // Far from the target the circle bends the path little; the path-length estimate holds.
-        if u <= 0.0 || distance > 4.0 * radius_now + goal.radius {
+        // Farther than the circle's diameter (plus the disc) the target lies outside both turning
+        // circles: turning toward it reaches it, and the path-length estimate holds.
+        if u <= 0.0 || distance > 2.0 * radius_now + goal.radius {
             return 0.0;
         }
         let (sin, cos) = s.heading.sin_cos();
         let (ahead, side) = (dx * cos + dy * sin, -dx * sin + dy * cos);
         let vc = car.transition_speed.min(car.vx_max);
-        let mut speeds = vec![u, 0.5 * u, 0.25 * u, 0.125 * u];
-        if u > vc {
-            speeds.push(vc);
-        }
+        // The transition speed is a candidate only above it (a repeat of u otherwise changes nothing).
+        let speeds = [u, 0.5 * u, 0.25 * u, 0.125 * u, if u > vc { vc } else { u }];
         let on_the_spot = u / car.ax_max + side.atan2(ahead).abs() / car.omega_max + least_time((distance - goal.radius).max(0.0), 0.0, car.ax_max, car.vx_max);
         speeds.into_iter().fold(on_the_spot, |best, speed| {
             let (arc, line) = arc_then_line(ahead, side, speed / self.response.turn_limit(speed), goal.radius);
