@@ -62,8 +62,11 @@ pub async fn declare(session: &Session, svc: &Arc<Service>, prefix: &str, instan
 
 async fn answer(svc: Arc<Service>, route: Route, key: KeyExpr<'static>, query: Query) {
     let began = Instant::now();
-    let body = query.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
-    let result = if body.len() > svc.config.max_body_bytes {
+    // The size is checked before the payload is copied out of zenoh's buffers (a fragmented
+    // payload is gathered into one allocation by `to_bytes`).
+    let too_large = query.payload().is_some_and(|p| p.len() > svc.config.max_body_bytes);
+    let body = if too_large { Vec::new() } else { query.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default() };
+    let result = if too_large {
         Err(ApiError::too_large("body", "the request body is over the size cap"))
     } else {
         match route {

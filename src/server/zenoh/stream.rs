@@ -180,13 +180,14 @@ impl Streams {
         };
         // Only the owner answers, errors included; the others just keep the context.
         let owns = self.members.owns(id);
-        let bytes = sample.payload().to_bytes();
-        if bytes.len() > self.svc.config.max_body_bytes {
+        // Checked before the payload is gathered out of zenoh's buffers into one allocation.
+        if sample.payload().len() > self.svc.config.max_body_bytes {
             if owns {
                 self.publish_error(id, &ApiError::too_large("body", "the state message is over the size cap"), None);
             }
             return;
         }
+        let bytes = sample.payload().to_bytes();
         let msg: StateMessage = match parse(&bytes) {
             Ok(m) => m,
             Err(e) => {
