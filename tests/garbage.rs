@@ -95,8 +95,15 @@ fn check_status(what: &str, r: Result<(), hybrid_dwa::api::ApiError>) -> Result<
     Ok(())
 }
 
+/// `default` cases in CI; `HDWA_PROPTEST_CASES=N` runs N (a long hunt on a spare machine). A
+/// failure it finds is saved by proptest as a regression seed file beside the tests (commit it) and
+/// replayed first on every later run.
+fn cases(default: u32) -> u32 {
+    std::env::var("HDWA_PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(200), ..ProptestConfig::default() })]
 
     #[test]
     fn mutated_plan_requests_never_crash(picks in prop::collection::vec((any::<prop::sample::Index>(), garbage(), any::<bool>()), 1..4)) {

@@ -31,8 +31,15 @@ fn in_space(mode: Mode, v: &Vehicle, c: &Velocity) -> bool {
     envelope && limits && shape
 }
 
+/// `default` cases in CI; `HDWA_PROPTEST_CASES=N` runs N (a long hunt on a spare machine). A
+/// failure it finds is saved by proptest as a regression seed file beside the tests (commit it) and
+/// replayed first on every later run.
+fn cases(default: u32) -> u32 {
+    std::env::var("HDWA_PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
 
     /// The hybrid search space contains every non-holonomic command, so in any cycle its choice
     /// scores at least as well as the best admissible non-holonomic candidate of that same cycle.
