@@ -83,25 +83,7 @@ impl Arrival {
         let room = self.navigation.goal_clearance - self.response.vehicle.radius + goal.radius;
         (2.0 * self.response.vehicle.ax_max * room.max(0.0)).sqrt()
     }
-}
 
-/// Least time (s) to cover `length` m from speed `u` at acceleration (and deceleration) `a` up to
-/// `top`, arriving no faster than `v_end`. If the vehicle cannot slow to `v_end` within the
-/// length, it overshoots: the time to brake to rest and come back over the overshoot from rest.
-pub fn least_time_ending(length: f64, u: f64, a: f64, top: f64, v_end: f64) -> f64 {
-    if v_end >= top {
-        return least_time(length, u, a, top);
-    }
-    if u > v_end && (u * u - v_end * v_end) / (2.0 * a) > length {
-        let overshoot = u * u / (2.0 * a) - length;
-        return u / a + 2.0 * (overshoot / a).sqrt();
-    }
-    let peak = ((2.0 * a * length + u * u + v_end * v_end) / 2.0).sqrt().min(top).max(u);
-    let ramps = (peak * peak - u * u) / (2.0 * a) + (peak * peak - v_end * v_end) / (2.0 * a);
-    (peak - u) / a + (peak - v_end) / a + (length - ramps).max(0.0) / peak
-}
-
-impl Arrival {
     /// Near the target, the time (s) to reach it over open ground through a turn circle, at the
     /// current speed or after slowing to a fraction of it (a smaller circle), whichever is sooner.
     /// The path-length estimate turns on the spot; a vehicle whose circle holds the target never
@@ -121,14 +103,31 @@ impl Arrival {
         let (sin, cos) = s.heading.sin_cos();
         let (ahead, side) = (dx * cos + dy * sin, -dx * sin + dy * cos);
         let vc = car.transition_speed.min(car.vx_max);
-        // The transition speed is a candidate only above it (a repeat of u otherwise changes nothing).
-        let speeds = [u, 0.5 * u, 0.25 * u, 0.125 * u, if u > vc { vc } else { u }];
+        let all = [u, 0.5 * u, 0.25 * u, 0.125 * u, vc];
+        // The transition speed is a candidate only above it.
+        let speeds = if u > vc { &all[..] } else { &all[..4] };
         let on_the_spot = u / car.ax_max + side.atan2(ahead).abs() / car.omega_max + least_time((distance - goal.radius).max(0.0), 0.0, car.ax_max, car.vx_max);
-        speeds.into_iter().fold(on_the_spot, |best, speed| {
+        speeds.iter().fold(on_the_spot, |best, &speed| {
             let (arc, line) = arc_then_line(ahead, side, speed / self.response.turn_limit(speed), goal.radius);
             best.min((u - speed) / car.ax_max + arc / speed + least_time(line, speed, car.ax_max, car.vx_max))
         })
     }
+}
+
+/// Least time (s) to cover `length` m from speed `u` at acceleration (and deceleration) `a` up to
+/// `top`, arriving no faster than `v_end`. If the vehicle cannot slow to `v_end` within the
+/// length, it overshoots: the time to brake to rest and come back over the overshoot from rest.
+pub fn least_time_ending(length: f64, u: f64, a: f64, top: f64, v_end: f64) -> f64 {
+    if v_end >= top {
+        return least_time(length, u, a, top);
+    }
+    if u > v_end && (u * u - v_end * v_end) / (2.0 * a) > length {
+        let overshoot = u * u / (2.0 * a) - length;
+        return u / a + 2.0 * (overshoot / a).sqrt();
+    }
+    let peak = ((2.0 * a * length + u * u + v_end * v_end) / 2.0).sqrt().min(top).max(u);
+    let ramps = (peak * peak - u * u) / (2.0 * a) + (peak * peak - v_end * v_end) / (2.0 * a);
+    (peak - u) / a + (peak - v_end) / a + (length - ramps).max(0.0) / peak
 }
 
 /// Least time (s) to cover `length` m starting at speed `u` with acceleration `a` up to `top` (m/s),

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use axum::body::{Body, Bytes};
-use axum::extract::{DefaultBodyLimit, Request, State};
+use axum::extract::{Request, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
@@ -83,12 +83,18 @@ fn json_body(headers: &axum::http::HeaderMap) -> Result<(), ApiError> {
     }
 }
 
+/// What every planning route does before the work: a JSON body, a pool place, then the body read
+/// and parsed (in that order, so that a refusal costs nothing).
+async fn admitted<T: serde::de::DeserializeOwned>(svc: &Service, req: Request) -> Result<(super::pool::Slot, T), ApiError> {
+    json_body(req.headers())?;
+    let slot = svc.admit(Source::Http)?;
+    let body = read_body(req.into_body(), svc.config.max_body_bytes).await?;
+    Ok((slot, parse(&body)?))
+}
+
 async fn plan(State(svc): State<Arc<Service>>, req: Request) -> Response {
     let r = async {
-        json_body(req.headers())?;
-        let slot = svc.admit(Source::Http)?;
-        let body = read_body(req.into_body(), svc.config.max_body_bytes).await?;
-        let req: PlanRequest = parse(&body)?;
+        let (slot, req): (_, PlanRequest) = admitted(&svc, req).await?;
         svc.run_in(slot, "/v1/plan", move |engine, _| engine.plan(&req)).await
     };
     reply(r.await)
@@ -96,10 +102,7 @@ async fn plan(State(svc): State<Arc<Service>>, req: Request) -> Response {
 
 async fn simulate(State(svc): State<Arc<Service>>, req: Request) -> Response {
     let r = async {
-        json_body(req.headers())?;
-        let slot = svc.admit(Source::Http)?;
-        let body = read_body(req.into_body(), svc.config.max_body_bytes).await?;
-        let req: SimulateRequest = parse(&body)?;
+        let (slot, req): (_, SimulateRequest) = admitted(&svc, req).await?;
         svc.run_in(slot, "/v1/simulate", move |engine, cancel| engine.simulate(&req, Some(cancel))).await
     };
     reply(r.await)
@@ -193,7 +196,6 @@ pub fn router(svc: Arc<Service>) -> Router {
         .route("/healthz", get(healthz))
         .route("/metrics", get(metrics))
         .fallback(static_file)
-        .layer(DefaultBodyLimit::max(svc.config.max_body_bytes))
         .layer(tower_http::catch_panic::CatchPanicLayer::custom(|_| {
             error_response(&ApiError::new("internal", "the service failed on this request"))
         }));
