@@ -32,6 +32,7 @@ paths:
         "400": { $ref: "#/components/responses/Invalid" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "413": { $ref: "#/components/responses/TooLarge" }
+        "408": { $ref: "#/components/responses/SlowBody" }
         "415": { $ref: "#/components/responses/NotJson" }
         "503": { $ref: "#/components/responses/Overloaded" }
         "504": { $ref: "#/components/responses/Timeout" }
@@ -53,6 +54,7 @@ paths:
         "400": { $ref: "#/components/responses/Invalid" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "413": { $ref: "#/components/responses/TooLarge" }
+        "408": { $ref: "#/components/responses/SlowBody" }
         "415": { $ref: "#/components/responses/NotJson" }
         "503": { $ref: "#/components/responses/Overloaded" }
         "504": { $ref: "#/components/responses/Timeout" }
@@ -108,6 +110,11 @@ components:
           schema: { $ref: "#/components/schemas/Error" }
     Unauthorized:
       description: A token is set and the request did not carry it.
+      content:
+        application/json:
+          schema: { $ref: "#/components/schemas/Error" }
+    SlowBody:
+      description: The body did not arrive within the read timeout (`hdwa serve --read-timeout`, 10 s by default; code `request_timeout`). A request head that does not arrive within it gets the connection closed.
       content:
         application/json:
           schema: { $ref: "#/components/schemas/Error" }
@@ -378,6 +385,6 @@ components:
           additionalProperties: false
           required: [code, message]
           properties:
-            code: { enum: [invalid_request, too_large, unsupported_media_type, unauthorized, overloaded, timeout, not_found, method_not_allowed, internal] }
+            code: { enum: [invalid_request, request_timeout, too_large, unsupported_media_type, unauthorized, overloaded, timeout, not_found, method_not_allowed, internal] }
             message: { type: string }
             field: { type: string, description: "Dotted path of the field at fault, e.g. planner.dt or world.obstacles.3.radius." }

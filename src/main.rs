@@ -92,6 +92,13 @@ struct ServeArgs {
     /// Largest request body, bytes (413 past it).
     #[arg(long, default_value_t = 4 << 20)]
     max_body: usize,
+    /// Most HTTP connections open at once (more wait in the listen backlog).
+    #[arg(long, default_value_t = 256)]
+    max_connections: usize,
+    /// Seconds a client has to send a request head, and its body once admitted (408 past it);
+    /// an idle keep-alive connection is closed after the same time.
+    #[arg(long, default_value_t = 10.0)]
+    read_timeout: f64,
     /// Per-request deadline, seconds (504 past it; a simulation is stopped).
     #[arg(long, default_value_t = 60.0)]
     deadline: f64,
@@ -211,6 +218,14 @@ fn serve(args: ServeArgs) -> Result<(), ApiError> {
         return Err(ApiError::invalid("--deadline", "must be a positive number of seconds, at most 86400 (one day)"));
     }
     config.deadline = std::time::Duration::from_secs_f64(args.deadline);
+    if !(args.read_timeout > 0.0 && args.read_timeout <= 3600.0) {
+        return Err(ApiError::invalid("--read-timeout", "must be a positive number of seconds, at most 3600"));
+    }
+    config.read_timeout = std::time::Duration::from_secs_f64(args.read_timeout);
+    if args.max_connections == 0 {
+        return Err(ApiError::invalid("--max-connections", "must be at least 1"));
+    }
+    config.max_connections = args.max_connections;
     if let Some(w) = args.workers {
         config.workers = w.max(1);
         config.queue = 4 * config.workers;

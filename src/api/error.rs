@@ -31,6 +31,7 @@ impl ApiError {
     pub fn status(&self) -> u16 {
         match self.code {
             "invalid_request" => 400,
+            "request_timeout" => 408,
             "too_large" => 413,
             "unsupported_media_type" => 415,
             "unprocessable" => 422,

@@ -88,7 +88,11 @@ fn json_body(headers: &axum::http::HeaderMap) -> Result<(), ApiError> {
 async fn admitted<T: serde::de::DeserializeOwned>(svc: &Service, req: Request) -> Result<(super::pool::Slot, T), ApiError> {
     json_body(req.headers())?;
     let slot = svc.admit(Source::Http)?;
-    let body = read_body(req.into_body(), svc.config.max_body_bytes).await?;
+    // The place is held while the body arrives: a client trickling it in gives the place back.
+    let t = svc.config.read_timeout;
+    let body = tokio::time::timeout(t, read_body(req.into_body(), svc.config.max_body_bytes))
+        .await
+        .map_err(|_| ApiError::new("request_timeout", format!("the body did not arrive within {t:?}: send it whole, at once")))??;
     Ok((slot, parse(&body)?))
 }
 
@@ -225,7 +229,8 @@ pub async fn serve_on(
     listener: tokio::net::TcpListener,
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
-    axum::serve(listener, router(svc)).with_graceful_shutdown(shutdown).await
+    let limits = super::connections::Limits { max_connections: svc.config.max_connections, head_timeout: svc.config.read_timeout };
+    super::connections::serve(listener, router(svc), limits, shutdown).await
 }
 
 /// Resolves on SIGINT or SIGTERM.

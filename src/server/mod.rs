@@ -1,6 +1,7 @@
 //! `hdwa serve`: the HTTP service (axum) and, beside it, the zenoh transport; both thin adapters over
 //! [`crate::api::Engine`] that share one bounded planning pool.
 
+pub mod connections;
 pub mod http;
 pub mod metrics;
 pub mod pool;
@@ -24,6 +25,10 @@ pub struct Config {
     pub deadline: Duration,
     pub token: Option<String>,
     pub cors_origin: Option<String>,
+    /// Most HTTP connections open at once; more wait in the listen backlog.
+    pub max_connections: usize,
+    /// Longest wait for a request head, and for the body once a pool place is held.
+    pub read_timeout: Duration,
 }
 
 impl Default for Config {
@@ -37,6 +42,8 @@ impl Default for Config {
             deadline: Duration::from_secs(60),
             token: None,
             cors_origin: None,
+            max_connections: 256,
+            read_timeout: Duration::from_secs(10),
         }
     }
 }
