@@ -102,6 +102,8 @@ async fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         let msg = StateMessage {
             state: StateSpec::from(&s),
             seq: Some(seq),
+            stamp: None,
+            context: None,
             goal: send_context.then_some(req.goal),
             world: send_context.then(|| req.world.clone()),
             vehicle: send_context.then(|| req.vehicle.clone()),

@@ -144,6 +144,12 @@ struct ZenohArgs {
     /// Seconds after which a silent vehicle's context is forgotten.
     #[arg(long, default_value_t = 60.0)]
     zenoh_vehicle_ttl: f64,
+    /// Seconds a state's `stamp` may be old (or ahead, for clock skew) and still be planned.
+    #[arg(long, default_value_t = 1.0)]
+    zenoh_max_age: f64,
+    /// MiB of worlds the stream's context store holds over all vehicles.
+    #[arg(long, default_value_t = 256)]
+    zenoh_context_mib: usize,
     /// Do not start the zenoh transport.
     #[arg(long)]
     no_zenoh: bool,
@@ -259,8 +265,11 @@ async fn start_zenoh(
     if args.no_zenoh {
         return Ok(None);
     }
-    if !(args.zenoh_vehicle_ttl > 0.0 && args.zenoh_vehicle_ttl.is_finite()) {
-        return Err(ApiError::invalid("--zenoh-vehicle-ttl", "must be a positive number of seconds"));
+    if !(args.zenoh_vehicle_ttl > 0.0 && args.zenoh_vehicle_ttl <= 86_400.0) {
+        return Err(ApiError::invalid("--zenoh-vehicle-ttl", "must be a positive number of seconds, at most 86400 (one day)"));
+    }
+    if !(args.zenoh_max_age > 0.0 && args.zenoh_max_age <= 3600.0) {
+        return Err(ApiError::invalid("--zenoh-max-age", "must be a positive number of seconds, at most 3600"));
     }
     let config = zenoh::config(args.zenoh_config.as_deref(), &args.zenoh_listen, &args.zenoh_connect)?;
     let settings = zenoh::Settings {
@@ -268,6 +277,8 @@ async fn start_zenoh(
         instance: args.zenoh_instance.clone(),
         max_vehicles: args.zenoh_max_vehicles.max(1),
         vehicle_ttl: std::time::Duration::from_secs_f64(args.zenoh_vehicle_ttl),
+        max_age: std::time::Duration::from_secs_f64(args.zenoh_max_age),
+        context_bytes: args.zenoh_context_mib.saturating_mul(1 << 20),
     };
     let transport = zenoh::start(svc.clone(), config, settings).await?;
     eprintln!("zenoh: instance {} on prefix {}", transport.instance(), args.zenoh_prefix);

@@ -6,79 +6,13 @@ mod common;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use common::zenoh::*;
+
 use hybrid_dwa::api::{Engine, SimulateRequest, StateSpec};
-use hybrid_dwa::server::zenoh::{self as hz, Settings, StateMessage, Transport, shard};
-use hybrid_dwa::server::{Config, Service};
+use hybrid_dwa::server::zenoh::shard;
+use hybrid_dwa::server::Service;
 use serde_json::{Value, json};
 use zenoh::Session;
-
-const WAIT: Duration = Duration::from_secs(15);
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
-}
-
-fn endpoints(ports: &[u16]) -> String {
-    serde_json::to_string(&ports.iter().map(|p| format!("tcp/127.0.0.1:{p}")).collect::<Vec<_>>()).unwrap()
-}
-
-/// A loopback-only peer: listens on `listen`, connects to `connect`, no multicast scouting.
-fn zconfig(listen: &[u16], connect: &[u16]) -> zenoh::Config {
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", r#""peer""#).unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    c.insert_json5("listen/endpoints", &endpoints(listen)).unwrap();
-    c.insert_json5("connect/endpoints", &endpoints(connect)).unwrap();
-    c
-}
-
-async fn instance(prefix: &str, id: &str, listen: u16, connect: &[u16]) -> (Arc<Service>, Transport) {
-    let svc = Service::new(Engine::default(), Config::default());
-    let settings = Settings { prefix: prefix.into(), instance: Some(id.into()), ..Settings::default() };
-    let t = hz::start(svc.clone(), zconfig(&[listen], connect), settings).await.expect("zenoh transport starts");
-    (svc, t)
-}
-
-async fn client(connect: &[u16]) -> Session {
-    zenoh::open(zconfig(&[], connect)).await.unwrap()
-}
-
-/// Poll `cond` until it holds (bounded).
-async fn until(what: &str, mut cond: impl FnMut() -> bool) {
-    let t0 = Instant::now();
-    while !cond() {
-        assert!(t0.elapsed() < WAIT, "timed out waiting for {what}");
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
-}
-
-/// A querier on `key`, once a queryable matches it (before that, gets come back empty).
-async fn querier(s: &Session, key: &str) -> zenoh::query::Querier<'static> {
-    let q = s.declare_querier(key.to_string()).timeout(Duration::from_secs(20)).await.unwrap();
-    let listener = q.matching_listener().await.unwrap();
-    if !q.matching_status().await.unwrap().matching() {
-        tokio::time::timeout(WAIT, async {
-            while let Ok(st) = listener.recv_async().await {
-                if st.matching() {
-                    return;
-                }
-            }
-        })
-        .await
-        .unwrap_or_else(|_| panic!("no queryable matched {key}"));
-    }
-    q
-}
-
-/// One query: `Ok(reply payload)` or `Err(reply-error payload)`.
-async fn ask(q: &zenoh::query::Querier<'_>, payload: impl Into<Vec<u8>>) -> Result<String, String> {
-    let replies = q.get().payload(payload.into()).await.unwrap();
-    let reply = tokio::time::timeout(WAIT, replies.recv_async()).await.expect("a reply in time").expect("one reply, not none");
-    match reply.result() {
-        Ok(s) => Ok(s.payload().try_to_string().unwrap().into_owned()),
-        Err(e) => Err(e.payload().try_to_string().unwrap().into_owned()),
-    }
-}
 
 /// An in-process HTTP server over the same service.
 async fn http(svc: Arc<Service>) -> String {
@@ -177,46 +111,6 @@ async fn bad_payloads_get_reply_errors_naming_the_field() {
     let v: Value = serde_json::from_slice(&s.payload().to_bytes()).unwrap();
     assert_eq!((v["seq"].as_u64(), v["error"]["field"].as_str()), (Some(7), Some("state.heading")), "{v}");
     t.close().await;
-}
-
-/// A publisher on `key` once a subscriber matches it (before that, puts go nowhere).
-async fn matched_publisher(s: &Session, key: &str) -> zenoh::pubsub::Publisher<'static> {
-    let p = s.declare_publisher(key.to_string()).await.unwrap();
-    let listener = p.matching_listener().await.unwrap();
-    if !p.matching_status().await.unwrap().matching() {
-        tokio::time::timeout(WAIT, async {
-            while let Ok(st) = listener.recv_async().await {
-                if st.matching() {
-                    return;
-                }
-            }
-        })
-        .await
-        .unwrap_or_else(|_| panic!("no subscriber matched {key}"));
-    }
-    p
-}
-
-/// A state message; the context rides along when `first`.
-fn state_msg(req: &SimulateRequest, state: StateSpec, seq: u64, first: bool) -> String {
-    let m = StateMessage {
-        state,
-        seq: Some(seq),
-        goal: first.then_some(req.goal),
-        world: first.then(|| req.world.clone()),
-        vehicle: first.then(|| req.vehicle.clone()),
-        planner: first.then(|| req.planner.clone()),
-    };
-    serde_json::to_string(&m).unwrap()
-}
-
-/// A value as it reads after the wire (serialised, then parsed like a received payload).
-fn as_received<T: serde::Serialize>(v: &T) -> Value {
-    serde_json::from_str(&serde_json::to_string(v).unwrap()).unwrap()
-}
-
-fn payload(s: &zenoh::sample::Sample) -> Value {
-    serde_json::from_slice(&s.payload().to_bytes()).unwrap()
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

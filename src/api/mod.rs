@@ -135,6 +135,14 @@ impl Engine {
         }
     }
 
+    /// What of a stream context can be checked without building its map: the vehicle, the planner
+    /// settings against it, and the world's shapes and caps.
+    pub fn check_context(&self, vehicle: &crate::vehicle::Vehicle, planner: &crate::planner::PlannerParams, world: Option<&WorldSpec>) -> Result<(), ApiError> {
+        validate::vehicle(vehicle)?;
+        validate::planner(planner, vehicle, &self.limits)?;
+        world.map_or(Ok(()), |w| validate::world(w, &self.limits))
+    }
+
     fn prepare(&self, vehicle: &crate::vehicle::Vehicle, planner: &crate::planner::PlannerParams, world: &WorldSpec) -> Result<Arc<Map>, ApiError> {
         validate::vehicle(vehicle)?;
         validate::planner(planner, vehicle, &self.limits)?;

@@ -2,6 +2,8 @@
 
 #![allow(dead_code)]
 
+pub mod zenoh;
+
 use std::sync::Arc;
 
 use hybrid_dwa::api::{Engine, Limits};

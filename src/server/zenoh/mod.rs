@@ -8,6 +8,7 @@
 //! - `stream.rs`: the vehicle streams, their context store and the one-plan-in-flight rule.
 //! - `shard.rs`: who plans which vehicle (rendezvous hashing over the liveliness tokens).
 
+pub mod messages;
 pub mod queryables;
 pub mod shard;
 pub mod stream;
@@ -23,7 +24,8 @@ use zenoh::sample::SampleKind;
 use super::Service;
 use crate::api::ApiError;
 pub use shard::Membership;
-pub use stream::{CommandMessage, StateMessage, StreamStats};
+pub use messages::{CommandMessage, StateMessage};
+pub use stream::StreamStats;
 
 /// What the transport needs besides zenoh's own configuration.
 #[derive(Clone, Debug)]
@@ -37,11 +39,22 @@ pub struct Settings {
     pub max_vehicles: usize,
     /// A vehicle silent this long is forgotten (its context with it).
     pub vehicle_ttl: Duration,
+    /// A state whose `stamp` is older than this (or as far ahead) is not planned.
+    pub max_age: Duration,
+    /// Most bytes of worlds the context store holds, over all vehicles.
+    pub context_bytes: usize,
 }
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings { prefix: "hdwa".into(), instance: None, max_vehicles: 1024, vehicle_ttl: Duration::from_secs(60) }
+        Settings {
+            prefix: "hdwa".into(),
+            instance: None,
+            max_vehicles: 1024,
+            vehicle_ttl: Duration::from_secs(60),
+            max_age: Duration::from_secs(1),
+            context_bytes: 256 << 20,
+        }
     }
 }
 

@@ -1,0 +1,79 @@
+//! The payloads of the vehicle streams (api/zenoh.md, "Streaming control").
+
+use serde::{Deserialize, Serialize};
+
+use crate::api::{ApiError, PlanReply, StateSpec, WorldSpec};
+use crate::planner::PlannerParams;
+use crate::rollout::Goal;
+use crate::vehicle::Vehicle;
+
+/// The payload of `<prefix>/vehicle/<id>/state`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateMessage {
+    pub state: StateSpec,
+    /// Echoed in the command (or error) that answers this state; must increase.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seq: Option<u64>,
+    /// When the state was measured, seconds since the Unix epoch (UTC). A state older than the
+    /// instance's maximum age (or as far in the future: the clocks disagree) is not planned.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stamp: Option<f64>,
+    /// The version of the context this message sets (with goal, world, vehicle or planner) or
+    /// assumes (without them). An instance holding another version refuses to plan, naming
+    /// `context`, so that a takeover never plans silently against an older world.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub context: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<Goal>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world: Option<WorldSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<Vehicle>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planner: Option<PlannerParams>,
+}
+
+impl StateMessage {
+    /// Whether the message sets any part of the vehicle's context.
+    pub fn sets_context(&self) -> bool {
+        self.goal.is_some() || self.world.is_some() || self.vehicle.is_some() || self.planner.is_some()
+    }
+}
+
+/// The payload of `<prefix>/vehicle/<id>/command`: the /v1/plan reply with the state's `seq`, the
+/// context version it was planned against, and who planned it.
+#[derive(Serialize)]
+pub struct CommandMessage<'a> {
+    #[serde(flatten)]
+    pub reply: &'a PlanReply,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seq: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub context: Option<u64>,
+    /// The instance that planned it.
+    pub instance: &'a str,
+}
+
+/// The payload of `<prefix>/vehicle/<id>/error`: the contract's error body with the same fields.
+#[derive(Serialize)]
+pub struct ErrorMessage<'a> {
+    pub error: &'a ApiError,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seq: Option<u64>,
+    pub instance: &'a str,
+}
+
+/// Heap bytes a stored world holds, to charge against the context store's budget.
+pub fn world_bytes(w: &WorldSpec) -> usize {
+    use crate::world::ObstacleShape;
+    let vertices: usize = w
+        .obstacles
+        .iter()
+        .map(|o| match o {
+            ObstacleShape::Polygon { vertices } => vertices.len(),
+            _ => 0,
+        })
+        .sum();
+    std::mem::size_of::<WorldSpec>() + w.obstacles.len() * std::mem::size_of::<ObstacleShape>() + vertices * std::mem::size_of::<[f64; 2]>()
+}

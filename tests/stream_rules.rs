@@ -1,0 +1,148 @@
+//! The vehicle stream's admission rules over zenoh, as a ground station meets them: a context is
+//! checked before it is stored and counted against the store's byte budget; a state stamped too
+//! long ago is not planned; a state that assumes another context version than the one stored is
+//! refused, and every command says which version it was planned against.
+
+mod common;
+
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use common::zenoh::*;
+use hybrid_dwa::server::zenoh::Settings;
+use serde_json::{Value, json};
+
+fn aligned() -> hybrid_dwa::api::SimulateRequest {
+    hybrid_dwa::scenarios::by_name("aligned").unwrap().request
+}
+
+fn now() -> f64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_secs_f64()
+}
+
+/// A state message as JSON, with the aligned scenario's start and whatever `extra` adds.
+fn msg(seq: u64, extra: Value) -> String {
+    let mut m = json!({ "seq": seq, "state": serde_json::to_value(aligned().start).unwrap() });
+    m.as_object_mut().unwrap().extend(extra.as_object().unwrap().clone());
+    m.to_string()
+}
+
+fn context() -> Value {
+    let r = aligned();
+    json!({ "world": r.world, "goal": r.goal })
+}
+
+struct Station {
+    commands: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    errors: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    publisher: zenoh::pubsub::Publisher<'static>,
+    _session: zenoh::Session,
+}
+
+impl Station {
+    async fn new(port: u16, prefix: &str, vehicle: &str) -> Station {
+        let s = client(&[port]).await;
+        let commands = s.declare_subscriber(format!("{prefix}/vehicle/{vehicle}/command")).await.unwrap();
+        let errors = s.declare_subscriber(format!("{prefix}/vehicle/{vehicle}/error")).await.unwrap();
+        let publisher = matched_publisher(&s, &format!("{prefix}/vehicle/{vehicle}/state")).await;
+        Station { commands, errors, publisher, _session: s }
+    }
+
+    /// Send one message and return the answer: `Ok(command)` or `Err(error message)`.
+    async fn send(&self, m: String) -> Result<Value, Value> {
+        self.publisher.put(m).await.unwrap();
+        tokio::select! {
+            c = self.commands.recv_async() => Ok(payload(&c.unwrap())),
+            e = self.errors.recv_async() => Err(payload(&e.unwrap())),
+            _ = tokio::time::sleep(WAIT) => panic!("no answer within {WAIT:?}"),
+        }
+    }
+}
+
+fn field(e: &Value) -> &str {
+    e["error"]["field"].as_str().unwrap_or("")
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_bad_context_is_refused_whole_and_never_stored() {
+    let port = free_port();
+    let (_svc, t) = instance("r1", "only", port, &[]).await;
+    let st = Station::new(port, "r1", "uav1").await;
+    // A negative radius three obstacles in: refused, naming it, before anything is stored.
+    let mut bad = context();
+    bad["world"]["obstacles"] = json!([{"type": "circle", "center": [50, 5], "radius": 1},
+        {"type": "circle", "center": [60, 5], "radius": 1}, {"type": "circle", "center": [70, 5], "radius": -1}]);
+    let e = st.send(msg(0, bad)).await.unwrap_err();
+    assert_eq!(field(&e), "world.obstacles.2.radius", "{e}");
+    assert_eq!(t.stream_stats().context_bytes, 0);
+    // So the next state finds no world, rather than a half-stored one.
+    let e = st.send(msg(1, json!({}))).await.unwrap_err();
+    assert_eq!(field(&e), "world", "{e}");
+    // A planner setting that does not fit the stored vehicle is refused too; the good context
+    // stays in place and the vehicle flies on.
+    st.send(msg(2, context())).await.expect("a good context is planned");
+    let e = st.send(msg(3, json!({ "planner": { "dt": 0.2, "horizon": 0.1 } }))).await.unwrap_err();
+    assert!(field(&e).starts_with("planner."), "{e}");
+    st.send(msg(4, json!({}))).await.expect("the stored context still flies");
+    t.close().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn worlds_are_charged_against_the_store_budget() {
+    let port = free_port();
+    // Room for one world of 200 circles, not two.
+    let settings = Settings { prefix: "r2".into(), instance: Some("only".into()), context_bytes: 15_000, ..Settings::default() };
+    let (_svc, t) = instance_with(settings, port, &[]).await;
+    let mut big = context();
+    big["world"]["obstacles"] = json!((0..200).map(|i| json!({"type": "circle", "center": [i as f64 * 3.0, 40.0], "radius": 0.5})).collect::<Vec<_>>());
+    let a = Station::new(port, "r2", "a").await;
+    a.send(msg(0, big.clone())).await.expect("the first world fits");
+    let held = t.stream_stats().context_bytes;
+    assert!(held > 7_500 && held <= 15_000, "{held}");
+    let b = Station::new(port, "r2", "b").await;
+    let e = b.send(msg(0, big.clone())).await.unwrap_err();
+    assert_eq!((e["error"]["code"].as_str(), field(&e)), (Some("too_large"), "world"), "{e}");
+    // A small world still fits beside it, and replacing a's world charges the difference only.
+    b.send(msg(1, context())).await.expect("a small world fits");
+    a.send(msg(1, big)).await.expect("the same vehicle may replace its own world");
+    assert!(t.stream_stats().context_bytes <= 15_000);
+    t.close().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_state_stamped_too_long_ago_is_not_planned() {
+    let port = free_port();
+    let (_svc, t) = instance("r3", "only", port, &[]).await;
+    let st = Station::new(port, "r3", "uav1").await;
+    let mut first = context();
+    first["stamp"] = json!(now());
+    st.send(msg(0, first)).await.expect("a fresh state is planned");
+    for (seq, stamp) in [(1, now() - 5.0), (2, now() + 5.0)] {
+        let e = st.send(msg(seq, json!({ "stamp": stamp }))).await.unwrap_err();
+        assert_eq!(field(&e), "stamp", "{e}");
+    }
+    st.send(msg(3, json!({ "stamp": now() }))).await.expect("fresh again");
+    // A state without a stamp is planned as before (stamps are optional).
+    st.send(msg(4, json!({}))).await.expect("no stamp, no age check");
+    assert_eq!(t.stream_stats().expired, 2);
+    t.close().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_state_assuming_another_context_is_refused_naming_context() {
+    let port = free_port();
+    let (_svc, t) = instance("r4", "only", port, &[]).await;
+    let st = Station::new(port, "r4", "uav1").await;
+    let mut v1 = context();
+    v1["context"] = json!(1);
+    let c = st.send(msg(0, v1)).await.expect("context 1 is planned");
+    assert_eq!(c["context"], 1);
+    assert_eq!(st.send(msg(1, json!({ "context": 1 }))).await.expect("same version")["context"], 1);
+    // The ground station moved on to context 2, but this instance never got it (it was down, or
+    // the message was lost): it says so instead of planning against the world of version 1.
+    let e = st.send(msg(2, json!({ "context": 2 }))).await.unwrap_err();
+    assert_eq!(field(&e), "context", "{e}");
+    let mut v2 = context();
+    v2["context"] = json!(2);
+    assert_eq!(st.send(msg(3, v2)).await.expect("context 2 resent")["context"], 2);
+    t.close().await;
+}
