@@ -279,6 +279,7 @@ async fn start_zenoh(
         vehicle_ttl: std::time::Duration::from_secs_f64(args.zenoh_vehicle_ttl),
         max_age: std::time::Duration::from_secs_f64(args.zenoh_max_age),
         context_bytes: args.zenoh_context_mib.saturating_mul(1 << 20),
+        ..zenoh::Settings::default()
     };
     let transport = zenoh::start(svc.clone(), config, settings).await?;
     eprintln!("zenoh: instance {} on prefix {}", transport.instance(), args.zenoh_prefix);

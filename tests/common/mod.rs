@@ -52,7 +52,8 @@ pub fn spawn_hdwa(args: &[&str]) -> (std::process::Child, String) {
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hdwa"))
         .args(args)
         .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
+        // HDWA_TEST_LOG=1 shows the child's log (set RUST_LOG too) when a test needs a look inside.
+        .stderr(if std::env::var_os("HDWA_TEST_LOG").is_some() { std::process::Stdio::inherit() } else { std::process::Stdio::null() })
         .spawn()
         .expect("start hdwa");
     let mut line = String::new();

@@ -43,6 +43,9 @@ pub struct Settings {
     pub max_age: Duration,
     /// Most bytes of worlds the context store holds, over all vehicles.
     pub context_bytes: usize,
+    /// After the set of live instances changes, how long an instance publishes no command (see
+    /// [`Membership::settled`]).
+    pub settle: Duration,
 }
 
 impl Default for Settings {
@@ -54,6 +57,7 @@ impl Default for Settings {
             vehicle_ttl: Duration::from_secs(60),
             max_age: Duration::from_secs(1),
             context_bytes: 256 << 20,
+            settle: Duration::from_millis(300),
         }
     }
 }
@@ -103,6 +107,12 @@ mod tests {
         let c = config(None, &["tcp/0.0.0.0:7447".into()], &[]).unwrap();
         assert!(c.get_json("listen/endpoints").unwrap().contains("0.0.0.0:7447"));
     }
+}
+
+/// Whether a liveliness token on `key` answers a query now.
+async fn still_live(session: &Session, key: &str) -> bool {
+    let Ok(replies) = session.liveliness().get(key).timeout(Duration::from_millis(500)).await else { return false };
+    matches!(replies.recv_async().await, Ok(r) if r.result().is_ok())
 }
 
 /// A chunk (or `/`-separated chunks) usable inside a concrete key expression.
@@ -169,11 +179,20 @@ pub async fn start_on(svc: Arc<Service>, session: Session, settings: Settings) -
     {
         let members = members.clone();
         let head = format!("{prefix}/instance/");
+        let session = session.clone();
         tasks.push(tokio::spawn(async move {
             while let Ok(sample) = live.recv_async().await {
-                let Some(id) = sample.key_expr().as_str().strip_prefix(&head) else { continue };
+                let key = sample.key_expr().as_str();
+                let Some(id) = key.strip_prefix(&head) else { continue };
                 match sample.kind() {
                     SampleKind::Put => members.join(id),
+                    // A token's delete can come from a link that died while the instance is alive
+                    // on another (a partitioned instance that has reconnected): ask before
+                    // dropping it, or both would plan its vehicles.
+                    SampleKind::Delete if still_live(&session, key).await => {
+                        tracing::info!(instance = id, "zenoh: a token's delete arrived while it is still live; kept");
+                        continue;
+                    }
                     SampleKind::Delete => members.leave(id),
                 }
                 tracing::info!(instance = id, event = ?sample.kind(), live = ?members.live(), "zenoh planner instances");

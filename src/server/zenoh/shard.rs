@@ -4,17 +4,23 @@
 //! vehicles move (each to whichever remaining instance scores highest for it).
 
 use std::collections::BTreeSet;
-use std::sync::RwLock;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, RwLock};
+use std::time::{Duration, Instant};
 
-/// The set of live instances, always including this one.
+/// The set of live instances, always including this one, and when it last changed.
 pub struct Membership {
     me: String,
     live: RwLock<BTreeSet<String>>,
+    /// When the set last changed (never, for a lone instance that has seen no other).
+    changed: Mutex<Option<Instant>>,
+    /// Counts the changes.
+    epoch: AtomicU64,
 }
 
 impl Membership {
     pub fn new(me: &str) -> Self {
-        Membership { me: me.to_string(), live: RwLock::new(BTreeSet::from([me.to_string()])) }
+        Membership { me: me.to_string(), live: RwLock::new(BTreeSet::from([me.to_string()])), changed: Mutex::new(None), epoch: AtomicU64::new(0) }
     }
 
     pub fn me(&self) -> &str {
@@ -22,15 +28,36 @@ impl Membership {
     }
 
     pub fn join(&self, id: &str) {
-        self.live.write().unwrap_or_else(|p| p.into_inner()).insert(id.to_string());
+        if self.live.write().unwrap_or_else(|p| p.into_inner()).insert(id.to_string()) {
+            self.touch();
+        }
     }
 
     /// An instance's token went away. Our own token only disappears when our session closes, and we
     /// keep counting ourselves so that a lone instance still plans everything.
     pub fn leave(&self, id: &str) {
-        if id != self.me {
-            self.live.write().unwrap_or_else(|p| p.into_inner()).remove(id);
+        if id != self.me && self.live.write().unwrap_or_else(|p| p.into_inner()).remove(id) {
+            self.touch();
         }
+    }
+
+    fn touch(&self) {
+        self.epoch.fetch_add(1, Ordering::Relaxed);
+        *self.changed.lock().unwrap_or_else(|p| p.into_inner()) = Some(Instant::now());
+    }
+
+    /// Changes so far: a plan begun under one epoch and finished under another may answer a
+    /// state that another instance owned, and answered, in between.
+    pub fn epoch(&self) -> u64 {
+        self.epoch.load(Ordering::Relaxed)
+    }
+
+    /// How long until the membership has been still for `settle` (`None`: it has). Right after a
+    /// change two instances may both think they own a vehicle (their views meet about one round
+    /// trip later); an instance holds its commands until its view has had that long to settle.
+    pub fn unsettled_for(&self, settle: Duration) -> Option<Duration> {
+        let changed = (*self.changed.lock().unwrap_or_else(|p| p.into_inner()))?;
+        settle.checked_sub(changed.elapsed()).filter(|d| !d.is_zero())
     }
 
     pub fn live(&self) -> Vec<String> {

@@ -55,6 +55,8 @@ pub struct StreamStats {
     pub stale: u64,
     /// States refused (or dropped while they waited) for a stamp past the maximum age.
     pub expired: u64,
+    /// Plans not published because another instance had answered the same or a newer seq.
+    pub superseded: u64,
 }
 
 struct Job {
@@ -79,6 +81,10 @@ struct Entry {
     /// The newest `seq` taken for planning: an older or repeated one is a reordered or replayed
     /// message, and answering it would command the vehicle from where it no longer is.
     newest_seq: Option<u64>,
+    /// The newest `seq` any instance has answered (heard on the command key, or published here).
+    /// During a membership change two instances may both think they own a vehicle for a moment;
+    /// neither publishes a command older than one the other has already published.
+    newest_answered: Option<u64>,
 }
 
 impl Entry {
@@ -94,6 +100,7 @@ impl Entry {
             busy: false,
             pending: None,
             newest_seq: None,
+            newest_answered: None,
         }
     }
 }
@@ -134,6 +141,7 @@ pub struct Streams {
     errors: AtomicU64,
     stale: AtomicU64,
     expired: AtomicU64,
+    superseded: AtomicU64,
 }
 
 /// Subscribe to every vehicle's states, start the intake thread that files them and the sweeper
@@ -155,14 +163,21 @@ pub async fn start(session: &Session, svc: &Arc<Service>, settings: &Settings, m
         errors: AtomicU64::new(0),
         stale: AtomicU64::new(0),
         expired: AtomicU64::new(0),
+        superseded: AtomicU64::new(0),
     });
     // zenoh's default handler is a bounded FIFO (256), and so is the channel to the intake thread:
     // if intake ever fell behind, zenoh would apply backpressure rather than buffer without bound.
-    let sub = session.declare_subscriber(format!("{prefix}/vehicle/*/state")).await?;
-    let (tx, mut rx) = tokio::sync::mpsc::channel::<Sample>(256);
+    let states = session.declare_subscriber(format!("{prefix}/vehicle/*/state")).await?;
+    let commands = session.declare_subscriber(format!("{prefix}/vehicle/*/command")).await?;
+    let (tx, mut rx) = tokio::sync::mpsc::channel::<Heard>(256);
     let receive = tokio::spawn(async move {
-        while let Ok(sample) = sub.recv_async().await {
-            if tx.send(sample).await.is_err() {
+        loop {
+            let heard = tokio::select! {
+                s = states.recv_async() => s.map(Heard::State),
+                c = commands.recv_async() => c.map(Heard::Command),
+            };
+            let Ok(heard) = heard else { return };
+            if tx.send(heard).await.is_err() {
                 return;
             }
         }
@@ -174,8 +189,11 @@ pub async fn start(session: &Session, svc: &Arc<Service>, settings: &Settings, m
         .name("zenoh-intake".into())
         .spawn(move || {
             let _rt = runtime.enter();
-            while let Some(sample) = rx.blocking_recv() {
-                s.on_state(&sample);
+            while let Some(heard) = rx.blocking_recv() {
+                match heard {
+                    Heard::State(sample) => s.on_state(&sample),
+                    Heard::Command(sample) => s.on_command(&sample),
+                }
             }
         })
         .map_err(|e| format!("cannot start the intake thread: {e}"))?;
@@ -189,6 +207,18 @@ pub async fn start(session: &Session, svc: &Arc<Service>, settings: &Settings, m
         }
     });
     Ok((streams, vec![receive, sweep]))
+}
+
+enum Heard {
+    State(Sample),
+    Command(Sample),
+}
+
+/// What an instance reads of another's command.
+#[derive(serde::Deserialize)]
+struct Answered {
+    seq: Option<u64>,
+    instance: String,
 }
 
 /// How old a state stamped `stamp` (Unix seconds) is now; negative if it is from the future.
@@ -211,6 +241,7 @@ impl Streams {
             context_bytes,
             stale: self.stale.load(Ordering::Relaxed),
             expired: self.expired.load(Ordering::Relaxed),
+            superseded: self.superseded.load(Ordering::Relaxed),
         }
     }
 
@@ -309,6 +340,10 @@ impl Streams {
             store.bytes = total;
         }
         let e = store.map.get_mut(id).expect("inserted above");
+        if restart && msg.seq.is_some() && e.newest_answered >= msg.seq {
+            // The ground station counts from the start again: so do the answers.
+            e.newest_answered = None;
+        }
         if msg.seq.is_some() {
             e.newest_seq = msg.seq;
         }
@@ -364,6 +399,38 @@ impl Streams {
         tokio::spawn(self.clone().drain(id.to_string(), job));
     }
 
+    /// Another instance's command: remember the newest seq answered for the vehicle.
+    fn on_command(&self, sample: &Sample) {
+        let key = sample.key_expr().as_str();
+        let Some(id) = key.strip_prefix(&self.prefix).and_then(|k| k.strip_prefix("/vehicle/")).and_then(|k| k.strip_suffix("/command")) else {
+            return;
+        };
+        if sample.payload().len() > self.svc.config.max_body_bytes {
+            return;
+        }
+        let Ok(Answered { seq: Some(seq), instance }) = serde_json::from_slice(&sample.payload().to_bytes()) else { return };
+        if instance == self.members.me() {
+            return;
+        }
+        let mut store = self.store.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(e) = store.map.get_mut(id) {
+            e.newest_answered = e.newest_answered.max(Some(seq));
+        }
+    }
+
+    /// Whether `seq` is already answered (here or by another instance); marks it answered if not.
+    fn first_answer(&self, id: &str, seq: Option<u64>) -> bool {
+        let Some(seq) = seq else { return true };
+        let mut store = self.store.lock().unwrap_or_else(|p| p.into_inner());
+        let Some(e) = store.map.get_mut(id) else { return true };
+        if e.newest_answered.is_some_and(|n| n >= seq) {
+            self.superseded.fetch_add(1, Ordering::Relaxed);
+            return false;
+        }
+        e.newest_answered = Some(seq);
+        true
+    }
+
     /// The message's context parts, checked against what they replace (a planner is checked
     /// against the vehicle it will fly).
     fn check_context(&self, id: &str, msg: &StateMessage) -> Result<(), ApiError> {
@@ -387,6 +454,7 @@ impl Streams {
                 (world, e.goal.expect("checked"), e.vehicle.clone(), e.planner.clone(), e.context)
             };
             let Job { state, seq, stamp } = job;
+            let epoch = self.members.epoch();
             // A state that waited (for the pool, or behind the plan before it) may have aged out.
             let result = match self.too_old(stamp) {
                 Some(e) => Err(e),
@@ -402,7 +470,20 @@ impl Streams {
             };
             // Ownership may have moved while the plan ran (an instance joined): the new owner
             // answers from now on, and a second command for the same state would race its own.
-            if self.members.owns(&id) {
+            // Published once the view of who owns what has settled, only by the owner, for a
+            // state still fresh and newer than any answered, and only if ownership did not change
+            // while it was planned (another instance may have owned the vehicle then, and
+            // answered newer states while this one was cut off). Anything else is dropped: the
+            // next state is answered.
+            while let Some(wait) = self.members.unsettled_for(self.settings.settle) {
+                tokio::time::sleep(wait).await;
+            }
+            let fresh = result.is_err() || self.too_old(stamp).is_none();
+            let same_view = self.members.epoch() == epoch;
+            if !same_view {
+                self.superseded.fetch_add(1, Ordering::Relaxed);
+            }
+            if same_view && self.members.owns(&id) && fresh && self.first_answer(&id, seq) {
                 match result {
                     Ok(reply) => self.publish_command(&id, &reply, seq, context).await,
                     Err(e) => self.publish_error(&id, &e, seq),
