@@ -88,14 +88,15 @@ paths:
   /metrics:
     get:
       summary: Prometheus text exposition.
-      description: hdwa_requests_total{route,status}, hdwa_plan_seconds (histogram per route), hdwa_in_flight{source}, hdwa_rejected_total{source}, hdwa_pool_workers, hdwa_map_cache_*.
-      security: [{}]
+      description: hdwa_requests_total{route,status}, hdwa_plan_seconds (histogram per route), hdwa_in_flight{source}, hdwa_rejected_total{source}, hdwa_pool_workers, hdwa_map_cache_*. Open unless the service runs with `--metrics-need-token`.
+      security: [{}, { bearer: [] }]
       responses:
         "200":
           description: Metrics.
           content:
             text/plain:
               schema: { type: string }
+        "401": { $ref: "#/components/responses/Unauthorized" }
 components:
   securitySchemes:
     bearer:

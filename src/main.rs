@@ -80,6 +80,9 @@ struct ServeArgs {
     /// Require `Authorization: Bearer TOKEN` on /v1/*.
     #[arg(long, env = "HDWA_TOKEN", hide_env_values = true)]
     token: Option<String>,
+    /// Require the token on /metrics too.
+    #[arg(long, requires = "token")]
+    metrics_need_token: bool,
     /// Allow cross-origin requests from this origin (`*` for any); off by default.
     #[arg(long)]
     cors: Option<String>,
@@ -218,7 +221,13 @@ fn serve(args: ServeArgs) -> Result<(), ApiError> {
         field_work: args.max_field_work,
         ..Limits::default()
     };
-    let mut config = Config { max_body_bytes: args.max_body, token: args.token, cors_origin: args.cors, ..Config::default() };
+    let mut config = Config {
+        max_body_bytes: args.max_body,
+        token: args.token,
+        metrics_need_token: args.metrics_need_token,
+        cors_origin: args.cors,
+        ..Config::default()
+    };
     // Past a day a deadline no longer protects anything (and Duration overflows near 1.8e19 s).
     if !(args.deadline > 0.0 && args.deadline <= 86_400.0) {
         return Err(ApiError::invalid("--deadline", "must be a positive number of seconds, at most 86400 (one day)"));

@@ -323,6 +323,13 @@ async fn the_bearer_token_guards_the_api() {
     // Health, metrics and the page stay open.
     assert_eq!(c.get(s.url("/healthz")).send().await.unwrap().status(), 200);
     assert_eq!(c.get(s.url("/")).send().await.unwrap().status(), 200);
+    assert_eq!(c.get(s.url("/metrics")).send().await.unwrap().status(), 200);
+    // Unless metrics are asked to take the token as well.
+    let config = Config { token: Some("s3cret".into()), metrics_need_token: true, ..Config::default() };
+    let s = Server::start(Limits::default(), config).await;
+    assert_eq!(c.get(s.url("/metrics")).send().await.unwrap().status(), 401);
+    assert_eq!(c.get(s.url("/metrics")).bearer_auth("s3cret").send().await.unwrap().status(), 200);
+    assert_eq!(c.get(s.url("/healthz")).send().await.unwrap().status(), 200);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

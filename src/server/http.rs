@@ -164,7 +164,8 @@ async fn observe(State(svc): State<Arc<Service>>, req: Request, next: Next) -> R
     res
 }
 
-/// `/v1/*` needs `Authorization: Bearer <token>` when a token is set.
+/// `/v1/*` (and `/metrics` with `--metrics-need-token`) needs `Authorization: Bearer <token>`
+/// when a token is set.
 async fn authorize(State(svc): State<Arc<Service>>, req: Request, next: Next) -> Response {
     if let Some(token) = &svc.config.token {
         let given = req.headers().get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|v| v.strip_prefix("Bearer "));
@@ -195,10 +196,14 @@ pub fn router(svc: Arc<Service>) -> Router {
         .route("/v1/simulate", post(simulate).fallback(method_not_allowed))
         .route("/v1/scenarios", get(scenarios))
         .route_layer(middleware::from_fn_with_state(svc.clone(), authorize));
+    let mut metrics_route = Router::new().route("/metrics", get(metrics));
+    if svc.config.metrics_need_token {
+        metrics_route = metrics_route.route_layer(middleware::from_fn_with_state(svc.clone(), authorize));
+    }
     let mut app = Router::new()
         .merge(api)
+        .merge(metrics_route)
         .route("/healthz", get(healthz))
-        .route("/metrics", get(metrics))
         .fallback(static_file)
         .layer(tower_http::catch_panic::CatchPanicLayer::custom(|_| {
             error_response(&ApiError::new("internal", "the service failed on this request"))

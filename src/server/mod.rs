@@ -24,6 +24,8 @@ pub struct Config {
     pub max_body_bytes: usize,
     pub deadline: Duration,
     pub token: Option<String>,
+    /// `/metrics` takes the token too (it tells who is loading the service, and how).
+    pub metrics_need_token: bool,
     pub cors_origin: Option<String>,
     /// Most HTTP connections open at once; more wait in the listen backlog.
     pub max_connections: usize,
@@ -41,6 +43,7 @@ impl Default for Config {
             max_body_bytes: 4 << 20,
             deadline: Duration::from_secs(60),
             token: None,
+            metrics_need_token: false,
             cors_origin: None,
             max_connections: 256,
             read_timeout: Duration::from_secs(10),
