@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Scale-out through a zenoh router, by hand (not in CI: it needs zenohd, `cargo install zenohd`):
+# Scale-out through a zenoh router (run by .ci/run; needs zenohd, `cargo install zenohd`):
 # zenohd on loopback, two `hdwa serve` instances connected to it, three ground stations flying the
 # aligned scenario through it. Each vehicle is planned by the instance its id hashes to.
 #   ZENOHD=/path/to/zenohd bash examples/router-demo.sh

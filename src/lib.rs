@@ -3,6 +3,9 @@
 //! command line, the HTTP service, zenoh, the web page — is a thin adapter over [`api`], which speaks
 //! the JSON of `api/openapi.yaml`.
 //!
+//! Without the default `server` feature the crate is the planner core alone (no tokio, axum or
+//! zenoh): `hybrid-dwa = { version = "0.1", default-features = false }`.
+//!
 //! Frames and units everywhere: x north, y east (m); heading from north, clockwise (rad); body
 //! velocity `[vx, vy, omega]` (m/s, m/s, rad/s).
 
@@ -20,5 +23,6 @@ pub mod world;
 pub mod api;
 pub mod scenarios;
 pub mod svg;
+#[cfg(feature = "server")]
 pub mod server;
 pub mod suite;

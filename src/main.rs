@@ -33,7 +33,8 @@ enum Cmd {
     /// Fly the three modes on one scenario and print a table.
     Compare {
         file: String,
-        /// `progress` (default) or `paper` (Eq. 8-11 as written).
+        /// `navigation` (the default: guided by the cost-to-go around obstacles), `progress`, or
+        /// `paper` (Eq. 8-11 as written); the scenario's own setting if left out.
         #[arg(long, value_parser = parse_objective)]
         objective: Option<ObjectiveKind>,
         /// Draw the three flights on the map as SVG (north up).
@@ -53,6 +54,7 @@ enum Cmd {
         /// Only this mode (holonomic, nonholonomic, hybrid); the hybrid's dominance needs all three.
         #[arg(long, value_parser = parse_mode)]
         mode: Option<Mode>,
+        /// `navigation` (the default), `progress` or `paper`.
         #[arg(long, value_parser = parse_objective)]
         objective: Option<ObjectiveKind>,
         /// Flights at a time (default: one per core).

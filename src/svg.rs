@@ -6,12 +6,12 @@ use crate::api::{SimulateReply, SimulateRequest};
 use crate::window::Mode;
 use crate::world::{ObstacleShape, World};
 
-/// Colour of each mode, shared with the web page.
+/// Colour of each mode: the web page's (`web/js/modes.js`), so pictures and page agree.
 pub fn colour(mode: Mode) -> &'static str {
     match mode {
-        Mode::Holonomic => "#1f77b4",
-        Mode::Nonholonomic => "#d62728",
-        Mode::Hybrid => "#2ca02c",
+        Mode::Holonomic => "#1f6fd1",
+        Mode::Nonholonomic => "#e07b00",
+        Mode::Hybrid => "#1a9a4b",
     }
 }
 

@@ -71,7 +71,7 @@ pub struct Obstacle {
 
 impl Obstacle {
     /// Builds the query shape. Validation (finite numbers, positive sizes, simple polygons) happens at
-    /// the edge, in `wire::validate`; this only refuses what would make the geometry meaningless.
+    /// the edge, in `api::validate`; this only refuses what would make the geometry meaningless.
     pub fn new(shape: ObstacleShape) -> Result<Self, String> {
         let (geometry, aabb) = match &shape {
             ObstacleShape::Circle { center, radius } => (

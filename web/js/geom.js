@@ -108,3 +108,9 @@ export function fmt(v, d = 1) {
   const s = Number(v).toFixed(d);
   return /^-0(\.0*)?$/.test(s) ? s.slice(1) : s;
 }
+
+/** `fmt` without trailing zeros after the point ("2.50" -> "2.5", "30" stays "30"). */
+export function fmtShort(v, d = 2) {
+  const s = fmt(v, d);
+  return s.includes('.') ? s.replace(/\.?0+$/, '') : s;
+}

@@ -1,7 +1,7 @@
 // The selection panel: exact numbers for the selected obstacle, the start or the goal, with
 // rotation and heading in degrees and a delete button. Edits here are undo steps too.
 
-import { DEG, fmt, round } from './geom.js';
+import { DEG, fmt, fmtShort, round } from './geom.js';
 
 const num = (label, value, unit, onSet, extra = {}) => ({ label, value, unit, onSet, ...extra });
 
@@ -98,7 +98,7 @@ export class SelectionPanel {
       const input = document.createElement('input');
       input.type = 'number';
       input.step = 'any';
-      input.value = fmt(f.value, 2).replace(/\.?0+$/, '') || '0';
+      input.value = fmtShort(f.value, 2);
       input.dataset.sel = f.name || f.label;
       input.addEventListener('change', () => {
         const v = Number(input.value);

@@ -2,7 +2,7 @@
 // radians. Each input keeps its exact wire value, so a default such as 0.349 rad is sent back
 // unchanged unless the person edits the field.
 
-import { DEG, KT, fmt } from './geom.js';
+import { DEG, KT, fmt, fmtShort } from './geom.js';
 
 const F = (path, label, unit, factor, wire, decimals = 2) => ({ path, label, unit, factor, wire, decimals });
 // A setting beyond the paper's tables: left blank (not sent) unless a person or a loaded map sets it.
@@ -93,7 +93,7 @@ export class Settings {
       input.step = 'any';
       input.name = f.path;
       input.dataset.field = f.path;
-      input.placeholder = fmt(f.wire / f.factor, f.decimals).replace(/\.?0+$/, '') || '0';
+      input.placeholder = fmtShort(f.wire / f.factor, f.decimals);
       if (f.blank) {
         input.placeholder += ' (default)';
         row.title = 'An extension of this service; left blank, the service uses its default.';
@@ -140,7 +140,7 @@ export class Settings {
       }
       const wire = typeof v === 'number' ? v : f.wire;
       input.dataset.wire = String(wire);
-      input.value = fmt(wire / f.factor, f.decimals).replace(/\.?0+$/, '') || '0';
+      input.value = fmtShort(wire / f.factor, f.decimals);
       this.updateHint(f);
     }
     this.clearErrors();
