@@ -5,6 +5,7 @@ pub mod connections;
 pub mod http;
 pub mod metrics;
 pub mod pool;
+pub mod vehicles;
 pub mod zenoh;
 
 use std::sync::Arc;
