@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use hybrid_dwa::api::{ApiError, Engine, Limits, PlanRequest, Scenario, SimulateReply, SimulateRequest, parse};
+use hybrid_dwa::api::{ApiError, Code, Engine, Limits, PlanRequest, Scenario, SimulateReply, SimulateRequest, parse};
 use hybrid_dwa::objective::ObjectiveKind;
 use hybrid_dwa::suite::{self, Family};
 use hybrid_dwa::window::Mode;
@@ -183,7 +183,7 @@ fn read_input(file: &str) -> Result<Vec<u8>, ApiError> {
     } else {
         std::fs::read(file).map(|b| bytes = b)
     };
-    result.map_err(|e| ApiError::new("io", format!("cannot read {file}: {e}")))?;
+    result.map_err(|e| ApiError::new(Code::Io, format!("cannot read {file}: {e}")))?;
     Ok(bytes)
 }
 
@@ -257,12 +257,12 @@ fn serve(args: ServeArgs) -> Result<(), ApiError> {
         return Err(ApiError::invalid("--cors", "must be an origin like http://127.0.0.1:3000 or *"));
     }
     let svc = Service::new(Engine::new(limits), config);
-    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build().map_err(|e| ApiError::new("io", e.to_string()))?;
+    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build().map_err(|e| ApiError::new(Code::Io, e.to_string()))?;
     rt.block_on(async move {
         let _zenoh = start_zenoh(&svc, &args.zenoh).await?;
         server::http::serve(svc, args.http, server::http::shutdown_signal())
             .await
-            .map_err(|e| ApiError::new("io", format!("cannot serve on {}: {e}", args.http)))
+            .map_err(|e| ApiError::new(Code::Io, format!("cannot serve on {}: {e}", args.http)))
     })
 }
 
@@ -312,7 +312,7 @@ fn run(cli: Cli) -> Result<(), ApiError> {
             if let Some(path) = svg {
                 let map = engine.map(&req.world, 10.0, 0.25)?;
                 let picture = hybrid_dwa::svg::draw(&map.world, &req, &[(req.planner.mode, &reply)]);
-                std::fs::write(&path, picture).map_err(|e| ApiError::new("io", format!("cannot write {}: {e}", path.display())))?;
+                std::fs::write(&path, picture).map_err(|e| ApiError::new(Code::Io, format!("cannot write {}: {e}", path.display())))?;
             }
         }
         Cmd::Plan { file } => {
@@ -352,7 +352,7 @@ fn run(cli: Cli) -> Result<(), ApiError> {
                 let map = engine.map(&base.world, 10.0, 0.25)?;
                 let refs: Vec<(Mode, &SimulateReply)> = flights.iter().map(|(m, r)| (*m, r)).collect();
                 let picture = hybrid_dwa::svg::draw(&map.world, &base, &refs);
-                std::fs::write(&path, picture).map_err(|e| ApiError::new("io", format!("cannot write {}: {e}", path.display())))?;
+                std::fs::write(&path, picture).map_err(|e| ApiError::new(Code::Io, format!("cannot write {}: {e}", path.display())))?;
             }
         }
         Cmd::Suite { seed, maps, family, mode, objective, threads, planner, dump } => {
@@ -365,13 +365,13 @@ fn run(cli: Cli) -> Result<(), ApiError> {
             };
             let modes: Vec<Mode> = mode.map_or(Mode::ALL.to_vec(), |m| vec![m]);
             if let Some(dir) = &dump {
-                std::fs::create_dir_all(dir).map_err(|e| ApiError::new("io", e.to_string()))?;
+                std::fs::create_dir_all(dir).map_err(|e| ApiError::new(Code::Io, e.to_string()))?;
                 for &f in &families {
                     for i in 0..maps {
                         let s = suite::generate(f, seed, i);
                         let path = dir.join(format!("{}.json", s.name));
                         std::fs::write(&path, serde_json::to_string_pretty(&s).expect("scenario serialises"))
-                            .map_err(|e| ApiError::new("io", e.to_string()))?;
+                            .map_err(|e| ApiError::new(Code::Io, e.to_string()))?;
                     }
                 }
             }

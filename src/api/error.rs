@@ -2,10 +2,69 @@
 
 use serde::Serialize;
 
+/// Every error class the service answers with, one HTTP status each. On the wire it is the
+/// snake-case name (`"invalid_request"`), in the error body's `code`, on HTTP and zenoh alike.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Code {
+    /// Malformed or out of range; `field` names the part at fault.
+    InvalidRequest,
+    /// The body, a head or a stamped state did not arrive in time.
+    RequestTimeout,
+    /// Over a cap of the service.
+    TooLarge,
+    /// The body is not JSON.
+    UnsupportedMediaType,
+    Unauthorized,
+    NotFound,
+    MethodNotAllowed,
+    /// Every worker is busy (or the stream's store is full).
+    Overloaded,
+    /// The request took longer than the deadline.
+    Timeout,
+    /// A file of the command line could not be read or written.
+    Io,
+    Internal,
+}
+
+impl Code {
+    /// The HTTP status this class maps to.
+    pub fn status(self) -> u16 {
+        match self {
+            Code::InvalidRequest => 400,
+            Code::Unauthorized => 401,
+            Code::NotFound => 404,
+            Code::MethodNotAllowed => 405,
+            Code::RequestTimeout => 408,
+            Code::TooLarge => 413,
+            Code::UnsupportedMediaType => 415,
+            Code::Overloaded => 503,
+            Code::Timeout => 504,
+            Code::Io | Code::Internal => 500,
+        }
+    }
+
+    /// The wire name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Code::InvalidRequest => "invalid_request",
+            Code::RequestTimeout => "request_timeout",
+            Code::TooLarge => "too_large",
+            Code::UnsupportedMediaType => "unsupported_media_type",
+            Code::Unauthorized => "unauthorized",
+            Code::NotFound => "not_found",
+            Code::MethodNotAllowed => "method_not_allowed",
+            Code::Overloaded => "overloaded",
+            Code::Timeout => "timeout",
+            Code::Io => "io",
+            Code::Internal => "internal",
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ApiError {
-    /// Machine-readable class: `invalid_request`, `too_large`, `overloaded`, `timeout`, `internal`.
-    pub code: &'static str,
+    pub code: Code,
     pub message: String,
     /// Dotted path of the field at fault (`planner.dt`, `world.obstacles.3.radius`), when one is.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -19,26 +78,17 @@ pub struct ErrorBody<'a> {
 
 impl ApiError {
     pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
-        ApiError { code: "invalid_request", message: message.into(), field: Some(field.into()) }
+        ApiError { code: Code::InvalidRequest, message: message.into(), field: Some(field.into()) }
     }
     pub fn too_large(field: impl Into<String>, message: impl Into<String>) -> Self {
-        ApiError { code: "too_large", message: message.into(), field: Some(field.into()) }
+        ApiError { code: Code::TooLarge, message: message.into(), field: Some(field.into()) }
     }
-    pub fn new(code: &'static str, message: impl Into<String>) -> Self {
+    pub fn new(code: Code, message: impl Into<String>) -> Self {
         ApiError { code, message: message.into(), field: None }
     }
     /// The HTTP status this error maps to.
     pub fn status(&self) -> u16 {
-        match self.code {
-            "invalid_request" => 400,
-            "request_timeout" => 408,
-            "too_large" => 413,
-            "unsupported_media_type" => 415,
-            "unprocessable" => 422,
-            "overloaded" => 503,
-            "timeout" => 504,
-            _ => 500,
-        }
+        self.code.status()
     }
     pub fn to_json(&self) -> String {
         serde_json::to_string(&ErrorBody { error: self }).expect("error body serialises")
@@ -48,8 +98,8 @@ impl ApiError {
 impl std::fmt::Display for ApiError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match &self.field {
-            Some(field) => write!(f, "{}: {} ({})", field, self.message, self.code),
-            None => write!(f, "{} ({})", self.message, self.code),
+            Some(field) => write!(f, "{}: {} ({})", field, self.message, self.code.name()),
+            None => write!(f, "{} ({})", self.message, self.code.name()),
         }
     }
 }
@@ -68,7 +118,7 @@ pub fn parse<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError
         };
         let field = if field.is_empty() || field == "?" { None } else { Some(field) };
         let field = field.map(|f| obstacle_field(bytes, &f).unwrap_or(f));
-        ApiError { code: "invalid_request", message, field }
+        ApiError { code: Code::InvalidRequest, message, field }
     })
 }
 

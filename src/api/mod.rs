@@ -10,7 +10,7 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 pub use cache::{CacheStats, Map, MapCache};
-pub use error::{ApiError, parse};
+pub use error::{ApiError, Code, parse};
 pub use types::*;
 
 use crate::objective::Objective;
@@ -131,7 +131,7 @@ impl Engine {
         match (failure, map) {
             (Some(e), _) => Err(e),
             (None, Some(map)) => Ok(map),
-            (None, None) => Err(ApiError::new("internal", "the map could not be built")),
+            (None, None) => Err(ApiError::new(Code::Internal, "the map could not be built")),
         }
     }
 

@@ -15,7 +15,7 @@ use axum::Router;
 
 use super::Service;
 use super::pool::Source;
-use crate::api::{ApiError, PlanRequest, SimulateRequest, parse};
+use crate::api::{ApiError, Code, PlanRequest, SimulateRequest, parse};
 
 mod web {
     include!(concat!(env!("OUT_DIR"), "/web_files.rs"));
@@ -60,7 +60,7 @@ async fn read_body(body: Body, cap: usize) -> Result<Bytes, ApiError> {
         if too_large {
             ApiError::too_large("body", format!("the request body is over the size cap of {cap} bytes"))
         } else {
-            ApiError::new("invalid_request", format!("cannot read the body: {e}"))
+            ApiError::new(Code::InvalidRequest, format!("cannot read the body: {e}"))
         }
     })
 }
@@ -76,7 +76,7 @@ fn json_body(headers: &axum::http::HeaderMap) -> Result<(), ApiError> {
     } else {
         let shown = if given.is_empty() { "none".to_string() } else { format!("{given:?}") };
         Err(ApiError {
-            code: "unsupported_media_type",
+            code: Code::UnsupportedMediaType,
             message: format!("send the body as JSON with Content-Type: application/json (got {shown})"),
             field: None,
         })
@@ -92,7 +92,7 @@ async fn admitted<T: serde::de::DeserializeOwned>(svc: &Service, req: Request) -
     let t = svc.config.read_timeout;
     let body = tokio::time::timeout(t, read_body(req.into_body(), svc.config.max_body_bytes))
         .await
-        .map_err(|_| ApiError::new("request_timeout", format!("the body did not arrive within {t:?}: send it whole, at once")))??;
+        .map_err(|_| ApiError::new(Code::RequestTimeout, format!("the body did not arrive within {t:?}: send it whole, at once")))??;
     Ok((slot, parse(&body)?))
 }
 
@@ -142,7 +142,7 @@ async fn static_file(req: Request) -> Response {
     let path = if path.is_empty() { "index.html" } else { path };
     match web::FILES.iter().find(|(p, _)| *p == path) {
         Some((p, bytes)) => ([(header::CONTENT_TYPE, content_type(p))], Body::from(*bytes)).into_response(),
-        None => error_response(&ApiError { code: "not_found", message: format!("no such route or file: /{path}"), field: None })
+        None => error_response(&ApiError { code: Code::NotFound, message: format!("no such route or file: /{path}"), field: None })
             .with_status(StatusCode::NOT_FOUND),
     }
 }
@@ -170,7 +170,7 @@ async fn authorize(State(svc): State<Arc<Service>>, req: Request, next: Next) ->
     if let Some(token) = &svc.config.token {
         let given = req.headers().get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|v| v.strip_prefix("Bearer "));
         if !given.is_some_and(|g| same_secret(g.as_bytes(), token.as_bytes())) {
-            let e = ApiError { code: "unauthorized", message: "send Authorization: Bearer <token> (hdwa serve --token)".into(), field: None };
+            let e = ApiError { code: Code::Unauthorized, message: "send Authorization: Bearer <token> (hdwa serve --token)".into(), field: None };
             let mut r = error_response(&e).with_status(StatusCode::UNAUTHORIZED);
             r.headers_mut().insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
             return r;
@@ -186,7 +186,7 @@ fn same_secret(given: &[u8], token: &[u8]) -> bool {
 }
 
 async fn method_not_allowed() -> Response {
-    error_response(&ApiError { code: "method_not_allowed", message: "use POST with a JSON body".into(), field: None })
+    error_response(&ApiError { code: Code::MethodNotAllowed, message: "use POST with a JSON body".into(), field: None })
         .with_status(StatusCode::METHOD_NOT_ALLOWED)
 }
 
@@ -206,7 +206,7 @@ pub fn router(svc: Arc<Service>) -> Router {
         .route("/healthz", get(healthz))
         .fallback(static_file)
         .layer(tower_http::catch_panic::CatchPanicLayer::custom(|_| {
-            error_response(&ApiError::new("internal", "the service failed on this request"))
+            error_response(&ApiError::new(Code::Internal, "the service failed on this request"))
         }));
     if let Some(origin) = &svc.config.cors_origin {
         let cors = tower_http::cors::CorsLayer::new()

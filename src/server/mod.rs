@@ -11,7 +11,7 @@ pub mod zenoh;
 use std::sync::Arc;
 use std::time::Duration;
 
-use crate::api::{ApiError, Engine};
+use crate::api::{ApiError, Code, Engine};
 use metrics::Metrics;
 use pool::{CancelOnDrop, Pool, Source};
 
@@ -97,7 +97,7 @@ impl Service {
             .submit(move || {
                 // A job whose caller gave up while it queued (deadline, disconnect) never starts.
                 if cancel.load(std::sync::atomic::Ordering::Relaxed) {
-                    return Err(ApiError::new("timeout", "the caller gave up before the job started"));
+                    return Err(ApiError::new(Code::Timeout, "the caller gave up before the job started"));
                 }
                 let r = work(&me.engine, &cancel);
                 me.metrics.work(route, began.elapsed().as_secs_f64());
@@ -106,14 +106,14 @@ impl Service {
             .map_err(|_| overloaded())?;
         match tokio::time::timeout(self.config.deadline, rx).await {
             Ok(Ok(Ok(r))) => r,
-            Ok(Ok(Err(panic))) => Err(ApiError::new("internal", format!("the planner failed on this request: {panic}"))),
-            Ok(Err(_)) => Err(ApiError::new("internal", "the planning worker went away")),
-            Err(_) => Err(ApiError::new("timeout", format!("the request took longer than the deadline of {:?}", self.config.deadline))),
+            Ok(Ok(Err(panic))) => Err(ApiError::new(Code::Internal, format!("the planner failed on this request: {panic}"))),
+            Ok(Err(_)) => Err(ApiError::new(Code::Internal, "the planning worker went away")),
+            Err(_) => Err(ApiError::new(Code::Timeout, format!("the request took longer than the deadline of {:?}", self.config.deadline))),
         }
     }
 }
 
 /// The contract's answer of a full pool (503 with Retry-After on HTTP).
 fn overloaded() -> ApiError {
-    ApiError::new("overloaded", "every planning worker is busy: retry shortly")
+    ApiError::new(Code::Overloaded, "every planning worker is busy: retry shortly")
 }

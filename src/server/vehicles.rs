@@ -20,7 +20,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use super::zenoh::messages::{StateMessage, world_bytes};
-use crate::api::{ApiError, StateSpec, WorldSpec};
+use crate::api::{ApiError, Code, StateSpec, WorldSpec};
 use crate::planner::PlannerParams;
 use crate::rollout::Goal;
 use crate::vehicle::Vehicle;
@@ -173,7 +173,7 @@ impl Store {
             }
             if self.map.len() >= self.bounds.max_vehicles {
                 let text = format!("this instance already tracks {} vehicles: retry when one goes quiet", self.bounds.max_vehicles);
-                return Filed::Refused(ApiError::new("overloaded", text));
+                return Filed::Refused(ApiError::new(Code::Overloaded, text));
             }
             self.map.insert(id.to_string(), Entry::new(now));
         }
@@ -308,7 +308,7 @@ mod tests {
 
     fn field(f: &Filed) -> Option<&str> {
         match f {
-            Filed::Refused(e) => e.field.as_deref().or(Some(e.code)),
+            Filed::Refused(e) => e.field.as_deref().or(Some(e.code.name())),
             _ => None,
         }
     }

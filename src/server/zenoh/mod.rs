@@ -22,7 +22,7 @@ use zenoh::Session;
 use zenoh::sample::SampleKind;
 
 use super::Service;
-use crate::api::ApiError;
+use crate::api::{ApiError, Code};
 pub use shard::Membership;
 pub use messages::{CommandMessage, StateMessage};
 pub use stream::StreamStats;
@@ -141,7 +141,7 @@ pub struct Transport {
 }
 
 fn zerr(what: &str) -> impl Fn(zenoh::Error) -> ApiError + '_ {
-    move |e| ApiError::new("internal", format!("zenoh: cannot {what}: {e}"))
+    move |e| ApiError::new(Code::Internal, format!("zenoh: cannot {what}: {e}"))
 }
 
 /// Open a session with `config` and serve `svc` on it.
