@@ -21,13 +21,13 @@ fn cycles(c: &mut Criterion) {
     let start = State::from(&req.start);
     // A cruise state: where the hybrid flight is after 8 s.
     let mut hybrid = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
-    let flight = sim::simulate(&mut hybrid, &map.world, &map.field, &start, &req.goal, Budget::new(8.0), None);
+    let flight = sim::simulate(&mut hybrid, &map.world, &map.field, &start, &req.goal, Budget::new(8.0), None, sim::wall_clock);
     let cruise = flight.steps.last().expect("steps").state;
     // A fast state, above the transition speed: the non-holonomic flight at its top speed.
     let mut params = req.planner.clone();
     params.mode = Mode::Nonholonomic;
     let mut fast_planner = planner_for(&req.vehicle, &params, &map, &req.goal);
-    let flight = sim::simulate(&mut fast_planner, &map.world, &map.field, &start, &req.goal, Budget::new(60.0), None);
+    let flight = sim::simulate(&mut fast_planner, &map.world, &map.field, &start, &req.goal, Budget::new(60.0), None, sim::wall_clock);
     let fast = flight.steps.iter().max_by(|a, b| a.state.velocity.vx.total_cmp(&b.state.velocity.vx)).expect("steps").state;
     assert!(fast.velocity.vx > req.vehicle.transition_speed, "the fast state is fast");
 

@@ -2,7 +2,6 @@
 //! the response model, referee the flown segment with the exact distance, and stop with an outcome.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
@@ -110,8 +109,24 @@ impl Flight {
     }
 }
 
+/// A monotonic clock in microseconds, read around each planning cycle to report its cost. The
+/// simulation itself never depends on it: pass [`no_clock`] for replies that are the same bytes on
+/// every run.
+pub type Clock = fn() -> u64;
+
+/// The process's monotonic clock, in microseconds since its first reading.
+pub fn wall_clock() -> u64 {
+    static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    START.get_or_init(std::time::Instant::now).elapsed().as_micros() as u64
+}
+
+/// A clock that stands still: every cycle is reported as taking 0 us.
+pub fn no_clock() -> u64 {
+    0
+}
+
 /// Fly from `start` to `goal` within `budget`. `cancel`, when set, ends the flight at the next cycle
-/// with [`Outcome::Cancelled`].
+/// with [`Outcome::Cancelled`]; `clock` times the planning cycles.
 pub fn simulate(
     planner: &mut Planner,
     world: &World,
@@ -120,6 +135,7 @@ pub fn simulate(
     goal: &Goal,
     budget: Budget,
     cancel: Option<&AtomicBool>,
+    clock: Clock,
 ) -> Flight {
     let Budget { max_time, stall_window, stall_progress } = budget;
     let dt = planner.params.dt;
@@ -163,9 +179,9 @@ pub fn simulate(
         } else if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             outcome = Outcome::Cancelled;
         } else {
-            let began = Instant::now();
+            let began = clock();
             let plan = planner.plan(&s, goal, field, false);
-            record.plan_time_us = began.elapsed().as_micros() as u64;
+            record.plan_time_us = clock().saturating_sub(began);
             record.command = plan.command;
             record.terms = plan.score.terms;
             record.total = plan.score.total;

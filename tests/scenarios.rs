@@ -117,3 +117,17 @@ fn the_navigation_objective_escapes_a_dead_end() {
         assert!(path.min_clearance > 0.0);
     }
 }
+
+#[test]
+fn with_a_still_clock_a_simulation_is_the_same_bytes_every_time() {
+    let req = scenarios::by_name("narrow-passage").unwrap().request;
+    let run = |engine: Engine| serde_json::to_string(&engine.simulate(&req, None).unwrap()).unwrap();
+    let still = || Engine::default().with_clock(hybrid_dwa::sim::no_clock);
+    assert_eq!(run(still()), run(still()));
+    // The wall clock is the default, and it is what differs: the flights themselves are equal.
+    let timed: serde_json::Value = serde_json::from_str(&run(Engine::default())).unwrap();
+    let untimed: serde_json::Value = serde_json::from_str(&run(still())).unwrap();
+    assert_eq!(timed["trajectory"], untimed["trajectory"]);
+    assert!(timed["stats"]["plan_time_us"]["median"].as_u64().unwrap() > 0);
+    assert_eq!(untimed["stats"]["plan_time_us"]["median"], 0);
+}

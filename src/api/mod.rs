@@ -75,6 +75,8 @@ impl Default for Limits {
 pub struct Engine {
     pub limits: Limits,
     cache: MapCache,
+    /// Times the planning cycles of a simulation (the edge's choice: the wall clock by default).
+    clock: sim::Clock,
 }
 
 impl Default for Engine {
@@ -86,7 +88,13 @@ impl Default for Engine {
 impl Engine {
     pub fn new(limits: Limits) -> Self {
         let cache = MapCache::new(limits.cache_bytes);
-        Engine { limits, cache }
+        Engine { limits, cache, clock: sim::wall_clock }
+    }
+
+    /// The same engine timing its simulations with `clock` ([`sim::no_clock`]: replies that are
+    /// the same bytes on every run).
+    pub fn with_clock(self, clock: sim::Clock) -> Self {
+        Engine { clock, ..self }
     }
 
     pub fn cache_stats(&self) -> CacheStats {
@@ -174,6 +182,7 @@ impl Engine {
             &req.goal,
             Budget::for_vehicle(req.max_time, &req.vehicle),
             cancel,
+            self.clock,
         );
         Ok(simulate_reply(&planner.objective, &flight))
     }
