@@ -86,6 +86,18 @@ fn none_stale(st: &Station, fleet: &[String], strict: bool) {
     }
 }
 
+/// Every vehicle b owned was commanded by a within the lease plus 1 s of b's fault at `since`.
+fn a_took_over_within_the_lease(st: &Station, fleet: &[String], since: Instant, fault: &str) {
+    let owned_by_b: Vec<&String> = fleet.iter().filter(|v| hybrid_dwa::server::zenoh::shard::owner(["a", "b"], v) == Some("b")).collect();
+    assert!(!owned_by_b.is_empty());
+    for v in owned_by_b {
+        let first = st.commands(v).into_iter().find(|c| c.at > since && c.instance == "a").expect("a took over");
+        let gap = first.at - since;
+        eprintln!("{v}: commanded again by a {gap:?} after b {fault} (lease {LEASE:?})");
+        assert!(gap <= LEASE + Duration::from_secs(1), "{v}: {gap:?} without commands, past the lease plus 1 s");
+    }
+}
+
 fn unix_now() -> f64 {
     SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_secs_f64()
 }
@@ -199,20 +211,13 @@ async fn a_killed_instance_hands_its_vehicles_over_within_the_lease() {
     let fleet = fleet();
     let st = Station::start("k1", router, "peer", &fleet).await;
     warm_up(&st, &fleet).await;
-    let owned_by_b: Vec<String> = fleet.iter().filter(|v| hybrid_dwa::server::zenoh::shard::owner(["a", "b"], v) == Some("b")).cloned().collect();
-    assert!(!owned_by_b.is_empty());
 
     // SIGKILL: no close message; the router notices only when the lease on b's link runs out.
     let killed = Instant::now();
     b.0.kill().unwrap();
     let by = st.all_answered_after(&fleet, killed + Duration::from_millis(200), LEASE + Duration::from_secs(10)).await;
     assert!(by.iter().all(|i| i == "a"), "{by:?}");
-    for v in &owned_by_b {
-        let first = st.commands(v).into_iter().find(|c| c.at > killed && c.instance == "a").unwrap();
-        let gap = first.at - killed;
-        eprintln!("{v}: commanded again by a {gap:?} after b was killed (lease {LEASE:?})");
-        assert!(gap <= LEASE + Duration::from_secs(1), "{v}: {gap:?} without commands, past the lease plus 1 s");
-    }
+    a_took_over_within_the_lease(&st, &fleet, killed, "was killed");
     tokio::time::sleep(Duration::from_secs(1)).await;
     none_stale(&st, &fleet, true);
 }
@@ -229,17 +234,11 @@ async fn a_frozen_instance_is_replaced_within_the_lease_and_answers_nothing_stal
     let fleet = fleet();
     let st = Station::start("k3", router, "peer", &fleet).await;
     warm_up(&st, &fleet).await;
-    let owned_by_b: Vec<String> = fleet.iter().filter(|v| hybrid_dwa::server::zenoh::shard::owner(["a", "b"], v) == Some("b")).cloned().collect();
 
     let frozen = Instant::now();
     signal(&b.0, "-STOP");
     st.all_answered_after(&fleet, frozen + LEASE, LEASE + Duration::from_secs(10)).await;
-    for v in &owned_by_b {
-        let first = st.commands(v).into_iter().find(|c| c.at > frozen && c.instance == "a").expect("a took over");
-        let gap = first.at - frozen;
-        eprintln!("{v}: commanded again by a {gap:?} after b froze (lease {LEASE:?})");
-        assert!(gap <= LEASE + Duration::from_secs(1), "{v}: {gap:?} without commands, past the lease plus 1 s");
-    }
+    a_took_over_within_the_lease(&st, &fleet, frozen, "froze");
     // Thawed, b finds states seconds old in its buffers: refused by their stamps, never answered.
     signal(&b.0, "-CONT");
     let thawed = Instant::now();

@@ -5,7 +5,8 @@
 //! async runtime.
 //!
 //! - `queryables.rs`: request/reply.
-//! - `stream.rs`: the vehicle streams, their context store and the one-plan-in-flight rule.
+//! - `messages.rs`: the stream's payloads.
+//! - `stream.rs`: the vehicle streams over the transport-free store of `server/vehicles.rs`.
 //! - `shard.rs`: who plans which vehicle (rendezvous hashing over the liveliness tokens).
 
 pub mod messages;
@@ -43,8 +44,8 @@ pub struct Settings {
     pub max_age: Duration,
     /// Most bytes of worlds the context store holds, over all vehicles.
     pub context_bytes: usize,
-    /// After the set of live instances changes, how long an instance publishes no command (see
-    /// [`Membership::settled`]).
+    /// After the set of live instances changes, how long an instance holds its commands (see
+    /// [`Membership::unsettled_for`]).
     pub settle: Duration,
 }
 

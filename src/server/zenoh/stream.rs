@@ -177,11 +177,16 @@ impl Streams {
         Some(e)
     }
 
+    /// The vehicle id in `<prefix>/vehicle/<id><suffix>`.
+    fn vehicle_of<'k>(&self, key: &'k str, suffix: &str) -> Option<&'k str> {
+        key.strip_prefix(&self.prefix)?.strip_prefix("/vehicle/")?.strip_suffix(suffix)
+    }
+
     /// File one received state (on the intake thread, in arrival order).
     fn on_state(self: &Arc<Self>, sample: &Sample) {
         self.states.fetch_add(1, Ordering::Relaxed);
         let key = sample.key_expr().as_str();
-        let Some(id) = key.strip_prefix(&self.prefix).and_then(|k| k.strip_prefix("/vehicle/")).and_then(|k| k.strip_suffix("/state")) else {
+        let Some(id) = self.vehicle_of(key, "/state") else {
             return;
         };
         // Only the owner answers, errors included; the others just keep the context.
@@ -237,7 +242,7 @@ impl Streams {
     /// Another instance's command: remember the newest seq answered for the vehicle.
     fn on_command(&self, sample: &Sample) {
         let key = sample.key_expr().as_str();
-        let Some(id) = key.strip_prefix(&self.prefix).and_then(|k| k.strip_prefix("/vehicle/")).and_then(|k| k.strip_suffix("/command")) else {
+        let Some(id) = self.vehicle_of(key, "/command") else {
             return;
         };
         if sample.payload().len() > self.svc.config.max_body_bytes {
