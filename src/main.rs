@@ -61,7 +61,7 @@ enum Cmd {
         #[arg(long)]
         threads: Option<usize>,
         /// Planner settings for every flight, as the request's `planner` object (JSON), e.g.
-        /// '{"weights": {"margin": 1}}'; `mode` and `--objective` still apply on top.
+        /// '{"weights": {"distance": 0.3}}'; `mode` and `--objective` still apply on top.
         #[arg(long)]
         planner: Option<String>,
         /// Write each generated map as a scenario file into this folder.

@@ -176,7 +176,7 @@ impl RolloutSetup<'_> {
                 // and its escape clearance counts the contact (zero clearance plus the escape
                 // bonus of that time). Before this, every command that hit anything within 5 s was
                 // dropped, which kept a fast aircraft in a forest below half its top speed.
-                escape_best = escape_best.min(radius + bonus);
+                escape_best = escape_best.min(self.sidestep(&next.state, bonus).min(radius + bonus));
                 break;
             }
             duration = k as f64 * self.response.dt;
@@ -235,6 +235,22 @@ impl RolloutSetup<'_> {
         Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, arrival }
     }
 
+    /// Centre distance (m) the vehicle would have at `s`'s position had it escaped sideways by `by`
+    /// metres, to whichever side of its course is clearer. A sidestep clears a post but not a wall
+    /// across the course: counting the full escape bonus at every contact sent a vehicle at a wall
+    /// at full speed until braking was all that was left, and it stopped pressed against it.
+    fn sidestep(&self, s: &State, by: f64) -> f64 {
+        let v = &s.velocity;
+        let (sin, cos) = s.heading.sin_cos();
+        let (north, east) = (v.vx * cos - v.vy * sin, v.vx * sin + v.vy * cos);
+        let speed = north.hypot(east);
+        if speed < 1e-9 {
+            return f64::INFINITY;
+        }
+        let (nx, ny) = (-east / speed * by, north / speed * by);
+        self.field.lower_bound(s.x + nx, s.y + ny).max(self.field.lower_bound(s.x - nx, s.y - ny))
+    }
+
     /// Does the footprint stay clear along the straight segment from `a` to `b` (with lower bounds
     /// `da`, `db` at its ends)? One test for the braking check and a rollout's first period.
     fn segment_clear(&self, a: (f64, f64), b: (f64, f64), da: f64, db: f64) -> bool {
@@ -282,5 +298,48 @@ impl RolloutSetup<'_> {
             here = there;
         }
         false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::envelope::EnvelopeReading;
+    use crate::vehicle::{Velocity, Vehicle};
+    use crate::world::{Obstacle, ObstacleShape, World};
+
+    /// Escape clearance (m) of holding 15 m/s north from (0, 0) toward an obstacle 40 m ahead.
+    fn escape_clearance_toward(obstacle: ObstacleShape) -> f64 {
+        let world = World::new(vec![Obstacle::new(obstacle).unwrap()], None);
+        let field = ClearanceField::build(&world, 20.0, 0.25, 1_000_000);
+        let vehicle = Vehicle::default();
+        let response = Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated);
+        let goal = Goal { position: [500.0, 0.0], radius: 5.0 };
+        let setup = RolloutSetup {
+            response: &response,
+            field: &field,
+            goal: &goal,
+            steps: 25,
+            enough: 0.1,
+            stop_at_goal: true,
+            escape: Some(Escape { acceleration: 3.5, after: 0.7, reach: 4.0 }),
+            fallbacks: &[Velocity::ZERO],
+        };
+        let start = Pose::new(State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(15.0, 0.0, 0.0) });
+        let command = Velocity::new(15.0, 0.0, 0.0);
+        let r = setup.run(&start, field.lower_bound(0.0, 0.0), &command, &mut Vec::new(), |_| {});
+        assert!(r.duration < 3.0, "the rollout ends before the contact, {} s", r.duration);
+        r.escape_clearance
+    }
+
+    #[test]
+    fn a_sidestep_clears_a_post_but_not_a_wall() {
+        // Met after about 2.5 s, when the escape bonus is about 0.5 * 3.5 * 1.8^2 = 5.7 m: that far
+        // to the side of a 1 m post is several metres clear; beside a 200 m wall it is not (counting
+        // the bonus alone gave both the term's full reach of 4 m).
+        let post = escape_clearance_toward(ObstacleShape::Circle { center: [40.0, 0.0], radius: 1.0 });
+        let wall = escape_clearance_toward(ObstacleShape::Rectangle { center: [41.0, 0.0], size: [2.0, 200.0], rotation: 0.0 });
+        assert!(post > 3.0, "post: {post}");
+        assert!(wall < 0.5, "wall: {wall}");
     }
 }
