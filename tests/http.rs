@@ -218,6 +218,33 @@ async fn the_map_structure_is_cached_by_content() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn requests_bringing_one_new_map_at_once_build_it_once() {
+    let s = Server::start(Limits::default(), Config { workers: 4, queue: 4, ..Config::default() }).await;
+    let c = client();
+    // A large forest takes long enough to build that the four requests meet while it is built.
+    let mut req = plan_request("narrow-passage");
+    let trees: Vec<Value> = (0..4000).map(|k| json!({"type": "circle", "center": [(k / 64) as f64 * 7.0 - 200.0, (k % 64) as f64 * 7.0 - 220.0], "radius": 0.5})).collect();
+    req["world"] = json!({"obstacles": trees, "bounds": {"min": [-220.0, -240.0], "max": [260.0, 240.0]}});
+    req["state"]["position"] = json!([-215.0, -235.0]);
+    let racers: Vec<_> = (0..4)
+        .map(|_| {
+            let (c, url, req) = (c.clone(), s.url("/v1/plan"), req.clone());
+            tokio::spawn(async move { post(&c, &url, &req).await })
+        })
+        .collect();
+    for racer in racers {
+        let (status, _, body) = racer.await.unwrap();
+        assert_eq!(status, 200, "{body}");
+    }
+    let stats = s.svc.engine.cache_stats();
+    // Each miss either built the map or joined the build in progress; one build in all.
+    assert_eq!(stats.misses - stats.joined, 1, "{stats:?}");
+    assert_eq!(stats.misses + stats.hits, 4);
+    let metrics = c.get(s.url("/metrics")).send().await.unwrap().text().await.unwrap();
+    assert!(metrics.contains(&format!("hdwa_map_cache_joined_total {}", stats.joined)), "{metrics}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_full_pool_answers_503_with_retry_after_and_health_stays_up() {
     let config = Config { workers: 1, queue: 1, ..Config::default() };
     let s = Server::start(Limits::default(), config).await;

@@ -1,9 +1,12 @@
 //! Maps by content: the exact world and its clearance field, built once and shared, bounded in memory
-//! (least recently used goes first). A ground station that sends the same map at 5 Hz pays once.
+//! (least recently used goes first). A ground station that sends the same map at 5 Hz pays once, and
+//! so do ten that send a new map at the same moment: the first request builds it, the others wait
+//! for that build (single flight) instead of each building their own.
 
 use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
+use super::ApiError;
 use crate::world::{Bounds, ClearanceField, CostToGo, World};
 
 pub struct Map {
@@ -57,12 +60,18 @@ pub struct MapCache {
     max_bytes: usize,
 }
 
+/// The outcome of one build, shared by every request that asked for the map while it ran.
+type Building = Arc<OnceLock<Result<Arc<Map>, ApiError>>>;
+
 struct Inner {
     entries: HashMap<Vec<u8>, Entry>,
+    /// Maps being built now, by key.
+    building: HashMap<Vec<u8>, Building>,
     bytes: usize,
     clock: u64,
     hits: u64,
     misses: u64,
+    joined: u64,
 }
 
 /// What the cache holds, for /metrics.
@@ -72,21 +81,24 @@ pub struct CacheStats {
     pub bytes: usize,
     pub hits: u64,
     pub misses: u64,
+    /// Misses that waited for another request's build of the same map rather than building it.
+    pub joined: u64,
 }
 
 impl MapCache {
     pub fn new(max_bytes: usize) -> Self {
         MapCache {
-            inner: Mutex::new(Inner { entries: HashMap::new(), bytes: 0, clock: 0, hits: 0, misses: 0 }),
+            inner: Mutex::new(Inner { entries: HashMap::new(), building: HashMap::new(), bytes: 0, clock: 0, hits: 0, misses: 0, joined: 0 }),
             max_bytes,
         }
     }
 
     /// The map for `key` (the canonical bytes of world and field settings), built by `build` on a miss
-    /// (`None`: it cannot be built, and nothing is cached). The build runs outside the lock; two
-    /// requests racing on one new map may both build it.
-    pub fn get_or_build(&self, key: Vec<u8>, build: impl FnOnce() -> Option<Map>) -> Option<Arc<Map>> {
-        {
+    /// (an error: it cannot be built, and nothing is cached). The build runs outside the cache's lock;
+    /// a request that misses while another builds the same key waits for that build and shares its
+    /// result, error included.
+    pub fn get_or_build(&self, key: Vec<u8>, build: impl FnOnce() -> Result<Map, ApiError>) -> Result<Arc<Map>, ApiError> {
+        let (flight, mine) = {
             let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
             g.clock += 1;
             let now = g.clock;
@@ -94,17 +106,36 @@ impl MapCache {
                 e.used = now;
                 let map = e.map.clone();
                 g.hits += 1;
-                return Some(map);
+                return Ok(map);
             }
             g.misses += 1;
+            match g.building.get(&key) {
+                Some(flight) => {
+                    let flight = flight.clone();
+                    g.joined += 1;
+                    (flight, false)
+                }
+                None => {
+                    let flight = Building::default();
+                    g.building.insert(key.clone(), flight.clone());
+                    (flight, true)
+                }
+            }
+        };
+        if !mine {
+            // Blocks until the builder's `get_or_init` below returns; runs `build` only if that one
+            // panicked before setting a value.
+            return flight.get_or_init(|| build().map(Arc::new)).clone();
         }
-        let map = Arc::new(build()?);
+        let result = flight.get_or_init(|| build().map(Arc::new)).clone();
+        let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+        g.building.remove(&key);
+        let Ok(map) = &result else { return result };
         // Counted at its most: the navigation functions a map may come to hold are built later.
         let navigation = GOALS_PER_MAP * NAVIGATION_NODES * std::mem::size_of::<f32>();
         let bytes = map.field.bytes() + navigation + key.len() + map.world.obstacles.len() * 256;
-        let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
         if bytes > self.max_bytes {
-            return Some(map);
+            return result;
         }
         while g.bytes + bytes > self.max_bytes {
             let Some(oldest) = g.entries.iter().min_by_key(|(_, e)| e.used).map(|(k, _)| k.clone()) else { break };
@@ -117,11 +148,77 @@ impl MapCache {
             g.bytes -= old.bytes;
         }
         g.bytes += bytes;
-        Some(map)
+        result
     }
 
     pub fn stats(&self) -> CacheStats {
         let g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
-        CacheStats { entries: g.entries.len(), bytes: g.bytes, hits: g.hits, misses: g.misses }
+        CacheStats { entries: g.entries.len(), bytes: g.bytes, hits: g.hits, misses: g.misses, joined: g.joined }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Barrier;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    fn tiny_map() -> Map {
+        let world = World::new(Vec::new(), Some(Bounds { min: [0.0, 0.0], max: [10.0, 10.0] }));
+        let field = ClearanceField::build(&world, 10.0, 1.0, 10_000);
+        Map::new(world, field)
+    }
+
+    #[test]
+    fn requests_racing_on_one_new_map_build_it_once_and_share_it() {
+        let cache = MapCache::new(1 << 30);
+        let builds = AtomicUsize::new(0);
+        let start = Barrier::new(4);
+        let maps: Vec<Arc<Map>> = std::thread::scope(|s| {
+            let racers: Vec<_> = (0..4)
+                .map(|_| {
+                    s.spawn(|| {
+                        start.wait();
+                        cache.get_or_build(b"one map".to_vec(), || {
+                            builds.fetch_add(1, Ordering::SeqCst);
+                            // Long enough that every racer misses while the first one builds.
+                            std::thread::sleep(std::time::Duration::from_millis(300));
+                            Ok(tiny_map())
+                        })
+                    })
+                })
+                .collect();
+            racers.into_iter().map(|r| r.join().unwrap().unwrap()).collect()
+        });
+        assert_eq!(builds.load(Ordering::SeqCst), 1, "the map was built once");
+        assert!(maps.iter().all(|m| Arc::ptr_eq(m, &maps[0])), "and every request got that one");
+        let stats = cache.stats();
+        assert_eq!((stats.entries, stats.misses, stats.joined), (1, 4, 3));
+    }
+
+    #[test]
+    fn a_failed_build_is_shared_with_the_waiters_and_not_cached() {
+        let cache = MapCache::new(1 << 30);
+        let start = Barrier::new(2);
+        let results: Vec<_> = std::thread::scope(|s| {
+            let racers: Vec<_> = (0..2)
+                .map(|_| {
+                    s.spawn(|| {
+                        start.wait();
+                        cache.get_or_build(b"bad map".to_vec(), || {
+                            std::thread::sleep(std::time::Duration::from_millis(300));
+                            Err(ApiError::too_large("world.obstacles", "too intricate"))
+                        })
+                    })
+                })
+                .collect();
+            racers.into_iter().map(|r| r.join().unwrap()).collect()
+        });
+        for r in &results {
+            assert_eq!(r.as_ref().err().map(|e| e.field.clone()), Some(Some("world.obstacles".to_string())));
+        }
+        assert_eq!(cache.stats().entries, 0);
+        // The next request tries again.
+        assert!(cache.get_or_build(b"bad map".to_vec(), || Ok(tiny_map())).is_ok());
     }
 }

@@ -111,36 +111,23 @@ impl Engine {
         let mut key = serde_json::to_vec(spec).expect("world serialises");
         key.extend_from_slice(&reach.to_le_bytes());
         key.extend_from_slice(&spacing.to_le_bytes());
-        let mut failure = None;
         let limits = &self.limits;
-        let map = self.cache.get_or_build(key, || {
+        self.cache.get_or_build(key, || {
             let mut obstacles = Vec::with_capacity(spec.obstacles.len());
             for (i, o) in spec.obstacles.iter().enumerate() {
-                match Obstacle::new(o.clone()) {
-                    Ok(o) => obstacles.push(o),
-                    Err(e) => failure = Some(ApiError::invalid(format!("world.obstacles.{i}"), e)),
-                }
-            }
-            if failure.is_some() {
-                return None;
+                obstacles.push(Obstacle::new(o.clone()).map_err(|e| ApiError::invalid(format!("world.obstacles.{i}"), e))?);
             }
             let world = World::new(obstacles, spec.bounds);
             let cost = ClearanceField::build_cost(&world, reach, spacing, limits.field_nodes);
             if cost > limits.field_work {
-                failure = Some(ApiError::too_large(
+                return Err(ApiError::too_large(
                     "world.obstacles",
                     format!("the obstacles are too large or intricate for one map ({cost:.1e} distance evaluations, over the cap of {:.1e}): split the map or simplify the shapes", limits.field_work),
                 ));
-                return None;
             }
             let field = ClearanceField::build(&world, reach, spacing, limits.field_nodes);
-            Some(Map::new(world, field))
-        });
-        match (failure, map) {
-            (Some(e), _) => Err(e),
-            (None, Some(map)) => Ok(map),
-            (None, None) => Err(ApiError::new(Code::Internal, "the map could not be built")),
-        }
+            Ok(Map::new(world, field))
+        })
     }
 
     /// What of a stream context can be checked without building its map: the vehicle, the planner

@@ -68,6 +68,7 @@ impl Metrics {
         let _ = writeln!(s, "# TYPE hdwa_map_cache_bytes gauge\nhdwa_map_cache_bytes {}", cache.bytes);
         let _ = writeln!(s, "# TYPE hdwa_map_cache_hits_total counter\nhdwa_map_cache_hits_total {}", cache.hits);
         let _ = writeln!(s, "# TYPE hdwa_map_cache_misses_total counter\nhdwa_map_cache_misses_total {}", cache.misses);
+        let _ = writeln!(s, "# TYPE hdwa_map_cache_joined_total counter\nhdwa_map_cache_joined_total {}", cache.joined);
         s
     }
 }
