@@ -214,6 +214,7 @@ components:
         type: { const: circle }
         center: { $ref: "#/components/schemas/Point" }
         radius: { type: number, exclusiveMinimum: 0, description: "m", maximum: 1000000 }
+        velocity: { $ref: "#/components/schemas/ObstacleVelocity" }
     Rectangle:
       type: object
       additionalProperties: false
@@ -223,6 +224,7 @@ components:
         center: { $ref: "#/components/schemas/Point" }
         size: { description: "[length along x, width along y] before rotation, m.", type: array, items: { type: number, exclusiveMinimum: 0, maximum: 1000000 }, minItems: 2, maxItems: 2 }
         rotation: { type: number, default: 0, description: "rad, clockwise like heading.", maximum: 1000000, minimum: -1000000 }
+        velocity: { $ref: "#/components/schemas/ObstacleVelocity" }
     Polygon:
       type: object
       additionalProperties: false
@@ -230,6 +232,13 @@ components:
       properties:
         type: { const: polygon }
         vertices: { description: "A simple polygon (not self-intersecting), convex or concave; 3 to 512 vertices.", type: array, items: { $ref: "#/components/schemas/Point" }, minItems: 3 }
+        velocity: { $ref: "#/components/schemas/ObstacleVelocity" }
+    ObstacleVelocity:
+      description: "A moving obstacle's velocity `[north, east]`, m/s, world frame, at most 200 m/s: the shape moves at it from t = 0 (a plan request's state, the start of a simulated flight). Left out: the obstacle stands still. At most max_moving_obstacles (32 by default) per request; refused on the zenoh stream, whose contexts outlive the request's clock."
+      type: array
+      items: { type: number, minimum: -200, maximum: 200 }
+      minItems: 2
+      maxItems: 2
     Obstacle:
       oneOf:
         - { $ref: "#/components/schemas/Circle" }
@@ -347,7 +356,7 @@ components:
       additionalProperties: false
       required: [outcome, time, path_length, min_clearance, trajectory, stats]
       properties:
-        outcome: { enum: [reached, collided, stalled, timeout, cancelled], description: "stalled: no 1 m of progress toward the target in 10 s (a local minimum)." }
+        outcome: { enum: [reached, collided, struck, stalled, timeout, cancelled], description: "collided: the footprint touched a static obstacle or the bounds, or drove into a moving one. struck: a moving obstacle touched the footprint while the vehicle was at rest or moving away from it (nothing it could do kept it clear). stalled: no progress toward the target over the stall window (a local minimum)." }
         time: { type: number, description: "Time to target when reached, else time simulated, s." }
         path_length: { type: number, description: "m" }
         min_clearance: { type: number, description: "Smallest exact footprint clearance along the flown path, m (at most 1e6)." }

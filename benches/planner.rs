@@ -1,7 +1,7 @@
 //! Planning speed: one cycle per mode at the paper's resolution on the narrow-passage map (299
 //! obstacles), from hover at the start, from the hybrid flight's state after 8 s (cruise, in the
-//! passage) and from the non-holonomic flight's at its top speed (fast, above the transition speed), and
-//! each whole scenario.
+//! passage) and from the non-holonomic flight's at its top speed (fast, above the transition speed),
+//! the hybrid cruise cycle among ten moving obstacles, and each whole scenario.
 //! Throughput is candidate rollout steps (candidates x horizon/dt) per second.
 //!
 //! cargo bench --bench planner
@@ -21,13 +21,13 @@ fn cycles(c: &mut Criterion) {
     let start = State::from(&req.start);
     // A cruise state: where the hybrid flight is after 8 s.
     let mut hybrid = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
-    let flight = sim::simulate(&mut hybrid, &map.world, &map.field, &start, &req.goal, Budget::new(8.0), None, sim::wall_clock);
+    let flight = sim::simulate(&mut hybrid, &map.world, &map.field, &Default::default(), &start, &req.goal, Budget::new(8.0), None, sim::wall_clock);
     let cruise = flight.steps.last().expect("steps").state;
     // A fast state, above the transition speed: the non-holonomic flight at its top speed.
     let mut params = req.planner.clone();
     params.mode = Mode::Nonholonomic;
     let mut fast_planner = planner_for(&req.vehicle, &params, &map, &req.goal);
-    let flight = sim::simulate(&mut fast_planner, &map.world, &map.field, &start, &req.goal, Budget::new(60.0), None, sim::wall_clock);
+    let flight = sim::simulate(&mut fast_planner, &map.world, &map.field, &Default::default(), &start, &req.goal, Budget::new(60.0), None, sim::wall_clock);
     let fast = flight.steps.iter().max_by(|a, b| a.state.velocity.vx.total_cmp(&b.state.velocity.vx)).expect("steps").state;
     assert!(fast.velocity.vx > req.vehicle.transition_speed, "the fast state is fast");
 
@@ -44,6 +44,21 @@ fn cycles(c: &mut Criterion) {
             });
         }
     }
+    // The hybrid cruise cycle again, among ten moving obstacles (2 m circles 30-75 m around the
+    // vehicle, 10 m/s, headings spread round the compass): the cost of time-indexed clearance.
+    let movers = (0..10)
+        .map(|i| {
+            let (bearing, range, course) = (i as f64 * 0.628, 30.0 + 5.0 * i as f64, i as f64 * 2.4);
+            let center = [cruise.x + range * bearing.cos(), cruise.y + range * bearing.sin()];
+            let obstacle = hybrid_dwa::world::Obstacle::new(hybrid_dwa::world::ObstacleShape::Circle { center, radius: 2.0 }).expect("a circle");
+            hybrid_dwa::world::Mover { obstacle, velocity: [10.0 * course.cos(), 10.0 * course.sin()] }
+        })
+        .collect();
+    let traffic = hybrid_dwa::world::Traffic::new(movers);
+    let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
+    group.bench_function(BenchmarkId::new("cruise-10-moving", "hybrid"), |b| {
+        b.iter(|| planner.plan_among(std::hint::black_box(&cruise), &req.goal, &map.field, &traffic, 0.0, false))
+    });
     group.finish();
 }
 

@@ -109,6 +109,10 @@ struct ServeArgs {
     deadline: f64,
     #[arg(long, default_value_t = Limits::default().max_obstacles)]
     max_obstacles: usize,
+    /// Most moving obstacles (with a `velocity`) per request: each is queried exactly at every
+    /// rollout step of every candidate.
+    #[arg(long, default_value_t = Limits::default().max_moving_obstacles)]
+    max_moving_obstacles: usize,
     #[arg(long, default_value_t = Limits::default().max_candidates)]
     max_candidates: usize,
     #[arg(long, default_value_t = Limits::default().max_rollout_steps)]
@@ -216,6 +220,7 @@ fn serve(args: ServeArgs) -> Result<(), ApiError> {
     use hybrid_dwa::server::{self, Config, Service};
     let limits = Limits {
         max_obstacles: args.max_obstacles,
+        max_moving_obstacles: args.max_moving_obstacles,
         max_candidates: args.max_candidates,
         max_rollout_steps: args.max_rollout_steps,
         max_sim_time: args.max_sim_time,

@@ -19,7 +19,7 @@ use crate::rollout::{Goal, Rollout, RolloutSetup};
 use crate::scaling;
 use crate::vehicle::{Command, Pose, Response, State, Vehicle, Velocity};
 use crate::window::{self, Mode, Resolution, WindowReading};
-use crate::world::ClearanceField;
+use crate::world::{ClearanceField, Traffic};
 
 /// Planner settings. Missing fields take the paper's Table 2; the ones in m or m/s that are left out
 /// follow the vehicle (`scaling`), which gives Table 2 exactly for the paper's vehicle.
@@ -139,7 +139,7 @@ pub struct Planner {
     order: Vec<usize>,
     /// Per rollout: clear, so the planner may choose it (what relative terms measure against).
     eligible: Vec<bool>,
-    scratch: Vec<[f64; 3]>,
+    scratch: Vec<[f64; 4]>,
     fan: Fan,
     fallbacks: Vec<Command>,
 }
@@ -182,8 +182,15 @@ impl Planner {
         &self.response.vehicle
     }
 
-    /// Plan one cycle from `state` toward `goal` on `field`. `evaluation` asks for every candidate.
+    /// Plan one cycle from `state` toward `goal` on `field`, with no moving obstacles. `evaluation`
+    /// asks for every candidate.
     pub fn plan(&mut self, state: &State, goal: &Goal, field: &ClearanceField, evaluation: bool) -> Plan {
+        self.plan_among(state, goal, field, &Traffic::default(), 0.0, evaluation)
+    }
+
+    /// [`plan`](Self::plan) among moving obstacles: `state` is the vehicle at time `t` (s) on the
+    /// traffic's clock, and every rollout and braking path meets each obstacle where it will be.
+    pub fn plan_among(&mut self, state: &State, goal: &Goal, field: &ClearanceField, traffic: &Traffic, t: f64, evaluation: bool) -> Plan {
         let p = &self.params;
         let vehicle = &self.response.vehicle;
         let window_time = p.window_time();
@@ -198,6 +205,8 @@ impl Planner {
             stop_at_goal: self.objective.needs.stop_at_goal,
             escape: self.objective.needs.escape,
             fallbacks: &self.fallbacks,
+            traffic,
+            t0: t,
         };
         let cx = CycleContext {
             state,

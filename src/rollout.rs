@@ -2,7 +2,7 @@
 //! model, and the braking check that decides whether a candidate is admissible.
 
 use crate::vehicle::{Command, Pose, Response, State, braking_distance_bound};
-use crate::world::{ClearanceField, segment_clearance};
+use crate::world::{ClearanceField, Traffic, segment_clearance};
 
 /// Clearance answers are refined to within this (m) where they matter.
 const CLEARANCE_TOL: f64 = 0.05;
@@ -78,6 +78,10 @@ pub struct RolloutSetup<'a> {
     pub escape: Option<Escape>,
     /// The ways to rest the braking check tries (`window::fallbacks`).
     pub fallbacks: &'a [Command],
+    /// Moving obstacles, checked exactly where they will be at each time along the rollout.
+    pub traffic: &'a Traffic,
+    /// Time (s, on the traffic's clock) of the cycle's starting state.
+    pub t0: f64,
 }
 
 /// Escape clearance: an obstacle met late in a held-command rollout matters less than one met soon,
@@ -116,7 +120,7 @@ impl RolloutSetup<'_> {
         start: &Pose,
         start_lb: f64,
         command: &Command,
-        scratch: &mut Vec<[f64; 3]>,
+        scratch: &mut Vec<[f64; 4]>,
         record: impl FnMut(&State),
     ) -> Rollout {
         let mut pose = *start;
@@ -133,7 +137,7 @@ impl RolloutSetup<'_> {
         start: &Pose,
         start_lb: f64,
         command: &Command,
-        scratch: &mut Vec<[f64; 3]>,
+        scratch: &mut Vec<[f64; 4]>,
         mut record: impl FnMut(&State),
         mut next_pose: impl FnMut(usize) -> Pose,
     ) -> Rollout {
@@ -155,8 +159,13 @@ impl RolloutSetup<'_> {
         let mut duration = 0.0;
         let mut first_clear = false;
         let escape_cap = self.escape.map_or(f64::NEG_INFINITY, |e| e.reach + radius);
+        // The same skipping for the moving obstacles: the distance to one shrinks per step by at
+        // most the vehicle's path plus the fastest obstacle's.
+        let closing = self.traffic.top_speed() * self.response.dt;
+        let (mut moving_anchor, mut moving_flown) = (self.traffic.distance(start.state.x, start.state.y, self.t0), 0.0);
+        best = best.min(moving_anchor);
         scratch.clear();
-        scratch.push([start.state.x, start.state.y, start_lb]);
+        scratch.push([start.state.x, start.state.y, start_lb, moving_anchor]);
         for k in 1..=self.steps {
             let next = next_pose(k);
             let v = &next.state.velocity;
@@ -169,6 +178,19 @@ impl RolloutSetup<'_> {
                 (anchor, flown) = (field.lower_bound(next.state.x, next.state.y), 0.0);
                 anchor
             };
+            let (still, moving) = if self.traffic.is_empty() {
+                (here, f64::INFINITY)
+            } else {
+                moving_flown += (v.vx.abs() + v.vy.abs()) * self.response.dt + closing;
+                let guess = moving_anchor - moving_flown;
+                if guess > best.min(cap) && guess + bonus > escape_best.min(escape_cap) {
+                    (here, guess)
+                } else {
+                    (moving_anchor, moving_flown) = (self.traffic.distance(next.state.x, next.state.y, self.time(k)), 0.0);
+                    (here, moving_anchor)
+                }
+            };
+            let here = still.min(moving);
             if here <= radius && k >= 2 && self.escape.is_some() {
                 // A held command that meets an obstacle after the first control period is never
                 // flown that far: the planner replans every period (and the braking check keeps
@@ -180,7 +202,7 @@ impl RolloutSetup<'_> {
                 break;
             }
             duration = k as f64 * self.response.dt;
-            scratch.push([next.state.x, next.state.y, here]);
+            scratch.push([next.state.x, next.state.y, still, moving]);
             best = best.min(here);
             escape_best = escape_best.min(here + bonus);
 
@@ -188,7 +210,7 @@ impl RolloutSetup<'_> {
             if k == 1 {
                 first = next;
                 let (a, b) = ((start.state.x, start.state.y), (next.state.x, next.state.y));
-                first_clear = self.segment_clear(a, b, start_lb, field.lower_bound(b.0, b.1));
+                first_clear = self.segment_clear(a, b, self.t0, start_lb, field.lower_bound(b.0, b.1));
             }
             pose = next;
             if here <= radius {
@@ -209,7 +231,7 @@ impl RolloutSetup<'_> {
         let mut low = target;
         if best > radius {
             for w in scratch.windows(2) {
-                let ([ax, ay, da], [bx, by, db]) = (w[0], w[1]);
+                let ([ax, ay, da, _], [bx, by, db, _]) = (w[0], w[1]);
                 let len2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay);
                 // Most segments are clearly above the target: (da + db - len) / 2 >= target, tested
                 // without a square root; they cannot change `low`.
@@ -226,6 +248,23 @@ impl RolloutSetup<'_> {
                 low = low.min(seg);
                 if low <= radius {
                     break;
+                }
+            }
+            // The moving obstacles, segment by segment in each one's own frame (see `world::traffic`).
+            // A segment is skipped when its Lipschitz bound, with the obstacle's own motion added to
+            // its length, cannot lie below the target.
+            if !self.traffic.is_empty() && low > radius {
+                for (i, w) in scratch.windows(2).enumerate() {
+                    let ([ax, ay, _, da], [bx, by, _, db]) = (w[0], w[1]);
+                    let (a, b) = ((ax, ay), (bx, by));
+                    let reach = (bx - ax).hypot(by - ay) + closing;
+                    if da.min(db).min(0.5 * (da + db - reach)) >= target - CLEARANCE_TOL {
+                        continue;
+                    }
+                    low = low.min(self.traffic.segment_clearance(a, self.time(i), b, self.time(i + 1), target - CLEARANCE_TOL, CLEARANCE_TOL));
+                    if low <= radius {
+                        break;
+                    }
                 }
             }
         } else {
@@ -251,18 +290,28 @@ impl RolloutSetup<'_> {
         self.field.lower_bound(s.x + nx, s.y + ny).max(self.field.lower_bound(s.x - nx, s.y - ny))
     }
 
-    /// Does the footprint stay clear along the straight segment from `a` to `b` (with lower bounds
-    /// `da`, `db` at its ends)? One test for the braking check and a rollout's first period.
-    fn segment_clear(&self, a: (f64, f64), b: (f64, f64), da: f64, db: f64) -> bool {
-        let radius = self.response.vehicle.radius;
-        let lb = |x: f64, y: f64| self.field.lower_bound(x, y);
-        da > radius && db > radius && segment_clearance(&lb, a, b, da, db, radius + 1e-6, CLEARANCE_TOL) > radius
+    /// Time (s, on the traffic's clock) after `k` control periods of this cycle.
+    #[inline]
+    fn time(&self, k: usize) -> f64 {
+        self.t0 + k as f64 * self.response.dt
     }
 
-    /// Can the vehicle, from `from`, come to rest by one of the fallbacks without its footprint
-    /// touching anything?
+    /// Does the footprint stay clear along the straight segment flown from `a` at time `ta` to `b` one
+    /// control period later (with static lower bounds `da`, `db` at its ends)? One test for the
+    /// braking check and a rollout's first period.
+    fn segment_clear(&self, a: (f64, f64), b: (f64, f64), ta: f64, da: f64, db: f64) -> bool {
+        let radius = self.response.vehicle.radius;
+        let lb = |x: f64, y: f64| self.field.lower_bound(x, y);
+        da > radius
+            && db > radius
+            && segment_clearance(&lb, a, b, da, db, radius + 1e-6, CLEARANCE_TOL) > radius
+            && (self.traffic.is_empty() || self.traffic.segment_clearance(a, ta, b, ta + self.response.dt, radius + 1e-6, CLEARANCE_TOL) > radius)
+    }
+
+    /// Can the vehicle, from `from` (where it is one control period into the cycle), come to rest by
+    /// one of the fallbacks without its footprint touching anything, static or moving as predicted?
     pub fn can_stop(&self, from: &Pose) -> bool {
-        self.fallbacks.iter().any(|f| self.can_brake(from, f))
+        self.fallbacks.iter().any(|f| self.can_brake(from, self.time(1), f))
     }
 
     /// Can the vehicle, from `from`, holding `fallback` (a command with no translation), come to
@@ -270,28 +319,37 @@ impl RolloutSetup<'_> {
     /// is the model, stepped), with an early "yes" once the clearance exceeds a bound on the remaining
     /// braking distance (a bound on path length, so it holds for a curved path too). At rest the
     /// vehicle may still turn on the spot: its footprint is a circle, so that touches nothing.
-    pub fn can_brake(&self, from: &Pose, fallback: &Command) -> bool {
+    ///
+    /// Moving obstacles are checked where they are at each step's time, until the vehicle is at rest;
+    /// what a moving obstacle does to a vehicle at rest is beyond any braking (passive safety). The
+    /// early "yes" then also needs the nearest one farther than it can come while the vehicle brakes.
+    pub fn can_brake(&self, from: &Pose, t_from: f64, fallback: &Command) -> bool {
         let radius = self.response.vehicle.radius;
         let field = self.field;
         let lb = |x: f64, y: f64| field.lower_bound(x, y);
         let max_steps = braking_steps(&self.response.vehicle, self.response.dt);
         let mut pose = *from;
         let mut here = lb(pose.state.x, pose.state.y);
-        for _ in 0..max_steps {
+        // How far a moving obstacle can come while the vehicle brakes, at most.
+        let closing = self.traffic.top_speed() * crate::vehicle::braking_time_bound(&self.response.vehicle, self.response.dt);
+        for step in 0..max_steps {
             if here - radius <= 0.0 {
                 return false;
             }
+            let t = t_from + step as f64 * self.response.dt;
             let v = &pose.state.velocity;
             // The early "yes" keeps twice the field's slack (and the tolerance) in hand: the lower
             // bounds along the rest of the path are then above the footprint too, so the braking
             // check from any later point of this path says "yes" again and the induction holds.
             let spare = 2.0 * field.slack() + CLEARANCE_TOL;
-            if (v.vx == 0.0 && v.vy == 0.0) || here - radius > braking_distance_bound(&self.response.vehicle, v, self.response.dt) + spare {
+            let braking = braking_distance_bound(&self.response.vehicle, v, self.response.dt);
+            let traffic_clear = || self.traffic.is_empty() || self.traffic.distance(pose.state.x, pose.state.y, t) - radius > braking + closing + spare;
+            if (v.vx == 0.0 && v.vy == 0.0) || (here - radius > braking + spare && traffic_clear()) {
                 return true;
             }
             let next = self.response.step(&pose, fallback);
             let there = lb(next.state.x, next.state.y);
-            if !self.segment_clear((pose.state.x, pose.state.y), (next.state.x, next.state.y), here, there) {
+            if !self.segment_clear((pose.state.x, pose.state.y), (next.state.x, next.state.y), t, here, there) {
                 return false;
             }
             pose = next;
@@ -324,6 +382,8 @@ mod tests {
             stop_at_goal: true,
             escape: Some(Escape { acceleration: 3.5, after: 0.7, reach: 4.0 }),
             fallbacks: &[Velocity::ZERO],
+            traffic: &Traffic::default(),
+            t0: 0.0,
         };
         let start = Pose::new(State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(15.0, 0.0, 0.0) });
         let command = Velocity::new(15.0, 0.0, 0.0);

@@ -8,15 +8,19 @@ use serde::{Deserialize, Serialize};
 use crate::planner::{PlanStatus, Planner};
 use crate::rollout::Goal;
 use crate::vehicle::{Command, Pose, State};
-use crate::world::{ClearanceField, World, segment_clearance};
+use crate::world::{ClearanceField, Traffic, World, segment_clearance};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     /// Within the goal radius.
     Reached,
-    /// The footprint touched an obstacle or left the bounds (a planner bug: tests show it never happens).
+    /// The footprint touched an obstacle or left the bounds while flying into it (a planner bug: tests
+    /// show it never happens with obstacles that move as predicted).
     Collided,
+    /// A moving obstacle touched the footprint while the vehicle was at rest or moving away from it:
+    /// something came at the vehicle that it had no way to escape (passive safety promises no more).
+    Struck,
     /// No progress toward the target over the stall window: a local minimum.
     Stalled,
     /// The time budget ran out.
@@ -30,6 +34,7 @@ impl Outcome {
         match self {
             Outcome::Reached => "reached",
             Outcome::Collided => "collided",
+            Outcome::Struck => "struck",
             Outcome::Stalled => "stalled",
             Outcome::Timeout => "timeout",
             Outcome::Cancelled => "cancelled",
@@ -126,11 +131,15 @@ pub fn no_clock() -> u64 {
 }
 
 /// Fly from `start` to `goal` within `budget`. `cancel`, when set, ends the flight at the next cycle
-/// with [`Outcome::Cancelled`]; `clock` times the planning cycles.
+/// with [`Outcome::Cancelled`]; `clock` times the planning cycles. `traffic` moves on the flight's
+/// clock (t = 0 at the start): the planner sees it where it is at each cycle and the referee checks
+/// each flown segment against each moving obstacle where it is along that segment, exactly.
+#[allow(clippy::too_many_arguments)]
 pub fn simulate(
     planner: &mut Planner,
     world: &World,
     field: &ClearanceField,
+    traffic: &Traffic,
     start: &State,
     goal: &Goal,
     budget: Budget,
@@ -144,7 +153,7 @@ pub fn simulate(
     let max_steps = (max_time / dt).round() as usize;
 
     let mut pose = Pose::new(*start);
-    let mut here = exact(start.x, start.y);
+    let mut here = exact(start.x, start.y).min(traffic.distance(start.x, start.y, 0.0));
     let mut steps = Vec::with_capacity(max_steps + 1);
     let mut path_length = 0.0;
     let mut min_clearance = here - radius;
@@ -180,7 +189,7 @@ pub fn simulate(
             outcome = Outcome::Cancelled;
         } else {
             let began = clock();
-            let plan = planner.plan(&s, goal, field, false);
+            let plan = planner.plan_among(&s, goal, field, traffic, t, false);
             record.plan_time_us = clock().saturating_sub(began);
             record.command = plan.command;
             record.terms = plan.score.terms;
@@ -190,10 +199,14 @@ pub fn simulate(
             record.status = plan.status;
 
             let next = planner.response.step(&pose, &plan.command);
-            let there = exact(next.state.x, next.state.y);
+            let (a, b) = ((s.x, s.y), (next.state.x, next.state.y));
+            let still = exact(b.0, b.1);
+            let there = still.min(traffic.distance(b.0, b.1, t + dt));
             // Refine only where this segment could lower the flight's minimum (or touch).
             let enough = (min_clearance + radius).max(radius);
-            let seg = segment_clearance(&exact, (s.x, s.y), (next.state.x, next.state.y), here, there, enough, 0.01);
+            let seg_still = segment_clearance(&exact, a, b, exact(a.0, a.1), still, enough, 0.01);
+            let seg_moving = traffic.segment_clearance(a, t, b, t + dt, enough, 0.01);
+            let seg = seg_still.min(seg_moving);
             min_clearance = min_clearance.min(seg - radius);
             path_length += (next.state.x - s.x).hypot(next.state.y - s.y);
             let nd = goal.distance(next.state.x, next.state.y);
@@ -205,7 +218,7 @@ pub fn simulate(
             here = there;
             if seg - radius <= 0.0 {
                 // The contact happened inside this segment: record where the flight ended.
-                outcome = Outcome::Collided;
+                outcome = if seg_still - radius <= 0.0 || driving_into(traffic, &s, a, b, t + dt) { Outcome::Collided } else { Outcome::Struck };
                 steps.push(Step { t: t + dt, state: pose.state, clearance: here - radius, ..steps.last().unwrap().clone() });
                 break;
             }
@@ -216,4 +229,12 @@ pub fn simulate(
     }
     let time = steps.last().map_or(0.0, |s| s.t);
     Flight { outcome, time, path_length, min_clearance, steps }
+}
+
+/// Was the vehicle, flying from `a` to `b` (in state `s` at the segment's start), closing on the moving
+/// obstacle nearest to `b` at time `t` by its own motion? Measured with the obstacle held where it is
+/// at `t`: if the vehicle's own displacement brought it nearer, the contact is the vehicle's doing.
+fn driving_into(traffic: &Traffic, s: &State, a: (f64, f64), b: (f64, f64), t: f64) -> bool {
+    let moving = s.velocity.vx.abs() + s.velocity.vy.abs() > 1e-9 || a != b;
+    moving && traffic.nearest(b.0, b.1, t).is_some_and(|m| m.distance(b.0, b.1, t) < m.distance(a.0, a.1, t) - 1e-9)
 }

@@ -315,7 +315,7 @@ pub fn generate(family: Family, seed: u64, index: usize) -> Scenario {
                 request: SimulateRequest {
                     vehicle,
                     planner: PlannerParams::default(),
-                    world: WorldSpec { obstacles: shapes, bounds: Some(bounds) },
+                    world: WorldSpec { obstacles: shapes.into_iter().map(Into::into).collect(), bounds: Some(bounds) },
                     start: StateSpec { position: start, heading: 0.0, velocity: Velocity::new(speed, 0.0, 0.0) },
                     goal: Goal { position: goal, radius: goal_radius },
                     max_time,
@@ -505,7 +505,7 @@ mod tests {
                 .world
                 .obstacles
                 .iter()
-                .map(|o| match o {
+                .map(|o| match &o.shape {
                     ObstacleShape::Circle { center, radius } => (*center, *radius),
                     _ => panic!("posts are circles"),
                 })

@@ -84,6 +84,19 @@ async fn real_replies_match_the_spec() {
 
     let (status, _, r) = post(&c, &s.url("/v1/simulate"), &scenario("aligned")).await;
     check_reply(&spec, "/v1/simulate", "post", status, &r);
+    // A moving obstacle in the request (valid by the spec) and a `struck` outcome in the reply.
+    let run_down = json!({
+        "world": {"obstacles": [
+            {"type": "rectangle", "center": [0, 4], "size": [400, 3]},
+            {"type": "rectangle", "center": [0, -4], "size": [400, 3]},
+            {"type": "circle", "center": [80, 0], "radius": 1, "velocity": [-40, 0]},
+        ]},
+        "start": {"position": [0, 0]}, "goal": {"position": [-150, 0]}, "max_time": 30,
+    });
+    check(&spec, "SimulateRequest", &run_down);
+    let (status, _, r) = post(&c, &s.url("/v1/simulate"), &run_down).await;
+    assert_eq!(r["outcome"], "struck");
+    check_reply(&spec, "/v1/simulate", "post", status, &r);
 
     let r: Value = c.get(s.url("/v1/scenarios")).send().await.unwrap().json().await.unwrap();
     check_reply(&spec, "/v1/scenarios", "get", 200, &r);

@@ -1,15 +1,17 @@
 //! Properties over random seeded maps and starts, in all three modes and at both vehicle scales (the
 //! suite's posts family flies a robot-sized vehicle): every command lies in its mode's search space
 //! and the turn envelope; the flown footprint never touches an obstacle; the same input gives the
-//! same output; the hybrid's choice is never worse than its non-holonomic subset's best.
+//! same output; the hybrid's choice is never worse than its non-holonomic subset's best; among
+//! moving obstacles a flight never drives into anything (`struck` is the only contact there is).
 
-use hybrid_dwa::api::{Engine, PlanRequest, StateSpec};
+use hybrid_dwa::api::{Engine, ObstacleSpec, PlanRequest, StateSpec};
 use hybrid_dwa::envelope::{EnvelopeReading, turn_limit};
 use hybrid_dwa::objective::ObjectiveKind;
 use hybrid_dwa::sim::Outcome;
 use hybrid_dwa::suite::{Family, generate};
 use hybrid_dwa::vehicle::{Vehicle, Velocity, braking_distance_bound};
 use hybrid_dwa::window::Mode;
+use hybrid_dwa::world::ObstacleShape;
 use proptest::prelude::*;
 
 fn family() -> impl Strategy<Value = Family> {
@@ -103,6 +105,43 @@ proptest! {
         for (a, b) in r.trajectory.iter().zip(&again.trajectory) {
             prop_assert_eq!(a.position, b.position);
             prop_assert_eq!(a.command, b.command);
+        }
+    }
+
+    /// Whole flights on generated maps with moving obstacles added across the way (speeds and sizes
+    /// in proportion to the vehicle): passive safety. No contact with a static obstacle and none
+    /// while driving into a moving one; a contact at rest or fleeing is `struck`, and then only.
+    #[test]
+    fn among_moving_obstacles_a_flight_never_drives_into_anything(family in family(), seed in 0u64..1000, mode in mode(),
+            movers in prop::collection::vec((0.1f64..0.9, -1.0f64..1.0, 0.0f64..15.0, -3.2f64..3.2, 0.5f64..5.0), 1..5)) {
+        let mut req = generate(family, seed, 0).request;
+        req.planner.mode = mode;
+        req.max_time = 60.0;
+        let scale = req.vehicle.vx_max / 30.0;
+        let (s, g) = (req.start.position, req.goal.position);
+        let length = (g[0] - s[0]).hypot(g[1] - s[1]);
+        for (along, side, speed, angle, radius) in movers {
+            // A point on the way, up to half its length aside, and a velocity that may cross it.
+            let (ux, uy) = ((g[0] - s[0]) / length, (g[1] - s[1]) / length);
+            let (d, off) = (along * length, side * 0.5 * length);
+            let center = [s[0] + d * ux - off * uy, s[1] + d * uy + off * ux];
+            let v = speed * scale;
+            req.world.obstacles.push(ObstacleSpec {
+                shape: ObstacleShape::Circle { center, radius: radius * scale.max(0.1) },
+                velocity: Some([v * angle.cos(), v * angle.sin()]),
+            });
+        }
+        let engine = Engine::default();
+        // A safe start: valid (clear of everything where it is now) and able to stop.
+        let first = engine.plan(&req.plan_at_start());
+        prop_assume!(first.as_ref().is_ok_and(|p| p.status == hybrid_dwa::planner::PlanStatus::Ok));
+        let r = engine.simulate(&req, None).unwrap();
+        prop_assert_ne!(r.outcome, Outcome::Collided);
+        if r.outcome != Outcome::Struck {
+            prop_assert!(r.min_clearance > 0.0, "{:?} with min clearance {}", r.outcome, r.min_clearance);
+        }
+        for p in &r.trajectory {
+            prop_assert!(in_space(mode, &req.vehicle, &p.command), "{:?} outside the {} space", p.command, mode.name());
         }
     }
 

@@ -1,7 +1,8 @@
 //! The vehicle stream's admission rules over zenoh, as a ground station meets them: a context is
 //! checked before it is stored and counted against the store's byte budget; a state stamped too
 //! long ago is not planned; a state that assumes another context version than the one stored is
-//! refused, and every command says which version it was planned against.
+//! refused, and every command says which version it was planned against; a stored world holds no
+//! moving obstacles.
 
 mod common;
 
@@ -83,6 +84,13 @@ async fn a_bad_context_is_refused_whole_and_never_stored() {
     let e = st.send(msg(3, json!({ "planner": { "dt": 0.2, "horizon": 0.1 } }))).await.unwrap_err();
     assert!(field(&e).starts_with("planner."), "{e}");
     st.send(msg(4, json!({}))).await.expect("the stored context still flies");
+    // A moving obstacle cannot be stored: it would start over from where it was given at every
+    // later state. Refused naming its velocity; the stored world still flies.
+    let mut moving = context();
+    moving["world"]["obstacles"] = json!([{"type": "circle", "center": [50, 50], "radius": 1, "velocity": [0, -5]}]);
+    let e = st.send(msg(5, moving)).await.unwrap_err();
+    assert_eq!(field(&e), "world.obstacles.0.velocity", "{e}");
+    st.send(msg(6, json!({}))).await.expect("the stored context still flies");
     t.close().await;
 }
 

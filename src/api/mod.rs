@@ -17,12 +17,15 @@ use crate::objective::Objective;
 use crate::planner::{Plan, Planner};
 use crate::sim::{self, Budget};
 use crate::vehicle::State;
-use crate::world::{ClearanceField, Obstacle, World};
+use crate::world::{ClearanceField, Mover, Obstacle, Traffic, World};
 
 /// What one request may cost. Every cap has a safe default and is configurable on `hdwa serve`.
 #[derive(Clone, Debug)]
 pub struct Limits {
     pub max_obstacles: usize,
+    /// Most obstacles of one request that may move: each is queried exactly at every step of every
+    /// rollout, so they cost per cycle what a static map costs once.
+    pub max_moving_obstacles: usize,
     pub max_polygon_vertices: usize,
     pub max_candidates: usize,
     pub max_rollout_steps: usize,
@@ -53,6 +56,7 @@ impl Default for Limits {
     fn default() -> Self {
         Limits {
             max_obstacles: 5_000,
+            max_moving_obstacles: 32,
             max_polygon_vertices: 512,
             max_candidates: 40_000,
             max_rollout_steps: 200,
@@ -108,6 +112,8 @@ impl Engine {
         validate::world(spec, &self.limits)?;
         // The field's reach is rounded up so that nearby settings share one map.
         let reach = (reach.max(10.0) / 10.0).ceil() * 10.0;
+        // Moving obstacles are not part of the map: they are elsewhere on every request.
+        let spec = &spec.still();
         let mut key = serde_json::to_vec(spec).expect("world serialises");
         key.extend_from_slice(&reach.to_le_bytes());
         key.extend_from_slice(&spacing.to_le_bytes());
@@ -115,7 +121,7 @@ impl Engine {
         self.cache.get_or_build(key, || {
             let mut obstacles = Vec::with_capacity(spec.obstacles.len());
             for (i, o) in spec.obstacles.iter().enumerate() {
-                obstacles.push(Obstacle::new(o.clone()).map_err(|e| ApiError::invalid(format!("world.obstacles.{i}"), e))?);
+                obstacles.push(Obstacle::new(o.shape.clone()).map_err(|e| ApiError::invalid(format!("world.obstacles.{i}"), e))?);
             }
             let world = World::new(obstacles, spec.bounds);
             let cost = ClearanceField::build_cost(&world, reach, spacing, limits.field_nodes);
@@ -135,29 +141,40 @@ impl Engine {
     pub fn check_context(&self, vehicle: &crate::vehicle::Vehicle, planner: &crate::planner::PlannerParams, world: Option<&WorldSpec>) -> Result<(), ApiError> {
         validate::vehicle(vehicle)?;
         validate::planner(planner, vehicle, &self.limits)?;
-        world.map_or(Ok(()), |w| validate::world(w, &self.limits))
+        let Some(world) = world else { return Ok(()) };
+        validate::world(world, &self.limits)?;
+        // A stored world is planned against for every later state, each at its own time; a moving
+        // obstacle given once would start over from where it was given at each of them.
+        if let Some(i) = world.obstacles.iter().position(|o| o.velocity.is_some()) {
+            return Err(ApiError::invalid(
+                format!("world.obstacles.{i}.velocity"),
+                "moving obstacles are not taken in a stream context (they would restart at every state); send them with each plan (HTTP /v1/plan or the zenoh plan queryable)",
+            ));
+        }
+        Ok(())
     }
 
-    fn prepare(&self, vehicle: &crate::vehicle::Vehicle, planner: &crate::planner::PlannerParams, world: &WorldSpec) -> Result<Arc<Map>, ApiError> {
+    fn prepare(&self, vehicle: &crate::vehicle::Vehicle, planner: &crate::planner::PlannerParams, world: &WorldSpec) -> Result<(Arc<Map>, Traffic), ApiError> {
         validate::vehicle(vehicle)?;
         validate::planner(planner, vehicle, &self.limits)?;
-        self.map(world, planner.clearance_horizon(vehicle) + vehicle.radius, crate::scaling::field_spacing(vehicle))
+        let map = self.map(world, planner.clearance_horizon(vehicle) + vehicle.radius, crate::scaling::field_spacing(vehicle))?;
+        Ok((map, traffic(world)?))
     }
 
     /// POST /v1/plan.
     pub fn plan(&self, req: &PlanRequest) -> Result<PlanReply, ApiError> {
-        let map = self.prepare(&req.vehicle, &req.planner, &req.world)?;
-        validate::state("state", &req.state, &req.vehicle, &map.world)?;
+        let (map, traffic) = self.prepare(&req.vehicle, &req.planner, &req.world)?;
+        validate::state("state", &req.state, &req.vehicle, &map.world, &traffic)?;
         validate::goal(&req.goal, &map.world)?;
         let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
-        let plan = planner.plan(&State::from(&req.state), &req.goal, &map.field, req.evaluation);
+        let plan = planner.plan_among(&State::from(&req.state), &req.goal, &map.field, &traffic, 0.0, req.evaluation);
         Ok(plan_reply(&planner.objective, plan))
     }
 
     /// POST /v1/simulate. `cancel` ends the flight early (client gone, deadline).
     pub fn simulate(&self, req: &SimulateRequest, cancel: Option<&AtomicBool>) -> Result<SimulateReply, ApiError> {
-        let map = self.prepare(&req.vehicle, &req.planner, &req.world)?;
-        validate::state("start", &req.start, &req.vehicle, &map.world)?;
+        let (map, traffic) = self.prepare(&req.vehicle, &req.planner, &req.world)?;
+        validate::state("start", &req.start, &req.vehicle, &map.world, &traffic)?;
         validate::goal(&req.goal, &map.world)?;
         validate::max_time(req.max_time, req.planner.dt, &self.limits)?;
         let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
@@ -165,6 +182,7 @@ impl Engine {
             &mut planner,
             &map.world,
             &map.field,
+            &traffic,
             &State::from(&req.start),
             &req.goal,
             Budget::for_vehicle(req.max_time, &req.vehicle),
@@ -173,6 +191,18 @@ impl Engine {
         );
         Ok(simulate_reply(&planner.objective, &flight))
     }
+}
+
+/// The moving obstacles of a world (already validated), at their t = 0 positions.
+fn traffic(world: &WorldSpec) -> Result<Traffic, ApiError> {
+    let mut movers = Vec::new();
+    for (i, o) in world.obstacles.iter().enumerate() {
+        if let Some(velocity) = o.velocity {
+            let obstacle = Obstacle::new(o.shape.clone()).map_err(|e| ApiError::invalid(format!("world.obstacles.{i}"), e))?;
+            movers.push(Mover { obstacle, velocity });
+        }
+    }
+    Ok(Traffic::new(movers))
 }
 
 /// Clearances are reported up to this many metres: a map with no obstacle and no bounds is this

@@ -16,10 +16,34 @@ use crate::world::{Bounds, ObstacleShape};
 #[serde(deny_unknown_fields)]
 pub struct WorldSpec {
     #[serde(default)]
-    pub obstacles: Vec<ObstacleShape>,
+    pub obstacles: Vec<ObstacleSpec>,
     /// Left out: no fence. `null` is refused, as the spec says (an object or nothing).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "present")]
     pub bounds: Option<Bounds>,
+}
+
+/// One obstacle on the wire: its shape and, if it moves, its velocity.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObstacleSpec {
+    #[serde(flatten)]
+    pub shape: ObstacleShape,
+    /// m/s, world frame `[north, east]`: the shape moves at this constant velocity from t = 0 (the
+    /// plan request's state, or the start of a simulated flight). Left out: it stands still.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "present")]
+    pub velocity: Option<[f64; 2]>,
+}
+
+impl From<ObstacleShape> for ObstacleSpec {
+    fn from(shape: ObstacleShape) -> Self {
+        ObstacleSpec { shape, velocity: None }
+    }
+}
+
+impl WorldSpec {
+    /// The same world without its moving obstacles: what the cached map is built from.
+    pub fn still(&self) -> WorldSpec {
+        WorldSpec { obstacles: self.obstacles.iter().filter(|o| o.velocity.is_none()).cloned().collect(), bounds: self.bounds }
+    }
 }
 
 /// An optional field that, when present, must hold a value (not `null`).

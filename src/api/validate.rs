@@ -8,7 +8,7 @@ use crate::planner::PlannerParams;
 use crate::rollout::Goal;
 use crate::vehicle::{Response, Vehicle};
 use crate::window::{self, Mode};
-use crate::world::{ObstacleShape, World};
+use crate::world::{ObstacleShape, Traffic, World};
 
 type Check = Result<(), ApiError>;
 
@@ -24,7 +24,7 @@ fn finite(field: &str, v: f64) -> Check {
     if v.is_finite() && v.abs() <= MAX_MAGNITUDE {
         Ok(())
     } else {
-        Err(ApiError::invalid(field, format!("must be a finite number of magnitude at most {MAX_MAGNITUDE}, got {v}")))
+        Err(ApiError::invalid(field, format!("must be a finite number of magnitude at most {MAX_MAGNITUDE}, got {v:e}")))
     }
 }
 
@@ -182,6 +182,9 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
     Ok(())
 }
 
+/// Fastest an obstacle may move, m/s: above any aircraft that shares low airspace with a UAV.
+pub const MAX_OBSTACLE_SPEED: f64 = 200.0;
+
 pub fn world(w: &WorldSpec, limits: &Limits) -> Check {
     if w.obstacles.len() > limits.max_obstacles {
         return Err(ApiError::too_large(
@@ -196,9 +199,23 @@ pub fn world(w: &WorldSpec, limits: &Limits) -> Check {
             return Err(ApiError::invalid("world.bounds", "min must be below max on both axes"));
         }
     }
+    let moving = w.obstacles.iter().filter(|o| o.velocity.is_some()).count();
+    if moving > limits.max_moving_obstacles {
+        return Err(ApiError::too_large(
+            "world.obstacles",
+            format!("{moving} moving obstacles (with a velocity), over the cap of {}", limits.max_moving_obstacles),
+        ));
+    }
     for (i, o) in w.obstacles.iter().enumerate() {
         let f = format!("world.obstacles.{i}");
-        match o {
+        if let Some(v) = &o.velocity {
+            finite(&format!("{f}.velocity.0"), v[0])?;
+            finite(&format!("{f}.velocity.1"), v[1])?;
+            if v[0].hypot(v[1]) > MAX_OBSTACLE_SPEED {
+                return Err(ApiError::invalid(format!("{f}.velocity"), format!("faster than {MAX_OBSTACLE_SPEED} m/s")));
+            }
+        }
+        match &o.shape {
             ObstacleShape::Circle { center, radius } => {
                 point(&format!("{f}.center"), center)?;
                 positive(&format!("{f}.radius"), *radius)?;
@@ -269,7 +286,7 @@ fn segments_touch(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
     (o1 == 0.0 && on_segment(a, b, c)) || (o2 == 0.0 && on_segment(a, b, d)) || (o3 == 0.0 && on_segment(c, d, a)) || (o4 == 0.0 && on_segment(c, d, b))
 }
 
-pub fn state(field: &str, s: &StateSpec, v: &Vehicle, world: &World) -> Check {
+pub fn state(field: &str, s: &StateSpec, v: &Vehicle, world: &World, traffic: &Traffic) -> Check {
     point(&format!("{field}.position"), &s.position)?;
     finite(&format!("{field}.heading"), s.heading)?;
     let speed_cap = 10.0 * v.vx_max.max(v.vy_max);
@@ -285,6 +302,13 @@ pub fn state(field: &str, s: &StateSpec, v: &Vehicle, world: &World) -> Check {
         return Err(ApiError::invalid(
             format!("{field}.position"),
             format!("the footprint (radius {} m) overlaps an obstacle or leaves the bounds (clearance {clearance:.2} m)", v.radius),
+        ));
+    }
+    let clearance = traffic.distance(s.position[0], s.position[1], 0.0) - v.radius;
+    if clearance <= 0.0 {
+        return Err(ApiError::invalid(
+            format!("{field}.position"),
+            format!("the footprint (radius {} m) overlaps a moving obstacle where it is now (clearance {clearance:.2} m)", v.radius),
         ));
     }
     Ok(())

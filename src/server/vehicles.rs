@@ -347,7 +347,7 @@ mod tests {
         assert_eq!(s.context("a").version, Some(1));
         s.finish("a");
         assert_eq!(field(&s.file("a", StateMessage { context: Some(2), ..state(1) }, true, t, NOW)), Some("context"));
-        let big = WorldSpec { obstacles: vec![crate::world::ObstacleShape::Circle { center: [0.0, 0.0], radius: 1.0 }; 100], bounds: None };
+        let big = WorldSpec { obstacles: vec![crate::world::ObstacleShape::Circle { center: [0.0, 0.0], radius: 1.0 }.into(); 100], bounds: None };
         assert_eq!(field(&s.file("a", StateMessage { world: Some(big), ..state(2) }, true, t, NOW)), Some("world"));
         assert!(s.bytes() < 2000);
         s.expire(t + Duration::from_secs(61));

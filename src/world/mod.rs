@@ -8,10 +8,12 @@
 mod field;
 mod navigation;
 mod shape;
+mod traffic;
 
 pub use field::ClearanceField;
 pub use navigation::CostToGo;
 pub use shape::{Bounds, Obstacle, ObstacleShape};
+pub use traffic::{Mover, Traffic};
 
 /// An obstacle map.
 #[derive(Clone, Debug)]

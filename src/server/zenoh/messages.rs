@@ -70,10 +70,10 @@ pub fn world_bytes(w: &WorldSpec) -> usize {
     let vertices: usize = w
         .obstacles
         .iter()
-        .map(|o| match o {
+        .map(|o| match &o.shape {
             ObstacleShape::Polygon { vertices } => vertices.len(),
             _ => 0,
         })
         .sum();
-    std::mem::size_of::<WorldSpec>() + w.obstacles.len() * std::mem::size_of::<ObstacleShape>() + vertices * std::mem::size_of::<[f64; 2]>()
+    std::mem::size_of::<WorldSpec>() + w.obstacles.len() * std::mem::size_of::<crate::api::ObstacleSpec>() + vertices * std::mem::size_of::<[f64; 2]>()
 }
