@@ -58,6 +58,28 @@ paths:
         "415": { $ref: "#/components/responses/NotJson" }
         "503": { $ref: "#/components/responses/Overloaded" }
         "504": { $ref: "#/components/responses/Timeout" }
+  /v1/fleet:
+    post:
+      summary: Several vehicles flown side by side in one world, each avoiding the others.
+      description: "Every vehicle plans every `dt` (one for the whole fleet) against the others' announced paths (the first period of each one's choice, then the braking path that made it admissible), one after the other in the request's order; the referee checks every pair exactly along both flown segments. A vehicle whose flight has ended is held where it ended. Each vehicle is validated as a /v1/simulate request would be, its fields named under `vehicles.N`."
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/FleetRequest" }
+      responses:
+        "200":
+          description: One flight per vehicle, in the request's order, and the closest approach between any two.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/FleetReply" }
+        "400": { $ref: "#/components/responses/Invalid" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "413": { $ref: "#/components/responses/TooLarge" }
+        "408": { $ref: "#/components/responses/SlowBody" }
+        "415": { $ref: "#/components/responses/NotJson" }
+        "503": { $ref: "#/components/responses/Overloaded" }
+        "504": { $ref: "#/components/responses/Timeout" }
   /v1/scenarios:
     get:
       summary: The built-in scenarios (paper-like maps as /v1/simulate requests).
@@ -351,6 +373,38 @@ components:
           type: object
           required: [total]
           additionalProperties: { type: number }
+    FleetRequest:
+      type: object
+      additionalProperties: false
+      required: [world, vehicles]
+      properties:
+        world: { $ref: "#/components/schemas/World" }
+        vehicles: { type: array, minItems: 1, maxItems: 16, items: { $ref: "#/components/schemas/FleetMember" }, description: "At most 16 (max_fleet). Starts may not overlap; every planner.dt must be the same." }
+        max_time: { type: number, exclusiveMinimum: 0, default: 300, description: "Simulated-time budget, s, for every vehicle.", maximum: 1000000 }
+    FleetMember:
+      type: object
+      additionalProperties: false
+      required: [start, goal]
+      properties:
+        vehicle: { $ref: "#/components/schemas/Vehicle" }
+        planner: { $ref: "#/components/schemas/Planner" }
+        start: { $ref: "#/components/schemas/State" }
+        goal: { $ref: "#/components/schemas/Goal" }
+    FleetReply:
+      type: object
+      additionalProperties: false
+      required: [vehicles]
+      properties:
+        vehicles: { type: array, items: { $ref: "#/components/schemas/SimulateReply" } }
+        closest_approach:
+          type: object
+          additionalProperties: false
+          required: [distance, between, t]
+          description: "The closest two footprints came (absent for a fleet of one)."
+          properties:
+            distance: { type: number, description: "Centre distance minus both footprint radii, m (at most 1e6; 0 or below: they touched)." }
+            between: { type: array, items: { type: integer, minimum: 0 }, minItems: 2, maxItems: 2, description: "Indices into vehicles." }
+            t: { type: number, description: "s" }
     SimulateReply:
       type: object
       additionalProperties: false

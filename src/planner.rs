@@ -127,6 +127,9 @@ pub struct Plan {
     pub admissible: usize,
     /// Every candidate, admissible or not, when asked for.
     pub evaluation: Option<Vec<Evaluated>>,
+    /// With traffic: positions (m) at each control period from the cycle's state, through the chosen
+    /// command's first period, then to rest by the fallback that made it admissible (`fleet`).
+    pub intent: Vec<(f64, f64)>,
 }
 
 /// A planner for one vehicle and one set of settings; reusable across cycles and maps.
@@ -284,6 +287,13 @@ impl Planner {
                 .map(|((r, s), &a)| Evaluated { command: r.command, admissible: a, score: *s })
                 .collect()
         });
-        Plan { command, status, score, predicted, evaluated: rollouts.len(), admissible: admissible_count, evaluation }
+        let intent = if traffic.is_empty() {
+            Vec::new()
+        } else {
+            let mut path = vec![(state.x, state.y)];
+            path.extend(setup.braking_path(&self.response.step(&start, &command)));
+            path
+        };
+        Plan { command, status, score, predicted, evaluated: rollouts.len(), admissible: admissible_count, evaluation, intent }
     }
 }

@@ -314,6 +314,22 @@ impl RolloutSetup<'_> {
         self.fallbacks.iter().any(|f| self.can_brake(from, self.time(1), f))
     }
 
+    /// Positions (m) from `from` to rest along the first fallback the braking check accepts from
+    /// there (straight braking if none does): what a fleet's vehicle announces after its first period.
+    pub fn braking_path(&self, from: &Pose) -> Vec<(f64, f64)> {
+        let fallback = self.fallbacks.iter().find(|f| self.can_brake(from, self.time(1), f)).copied().unwrap_or(crate::vehicle::Velocity::ZERO);
+        let mut pose = *from;
+        let mut path = vec![(pose.state.x, pose.state.y)];
+        for _ in 0..braking_steps(&self.response.vehicle, self.response.dt) {
+            if pose.state.velocity.vx == 0.0 && pose.state.velocity.vy == 0.0 {
+                break;
+            }
+            pose = self.response.step(&pose, &fallback);
+            path.push((pose.state.x, pose.state.y));
+        }
+        path
+    }
+
     /// Can the vehicle, from `from`, holding `fallback` (a command with no translation), come to
     /// translational rest without its footprint touching anything? Exact for the response model (it
     /// is the model, stepped), with an early "yes" once the clearance exceeds a bound on the remaining

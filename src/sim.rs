@@ -146,89 +146,160 @@ pub fn simulate(
     cancel: Option<&AtomicBool>,
     clock: Clock,
 ) -> Flight {
-    let Budget { max_time, stall_window, stall_progress } = budget;
-    let dt = planner.params.dt;
-    let radius = planner.vehicle().radius;
-    let exact = |x: f64, y: f64| world.distance(x, y);
-    let max_steps = (max_time / dt).round() as usize;
+    let mut sortie = Sortie::new(planner, world, traffic, start, budget);
+    while let Some(next) = sortie.plan(planner, goal, field, traffic, cancel, clock) {
+        sortie.fly(world, traffic, goal, next);
+    }
+    sortie.finish()
+}
 
-    let mut pose = Pose::new(*start);
-    let mut here = exact(start.x, start.y).min(traffic.distance(start.x, start.y, 0.0));
-    let mut steps = Vec::with_capacity(max_steps + 1);
-    let mut path_length = 0.0;
-    let mut min_clearance = here - radius;
-    // (time, distance) whenever the best distance to the target improved.
-    let mut best = (0.0, goal.distance(start.x, start.y));
-    let mut outcome = Outcome::Timeout;
+/// A flight in progress, one control period at a time: [`simulate`] flies one, `fleet` flies several
+/// side by side. Each period is [`Sortie::plan`] (end conditions, then a plan from the current state)
+/// followed by [`Sortie::fly`] (the planned segment, refereed).
+pub struct Sortie {
+    pub pose: Pose,
+    /// Exact centre distance at `pose` to the nearest obstacle, still or moving.
+    here: f64,
+    radius: f64,
+    dt: f64,
+    max_steps: usize,
+    budget: Budget,
+    steps: Vec<Step>,
+    path_length: f64,
+    min_clearance: f64,
+    /// (time, distance) whenever the best distance to the target improved.
+    best: (f64, f64),
+    /// Set when the flight has ended.
+    pub outcome: Option<Outcome>,
+    /// The last plan's announced path (`Plan::intent`; empty without traffic).
+    pub intent: Vec<(f64, f64)>,
+}
 
-    for k in 0..=max_steps {
-        let t = k as f64 * dt;
-        let s = pose.state;
+impl Sortie {
+    pub fn new(planner: &Planner, world: &World, traffic: &Traffic, start: &State, budget: Budget) -> Self {
+        let (dt, radius) = (planner.params.dt, planner.vehicle().radius);
+        let max_steps = (budget.max_time / dt).round() as usize;
+        let here = world.distance(start.x, start.y).min(traffic.distance(start.x, start.y, 0.0));
+        Sortie {
+            pose: Pose::new(*start),
+            here,
+            radius,
+            dt,
+            max_steps,
+            budget,
+            steps: Vec::with_capacity(max_steps + 1),
+            path_length: 0.0,
+            min_clearance: here - radius,
+            best: (0.0, f64::INFINITY),
+            outcome: None,
+            intent: Vec::new(),
+        }
+    }
+
+    /// Time (s) of the current state.
+    pub fn t(&self) -> f64 {
+        self.steps.len() as f64 * self.dt
+    }
+
+    /// The next period: end the flight if it is over (returns `None`), else plan from the current
+    /// state against `traffic` and return the pose the command leads to, not yet flown.
+    pub fn plan(&mut self, planner: &mut Planner, goal: &Goal, field: &ClearanceField, traffic: &Traffic, cancel: Option<&AtomicBool>, clock: Clock) -> Option<Pose> {
+        if self.outcome.is_some() {
+            return None;
+        }
+        let (k, t, s) = (self.steps.len(), self.t(), self.pose.state);
         let d = goal.distance(s.x, s.y);
+        if k == 0 {
+            self.best = (0.0, d);
+        }
         let mut record = Step {
             t,
             state: s,
-            command: steps.last().map_or(Command::ZERO, |p: &Step| p.command),
+            command: self.steps.last().map_or(Command::ZERO, |p: &Step| p.command),
             terms: Default::default(),
             total: 0.0,
             evaluated: 0,
             admissible: 0,
             status: PlanStatus::Ok,
-            clearance: here - radius,
+            clearance: self.here - self.radius,
             plan_time_us: 0,
         };
-        if here - radius <= 0.0 {
-            outcome = Outcome::Collided;
+        let ended = if self.here - self.radius <= 0.0 {
+            Some(Outcome::Collided)
         } else if d <= goal.radius {
-            outcome = Outcome::Reached;
-        } else if t - best.0 >= stall_window {
-            outcome = Outcome::Stalled;
-        } else if k == max_steps {
-            outcome = Outcome::Timeout;
+            Some(Outcome::Reached)
+        } else if t - self.best.0 >= self.budget.stall_window {
+            Some(Outcome::Stalled)
+        } else if k >= self.max_steps {
+            Some(Outcome::Timeout)
         } else if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-            outcome = Outcome::Cancelled;
+            Some(Outcome::Cancelled)
         } else {
-            let began = clock();
-            let plan = planner.plan_among(&s, goal, field, traffic, t, false);
-            record.plan_time_us = clock().saturating_sub(began);
-            record.command = plan.command;
-            record.terms = plan.score.terms;
-            record.total = plan.score.total;
-            record.evaluated = plan.evaluated;
-            record.admissible = plan.admissible;
-            record.status = plan.status;
-
-            let next = planner.response.step(&pose, &plan.command);
-            let (a, b) = ((s.x, s.y), (next.state.x, next.state.y));
-            let still = exact(b.0, b.1);
-            let there = still.min(traffic.distance(b.0, b.1, t + dt));
-            // Refine only where this segment could lower the flight's minimum (or touch).
-            let enough = (min_clearance + radius).max(radius);
-            let seg_still = segment_clearance(&exact, a, b, exact(a.0, a.1), still, enough, 0.01);
-            let seg_moving = traffic.segment_clearance(a, t, b, t + dt, enough, 0.01);
-            let seg = seg_still.min(seg_moving);
-            min_clearance = min_clearance.min(seg - radius);
-            path_length += (next.state.x - s.x).hypot(next.state.y - s.y);
-            let nd = goal.distance(next.state.x, next.state.y);
-            if nd < best.1 - stall_progress {
-                best = (t + dt, nd);
-            }
-            steps.push(record);
-            pose = next;
-            here = there;
-            if seg - radius <= 0.0 {
-                // The contact happened inside this segment: record where the flight ended.
-                outcome = if seg_still - radius <= 0.0 || driving_into(traffic, &s, a, b, t + dt) { Outcome::Collided } else { Outcome::Struck };
-                steps.push(Step { t: t + dt, state: pose.state, clearance: here - radius, ..steps.last().unwrap().clone() });
-                break;
-            }
-            continue;
+            None
+        };
+        if let Some(outcome) = ended {
+            self.steps.push(record);
+            self.outcome = Some(outcome);
+            return None;
         }
-        steps.push(record);
-        break;
+        let began = clock();
+        let plan = planner.plan_among(&s, goal, field, traffic, t, false);
+        record.plan_time_us = clock().saturating_sub(began);
+        record.command = plan.command;
+        record.terms = plan.score.terms;
+        record.total = plan.score.total;
+        record.evaluated = plan.evaluated;
+        record.admissible = plan.admissible;
+        record.status = plan.status;
+        self.steps.push(record);
+        self.intent = plan.intent;
+        Some(planner.response.step(&self.pose, &plan.command))
     }
-    let time = steps.last().map_or(0.0, |s| s.t);
-    Flight { outcome, time, path_length, min_clearance, steps }
+
+    /// Fly the period just planned, to `next`: referee the segment against the still `world` and
+    /// the moving obstacles of `traffic` where they truly are along it.
+    pub fn fly(&mut self, world: &World, traffic: &Traffic, goal: &Goal, next: Pose) {
+        let (radius, dt) = (self.radius, self.dt);
+        // The period's start (written as `plan` did, so that times are the same bits).
+        let t = (self.steps.len() - 1) as f64 * dt;
+        let exact = |x: f64, y: f64| world.distance(x, y);
+        let s = self.pose.state;
+        let (a, b) = ((s.x, s.y), (next.state.x, next.state.y));
+        let still = exact(b.0, b.1);
+        let there = still.min(traffic.distance(b.0, b.1, t + dt));
+        // Refine only where this segment could lower the flight's minimum (or touch).
+        let enough = (self.min_clearance + radius).max(radius);
+        let seg_still = segment_clearance(&exact, a, b, exact(a.0, a.1), still, enough, 0.01);
+        let seg_moving = traffic.segment_clearance(a, t, b, t + dt, enough, 0.01);
+        let seg = seg_still.min(seg_moving);
+        self.min_clearance = self.min_clearance.min(seg - radius);
+        self.path_length += (b.0 - a.0).hypot(b.1 - a.1);
+        let nd = goal.distance(b.0, b.1);
+        if nd < self.best.1 - self.budget.stall_progress {
+            self.best = (t + dt, nd);
+        }
+        self.pose = next;
+        self.here = there;
+        if seg - radius <= 0.0 {
+            // The contact happened inside this segment.
+            let outcome = if seg_still - radius <= 0.0 || driving_into(traffic, &s, a, b, t + dt) { Outcome::Collided } else { Outcome::Struck };
+            self.end(outcome, t + dt, seg - radius);
+        }
+    }
+
+    /// End the flight at the current pose, reached at time `t` (s), with `outcome` and the footprint
+    /// `clearance` (m) from what ended it (a fleet ends flights on contacts between its vehicles).
+    pub fn end(&mut self, outcome: Outcome, t: f64, clearance: f64) {
+        self.min_clearance = self.min_clearance.min(clearance);
+        let last = self.steps.last().expect("a flight ends after a planned period").clone();
+        self.steps.push(Step { t, state: self.pose.state, clearance: self.here - self.radius, ..last });
+        self.outcome = Some(outcome);
+    }
+
+    pub fn finish(self) -> Flight {
+        let time = self.steps.last().map_or(0.0, |s| s.t);
+        Flight { outcome: self.outcome.unwrap_or(Outcome::Timeout), time, path_length: self.path_length, min_clearance: self.min_clearance, steps: self.steps }
+    }
 }
 
 /// Was the vehicle, flying from `a` to `b` (in state `s` at the segment's start), closing on the moving

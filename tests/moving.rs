@@ -112,7 +112,7 @@ async fn bad_velocities_get_a_4xx_naming_the_field() {
         (json!({"type": "rectangle", "center": [80, 0], "size": [2, 2], "velocity": [1e300, 1e300]}), 400, "world.obstacles.1.velocity.0"),
         // Where it is at t = 0 it covers the vehicle.
         (json!({"type": "circle", "center": [1, 0], "radius": 1, "velocity": [5, 0]}), 400, "state.position"),
-        (json!({"type": "circle", "center": [80, 0], "radius": 1, "velocity": [0, 1], "speed": 3}), 400, "world.obstacles.1"),
+        (json!({"type": "circle", "center": [80, 0], "radius": 1, "velocity": [0, 1], "speed": 3}), 400, "world.obstacles.1.speed"),
     ];
     for (o, status, field) in cases {
         let (got, _, r) = post(&client(), &s.url("/v1/plan"), &with(o.clone())).await;

@@ -98,6 +98,16 @@ async fn real_replies_match_the_spec() {
     assert_eq!(r["outcome"], "struck");
     check_reply(&spec, "/v1/simulate", "post", status, &r);
 
+    // A fleet: two vehicles swapping places.
+    let fleet = json!({"world": {"obstacles": []}, "max_time": 60, "vehicles": [
+        {"start": {"position": [0, 0]}, "goal": {"position": [120, 0]}},
+        {"start": {"position": [120, 0], "heading": 3.14159}, "goal": {"position": [0, 0]}},
+    ]});
+    check(&spec, "FleetRequest", &fleet);
+    let (status, _, r) = post(&c, &s.url("/v1/fleet"), &fleet).await;
+    assert_eq!(status, 200, "{r}");
+    check_reply(&spec, "/v1/fleet", "post", status, &r);
+
     let r: Value = c.get(s.url("/v1/scenarios")).send().await.unwrap().json().await.unwrap();
     check_reply(&spec, "/v1/scenarios", "get", 200, &r);
     let r: Value = c.get(s.url("/healthz")).send().await.unwrap().json().await.unwrap();

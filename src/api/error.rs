@@ -122,15 +122,24 @@ pub fn parse<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError
     })
 }
 
-/// serde reads a tagged obstacle (`{"type": "circle", ...}`) as a whole, so its errors stop at
-/// `world.obstacles.3`. Read that obstacle again against its possible fields to name the one at
+/// serde reads a tagged obstacle (`{"type": "circle", ...}`, with a `velocity` beside its shape) as
+/// a whole, so its errors stop at `world.obstacles.3`. Read that obstacle again against its possible fields to name the one at
 /// fault (`world.obstacles.3.radius`).
 fn obstacle_field(bytes: &[u8], field: &str) -> Option<String> {
     let index: usize = field.strip_prefix("world.obstacles.")?.parse().ok()?;
     #[derive(serde::Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    enum Kind {
+        Circle,
+        Rectangle,
+        Polygon,
+    }
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
     #[allow(dead_code)]
     struct Fields {
-        r#type: Option<String>,
+        r#type: Option<Kind>,
+        velocity: Option<[f64; 2]>,
         center: Option<[f64; 2]>,
         radius: Option<f64>,
         size: Option<[f64; 2]>,

@@ -16,6 +16,7 @@ pub use types::*;
 use crate::objective::Objective;
 use crate::planner::{Plan, Planner};
 use crate::sim::{self, Budget};
+use crate::fleet;
 use crate::vehicle::State;
 use crate::world::{ClearanceField, Mover, Obstacle, Traffic, World};
 
@@ -26,6 +27,8 @@ pub struct Limits {
     /// Most obstacles of one request that may move: each is queried exactly at every step of every
     /// rollout, so they cost per cycle what a static map costs once.
     pub max_moving_obstacles: usize,
+    /// Most vehicles in one /v1/fleet request (each plans every cycle).
+    pub max_fleet: usize,
     pub max_polygon_vertices: usize,
     pub max_candidates: usize,
     pub max_rollout_steps: usize,
@@ -57,6 +60,7 @@ impl Default for Limits {
         Limits {
             max_obstacles: 5_000,
             max_moving_obstacles: 32,
+            max_fleet: 16,
             max_polygon_vertices: 512,
             max_candidates: 40_000,
             max_rollout_steps: 200,
@@ -191,6 +195,70 @@ impl Engine {
         );
         Ok(simulate_reply(&planner.objective, &flight))
     }
+}
+
+impl Engine {
+    /// POST /v1/fleet. Each vehicle is checked as a /v1/simulate request would be (fields named
+    /// under `vehicles.N`); all plan at one `dt`, the fleet's clock; starts may not overlap.
+    pub fn fleet(&self, req: &FleetRequest, cancel: Option<&AtomicBool>) -> Result<FleetReply, ApiError> {
+        let n = req.vehicles.len();
+        if n == 0 {
+            return Err(ApiError::invalid("vehicles", "a fleet needs at least one vehicle"));
+        }
+        if n > self.limits.max_fleet {
+            return Err(ApiError::too_large("vehicles", format!("{n} vehicles, over the cap of {}", self.limits.max_fleet)));
+        }
+        validate::world(&req.world, &self.limits)?;
+        let dt = req.vehicles[0].planner.dt;
+        let mut maps = Vec::with_capacity(n);
+        for (i, m) in req.vehicles.iter().enumerate() {
+            let under = |e: ApiError| within(&format!("vehicles.{i}"), e);
+            let (map, traffic) = self.prepare(&m.vehicle, &m.planner, &req.world).map_err(under)?;
+            validate::state("start", &m.start, &m.vehicle, &map.world, &traffic).map_err(under)?;
+            validate::goal(&m.goal, &map.world).map_err(under)?;
+            validate::max_time(req.max_time, m.planner.dt, &self.limits)?;
+            if m.planner.dt != dt {
+                return Err(ApiError::invalid(format!("vehicles.{i}.planner.dt"), format!("every vehicle of a fleet plans at the same dt (the fleet's clock): vehicles.0 has {dt} s")));
+            }
+            for (j, o) in req.vehicles[..i].iter().enumerate() {
+                let gap = (m.start.position[0] - o.start.position[0]).hypot(m.start.position[1] - o.start.position[1]) - m.vehicle.radius - o.vehicle.radius;
+                if gap <= 0.0 {
+                    return Err(ApiError::invalid(format!("vehicles.{i}.start.position"), format!("the footprint overlaps that of vehicles.{j} (gap {gap:.2} m)")));
+                }
+            }
+            maps.push(map);
+        }
+        let traffic = traffic(&req.world)?;
+        let mut members: Vec<fleet::Member> = req
+            .vehicles
+            .iter()
+            .zip(&maps)
+            .map(|(m, map)| fleet::Member {
+                planner: planner_for(&m.vehicle, &m.planner, map, &m.goal),
+                world: &map.world,
+                field: &map.field,
+                start: State::from(&m.start),
+                goal: m.goal,
+                budget: Budget::for_vehicle(req.max_time, &m.vehicle),
+            })
+            .collect();
+        let flown = fleet::simulate_fleet(&mut members, &traffic, cancel, self.clock);
+        Ok(FleetReply {
+            vehicles: members.iter().zip(&flown.flights).map(|(m, f)| simulate_reply(&m.planner.objective, f)).collect(),
+            closest_approach: flown.closest.map(|c| ApproachReply { distance: c.distance.min(MAX_REPORTED_CLEARANCE), between: c.between, t: c.t }),
+        })
+    }
+}
+
+/// The same error with its field under `prefix` (`vehicles.2` + `planner.dt`); the shared world's
+/// fields stay as they are.
+fn within(prefix: &str, mut e: ApiError) -> ApiError {
+    e.field = match e.field.take() {
+        Some(f) if f == "world" || f.starts_with("world.") => Some(f),
+        Some(f) => Some(format!("{prefix}.{f}")),
+        None => Some(prefix.to_string()),
+    };
+    e
 }
 
 /// The moving obstacles of a world (already validated), at their t = 0 positions.

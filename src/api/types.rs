@@ -200,6 +200,48 @@ pub struct SimStats {
     pub max_lateral_speed: f64,
 }
 
+/// POST /v1/fleet: several vehicles flown side by side in one world, on one clock.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FleetRequest {
+    pub world: WorldSpec,
+    pub vehicles: Vec<FleetMember>,
+    /// Simulated-time budget, s (for every vehicle).
+    #[serde(default = "default_max_time")]
+    pub max_time: f64,
+}
+
+/// One vehicle of a fleet: what a /v1/simulate request says about it, minus the shared world.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FleetMember {
+    #[serde(default)]
+    pub vehicle: Vehicle,
+    #[serde(default)]
+    pub planner: PlannerParams,
+    pub start: StateSpec,
+    pub goal: Goal,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct FleetReply {
+    /// One flight per vehicle, in the request's order.
+    pub vehicles: Vec<SimulateReply>,
+    /// The closest two footprints came; absent for a fleet of one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub closest_approach: Option<ApproachReply>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct ApproachReply {
+    /// Centre distance minus both footprint radii, m (negative: they touched).
+    pub distance: f64,
+    /// Indices of the two vehicles in `vehicles`.
+    pub between: [usize; 2],
+    /// When, s.
+    pub t: f64,
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct SimulateReply {
     pub outcome: Outcome,

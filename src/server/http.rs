@@ -15,7 +15,7 @@ use axum::Router;
 
 use super::Service;
 use super::pool::Source;
-use crate::api::{ApiError, Code, PlanRequest, SimulateRequest, parse};
+use crate::api::{ApiError, Code, FleetRequest, PlanRequest, SimulateRequest, parse};
 
 mod web {
     include!(concat!(env!("OUT_DIR"), "/web_files.rs"));
@@ -112,6 +112,14 @@ async fn simulate(State(svc): State<Arc<Service>>, req: Request) -> Response {
     reply(r.await)
 }
 
+async fn fleet(State(svc): State<Arc<Service>>, req: Request) -> Response {
+    let r = async {
+        let (slot, req): (_, FleetRequest) = admitted(&svc, req).await?;
+        svc.run_in(slot, "/v1/fleet", move |engine, cancel| engine.fleet(&req, Some(cancel))).await
+    };
+    reply(r.await)
+}
+
 async fn scenarios() -> Response {
     reply::<_>(Ok(crate::scenarios::builtin()))
 }
@@ -153,7 +161,7 @@ async fn observe(State(svc): State<Arc<Service>>, req: Request, next: Next) -> R
     let method = req.method().clone();
     let path = req.uri().path().to_string();
     let route = match path.as_str() {
-        "/v1/plan" | "/v1/simulate" | "/v1/scenarios" | "/healthz" | "/metrics" => path.clone(),
+        "/v1/plan" | "/v1/simulate" | "/v1/fleet" | "/v1/scenarios" | "/healthz" | "/metrics" => path.clone(),
         p if p.starts_with("/v1/") => "/v1/other".into(),
         _ => "static".into(),
     };
@@ -194,6 +202,7 @@ pub fn router(svc: Arc<Service>) -> Router {
     let api = Router::new()
         .route("/v1/plan", post(plan).fallback(method_not_allowed))
         .route("/v1/simulate", post(simulate).fallback(method_not_allowed))
+        .route("/v1/fleet", post(fleet).fallback(method_not_allowed))
         .route("/v1/scenarios", get(scenarios))
         .route_layer(middleware::from_fn_with_state(svc.clone(), authorize));
     let mut metrics_route = Router::new().route("/metrics", get(metrics));

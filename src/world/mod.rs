@@ -13,7 +13,7 @@ mod traffic;
 pub use field::ClearanceField;
 pub use navigation::CostToGo;
 pub use shape::{Bounds, Obstacle, ObstacleShape};
-pub use traffic::{Mover, Traffic};
+pub use traffic::{Announced, Mover, Traffic, closest_between};
 
 /// An obstacle map.
 #[derive(Clone, Debug)]

@@ -41,28 +41,113 @@ impl Mover {
     }
 }
 
-/// The moving obstacles of one request.
+/// Another vehicle's announced path: its footprint (a circle of `radius`, m) at `points[k]` at time
+/// `t_start + k dt`, moving straight and uniformly between them, at rest at the last one after it.
+/// A fleet's vehicles announce the first period of their choice followed by the braking path that
+/// made it admissible, so each can plan against where the others would be if all of them braked.
+#[derive(Clone, Debug)]
+pub struct Announced {
+    pub t_start: f64,
+    pub dt: f64,
+    pub points: Vec<(f64, f64)>,
+    pub radius: f64,
+}
+
+impl Announced {
+    /// Index of the piece that holds time `t` (before the start: the first point, held).
+    fn piece(&self, t: f64) -> Option<usize> {
+        let u = (t - self.t_start) / self.dt;
+        let k = if u <= 0.0 { 0 } else { u.floor() as usize };
+        (u > 0.0 && k + 1 < self.points.len()).then_some(k)
+    }
+
+    /// Centre position at time `t`.
+    pub fn at(&self, t: f64) -> (f64, f64) {
+        match self.piece(t) {
+            Some(k) => {
+                let s = (t - self.t_start) / self.dt - k as f64;
+                let ((ax, ay), (bx, by)) = (self.points[k], self.points[k + 1]);
+                (ax + s * (bx - ax), ay + s * (by - ay))
+            }
+            None if t <= self.t_start => self.points[0],
+            None => *self.points.last().expect("a path has a point"),
+        }
+    }
+
+    pub fn distance(&self, x: f64, y: f64, t: f64) -> f64 {
+        let (cx, cy) = self.at(t);
+        (x - cx).hypot(y - cy) - self.radius
+    }
+
+    /// Smallest distance (m) to this footprint along the straight segment flown from `a` at `ta`
+    /// to `b` at `tb`: split at the path's own knots, each piece is two uniform motions, exact.
+    pub fn segment_clearance(&self, a: (f64, f64), ta: f64, b: (f64, f64), tb: f64) -> f64 {
+        let at_own = |t: f64| {
+            let s = if tb > ta { (t - ta) / (tb - ta) } else { 0.0 };
+            (a.0 + s * (b.0 - a.0), a.1 + s * (b.1 - a.1))
+        };
+        let mut best = f64::INFINITY;
+        let mut t = ta;
+        // Knots inside (ta, tb): a rollout step and a path piece share the fleet's clock, so
+        // there are at most a few.
+        let pieces = ((tb - ta) / self.dt).ceil().max(0.0) as usize + 2;
+        for _ in 0..pieces {
+            let mut knot = self.t_start + (((t - self.t_start) / self.dt).floor() + 1.0).max(0.0) * self.dt;
+            if knot <= t + 1e-9 {
+                knot += self.dt;
+            }
+            let end = knot.min(tb);
+            let (d, _) = closest_between(at_own(t), at_own(end), self.at(t), self.at(end));
+            best = best.min(d - self.radius);
+            if end >= tb {
+                break;
+            }
+            t = end;
+        }
+        best
+    }
+
+    /// Fastest speed along the path, m/s.
+    pub fn speed(&self) -> f64 {
+        self.points.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1) / self.dt).fold(0.0, f64::max)
+    }
+}
+
+/// Smallest distance (m) between two points moving straight and uniformly over the same period,
+/// from `a0` to `a1` and from `b0` to `b1`, and the fraction of the period where it falls: the
+/// distance of the origin to the relative segment, exact.
+pub fn closest_between(a0: (f64, f64), a1: (f64, f64), b0: (f64, f64), b1: (f64, f64)) -> (f64, f64) {
+    let (px, py) = (a0.0 - b0.0, a0.1 - b0.1);
+    let (dx, dy) = ((a1.0 - a0.0) - (b1.0 - b0.0), (a1.1 - a0.1) - (b1.1 - b0.1));
+    let len2 = dx * dx + dy * dy;
+    let s = if len2 > 0.0 { (-(px * dx + py * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    ((px + s * dx).hypot(py + s * dy), s)
+}
+
+/// The moving obstacles of one request, and (in a fleet) the other vehicles' announced paths.
 #[derive(Clone, Debug, Default)]
 pub struct Traffic {
     pub movers: Vec<Mover>,
+    pub announced: Vec<Announced>,
 }
 
 impl Traffic {
     pub fn new(movers: Vec<Mover>) -> Self {
-        Traffic { movers }
+        Traffic { movers, announced: Vec::new() }
     }
 
     pub fn is_empty(&self) -> bool {
-        self.movers.is_empty()
+        self.movers.is_empty() && self.announced.is_empty()
     }
 
     /// Distance (m) from `(x, y)` to the nearest moving obstacle at time `t`; infinite if there is none.
     #[inline]
     pub fn distance(&self, x: f64, y: f64, t: f64) -> f64 {
-        self.movers.iter().map(|m| m.distance(x, y, t)).fold(f64::INFINITY, f64::min)
+        let paths = self.announced.iter().map(|p| p.distance(x, y, t));
+        self.movers.iter().map(|m| m.distance(x, y, t)).chain(paths).fold(f64::INFINITY, f64::min)
     }
 
-    /// The nearest moving obstacle to `(x, y)` at time `t`, if any.
+    /// The nearest moving obstacle (not announced path) to `(x, y)` at time `t`, if any.
     pub fn nearest(&self, x: f64, y: f64, t: f64) -> Option<&Mover> {
         self.movers.iter().min_by(|a, b| a.distance(x, y, t).total_cmp(&b.distance(x, y, t)))
     }
@@ -70,12 +155,13 @@ impl Traffic {
     /// Smallest distance (m) to any moving obstacle along the segment flown from `a` at `ta` to `b`
     /// at `tb` (see [`Mover::segment_clearance`]); infinite if there is none.
     pub fn segment_clearance(&self, a: (f64, f64), ta: f64, b: (f64, f64), tb: f64, enough: f64, tol: f64) -> f64 {
-        self.movers.iter().map(|m| m.segment_clearance(a, ta, b, tb, enough, tol)).fold(f64::INFINITY, f64::min)
+        let paths = self.announced.iter().map(|p| p.segment_clearance(a, ta, b, tb));
+        self.movers.iter().map(|m| m.segment_clearance(a, ta, b, tb, enough, tol)).chain(paths).fold(f64::INFINITY, f64::min)
     }
 
     /// The fastest obstacle's speed, m/s (0 with none).
     pub fn top_speed(&self) -> f64 {
-        self.movers.iter().map(Mover::speed).fold(0.0, f64::max)
+        self.movers.iter().map(Mover::speed).chain(self.announced.iter().map(Announced::speed)).fold(0.0, f64::max)
     }
 }
 
@@ -83,6 +169,17 @@ impl Traffic {
 mod tests {
     use super::*;
     use crate::world::ObstacleShape;
+
+    /// The smallest distance along a flown segment by brute force: `n` samples, each against the
+    /// traffic where it is at that sample's time.
+    fn sampled_minimum(traffic: &Traffic, a: (f64, f64), ta: f64, b: (f64, f64), tb: f64, n: usize) -> f64 {
+        (0..=n)
+            .map(|i| {
+                let s = i as f64 / n as f64;
+                traffic.distance(a.0 + s * (b.0 - a.0), a.1 + s * (b.1 - a.1), ta + s * (tb - ta))
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
 
     fn mover(shape: ObstacleShape, velocity: [f64; 2]) -> Mover {
         Mover { obstacle: Obstacle::new(shape).unwrap(), velocity }
@@ -103,12 +200,7 @@ mod tests {
             let a = (100.0 * f(0.618_034), -50.0 + 100.0 * f(0.414_214));
             let b = (a.0 + 30.0 * (f(0.732_051) - 0.5), a.1 + 30.0 * (f(0.236_068) - 0.5));
             let (ta, tb) = (5.0 * f(0.302_776), 5.0 * f(0.302_776) + 0.2 + f(0.561_553));
-            let sampled = (0..=2000)
-                .map(|i| {
-                    let s = i as f64 / 2000.0;
-                    traffic.distance(a.0 + s * (b.0 - a.0), a.1 + s * (b.1 - a.1), ta + s * (tb - ta))
-                })
-                .fold(f64::INFINITY, f64::min);
+            let sampled = sampled_minimum(&traffic, a, ta, b, tb, 2000);
             let bound = traffic.segment_clearance(a, ta, b, tb, f64::INFINITY, 0.01);
             // Below zero the search stops at the first contact it proves: only the sign is meant.
             if sampled > 0.0 {
@@ -119,6 +211,36 @@ mod tests {
             }
         }
         assert!(worst < 0.05, "refined to within the tolerance (plus sampling): {worst}");
+    }
+
+    #[test]
+    fn an_announced_path_is_measured_exactly_piece_by_piece() {
+        // North 10 m per 1 s piece for two pieces, then at rest at (20, 0).
+        let path = Announced { t_start: 1.0, dt: 1.0, points: vec![(0.0, 0.0), (10.0, 0.0), (20.0, 0.0)], radius: 1.0 };
+        assert_eq!(path.at(0.0), (0.0, 0.0));
+        assert_eq!(path.at(1.5), (5.0, 0.0));
+        assert_eq!(path.at(9.0), (20.0, 0.0));
+        assert!((path.speed() - 10.0).abs() < 1e-12);
+        let traffic = Traffic { movers: Vec::new(), announced: vec![path] };
+        // Segments straddling knots, against dense sampling.
+        for k in 0..200 {
+            let f = |m: f64| ((k as f64 + 1.0) * m) % 1.0;
+            let (a, b) = ((30.0 * f(0.61) - 5.0, 10.0 * f(0.41) - 5.0), (30.0 * f(0.73) - 5.0, 10.0 * f(0.23) - 5.0));
+            let (ta, tb) = (4.0 * f(0.31), 4.0 * f(0.31) + 0.1 + 1.5 * f(0.83));
+            let sampled = sampled_minimum(&traffic, a, ta, b, tb, 4000);
+            let exact = traffic.segment_clearance(a, ta, b, tb, f64::INFINITY, 0.01);
+            assert!(exact <= sampled + 1e-9 && sampled - exact < 0.02, "segment {k}: {exact} vs sampled {sampled}");
+        }
+    }
+
+    #[test]
+    fn closest_between_two_straight_motions() {
+        let (d, s) = closest_between((-10.0, 0.0), (10.0, 0.0), (10.0, 1.0), (-10.0, 1.0));
+        assert!((d - 1.0).abs() < 1e-12 && (s - 0.5).abs() < 1e-12, "head-on, 1 m aside: {d} at {s}");
+        let (d, _) = closest_between((0.0, 3.0), (0.0, 3.0), (-5.0, 0.0), (5.0, 0.0));
+        assert!((d - 3.0).abs() < 1e-12, "one standing still");
+        let (d, _) = closest_between((0.0, 0.0), (4.0, 0.0), (0.0, 2.0), (4.0, 2.0));
+        assert!((d - 2.0).abs() < 1e-12, "side by side at one velocity");
     }
 
     #[test]

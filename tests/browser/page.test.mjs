@@ -239,6 +239,55 @@ describe('web page', { timeout: 600_000 }, () => {
     console.log(`exported request: ${body.outcome} in ${body.time} s (page: ${shown} in ${pageTime} s)`);
   });
 
+  it('makes an obstacle move and shows it moving during playback', async () => {
+    // The circle drawn above, selected with the select tool, gets a velocity in the panel.
+    const d0 = await doc();
+    const i = d0.world.obstacles.map((o) => o.type).lastIndexOf('circle');
+    const circle = d0.world.obstacles[i];
+    await page.click('[data-tool="select"]');
+    await clickAt(await toClient(circle.center));
+    await page.fill('input[data-sel="velocity-east"]', '-4');
+    await page.press('input[data-sel="velocity-east"]', 'Enter');
+    const moving = (await doc()).world.obstacles[i];
+    assert.deepEqual(moving.velocity, [0, -4], `the obstacle: ${JSON.stringify(moving)}`);
+    // Fly the hybrid mode alone: the request carries the velocity, the flight ends without a contact.
+    for (const m of ['holonomic', 'nonholonomic']) await page.uncheck(`#mode-${m}`);
+    await page.click('#btn-fly');
+    await page.waitForFunction(() => {
+      const c = document.querySelector('td[data-mode="hybrid"][data-field="outcome"]');
+      return c && !/flying/.test(c.textContent);
+    }, null, { timeout: FLY_TIMEOUT, polling: 250 });
+    const outcome = (await page.textContent(outcomeCell('hybrid'))).trim();
+    console.log('hybrid among a moving obstacle:', outcome);
+    assert.ok(!['collided', 'error'].includes(outcome), `outcome ${outcome}`);
+    // Scrub to t = 5 s: the canvas shows the circle 20 m west of where it started, and only a faint
+    // outline where it was.
+    if (await page.$eval('#btn-play', (b) => b.getAttribute('aria-pressed') === 'true')) await page.click('#btn-play');
+    await page.$eval('#time-range', (r) => { r.value = '5'; r.dispatchEvent(new Event('input')); });
+    const pixel = (p) => page.evaluate(([x, y]) => {
+      const canvas = document.querySelector('#map');
+      const r = canvas.getBoundingClientRect();
+      const k = canvas.width / r.width;
+      const d = canvas.getContext('2d').getImageData(Math.round((x - r.left) * k), Math.round((y - r.top) * k), 1, 1).data;
+      return d[0] + d[1] + d[2];
+    }, p);
+    // The median brightness of five points within 2 m of a centre (a flown path may cross one).
+    const around = async (c) => {
+      const v = [];
+      for (const [dn, de] of [[0, 0], [2, 0], [-2, 0], [0, 2], [0, -2]]) v.push(await pixel(await toClient([c[0] + dn, c[1] + de])));
+      return v.sort((a, b) => a - b)[2];
+    };
+    const now = await around([circle.center[0], circle.center[1] - 20]);
+    const then = await around(circle.center);
+    assert.ok(now < 450 && then > 600, `the circle's fill: ${now} where it is at 5 s, ${then} where it started`);
+    await shot('06-moving');
+    // Still again (both components zero), and the three modes back, for the steps below.
+    await page.fill('input[data-sel="velocity-east"]', '0');
+    await page.press('input[data-sel="velocity-east"]', 'Enter');
+    assert.equal((await doc()).world.obstacles[i].velocity, undefined);
+    for (const m of ['holonomic', 'nonholonomic']) await page.check(`#mode-${m}`);
+  });
+
   it('shows a service error next to the field at fault', async () => {
     await page.fill('input[data-field="planner.dt"]', '0');
     expectHttpError = true;
@@ -252,7 +301,7 @@ describe('web page', { timeout: 600_000 }, () => {
     assert.equal(await page.isDisabled('#btn-fly'), false, 'the Fly button stayed disabled');
     expectHttpError = false;
     await page.$eval('label[data-field="planner.dt"]', (e) => e.scrollIntoView());
-    await shot('06-error');
+    await shot('07-error');
   });
 
   it('had no console error and no request off the machine', () => {

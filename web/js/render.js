@@ -19,7 +19,8 @@ export function render(app) {
   app.doc.world.obstacles.forEach((o, i) => {
     const selected = sel && sel.kind === 'obstacle' && sel.index === i;
     const bad = app.errorTarget && app.errorTarget.kind === 'obstacle' && app.errorTarget.index === i;
-    drawObstacle(ctx, cam, o, selected, bad);
+    if (o.velocity) drawMoving(ctx, cam, o, app.time || 0, selected, bad);
+    else drawObstacle(ctx, cam, o, selected, bad);
   });
   drawGoal(ctx, cam, app.doc.goal, sel && sel.kind === 'goal');
   drawTrajectories(app);
@@ -56,8 +57,8 @@ function drawBounds(ctx, cam, b) {
   ctx.restore();
 }
 
-function drawObstacle(ctx, cam, o, selected, bad) {
-  ctx.save();
+/** The obstacle's outline as the current path. */
+function shapePath(ctx, cam, o) {
   if (o.type === 'circle') {
     const c = cam.toScreen(o.center);
     ctx.beginPath();
@@ -65,11 +66,60 @@ function drawObstacle(ctx, cam, o, selected, bad) {
   } else {
     pathOf(ctx, cam, o.type === 'rectangle' ? rectCorners(o) : o.vertices, true);
   }
+}
+
+function drawObstacle(ctx, cam, o, selected, bad) {
+  ctx.save();
+  shapePath(ctx, cam, o);
   ctx.fillStyle = bad ? 'rgba(214, 40, 40, 0.55)' : 'rgba(70, 82, 96, 0.75)';
   ctx.fill();
   ctx.lineWidth = selected || bad ? 2.5 : 1;
   ctx.strokeStyle = bad ? '#c00' : selected ? '#c2185b' : '#2f3842';
   ctx.stroke();
+  ctx.restore();
+}
+
+/** The shape moved by `velocity` * `t` (m/s, [north, east]). */
+function movedBy(o, t) {
+  const [vn, ve] = o.velocity;
+  const shift = (p) => [p[0] + vn * t, p[1] + ve * t];
+  if (o.type === 'polygon') return { ...o, vertices: o.vertices.map(shift) };
+  return { ...o, center: shift(o.center) };
+}
+
+/** A moving obstacle: an outline where it starts, the shape where it is at the playback time `t`
+ * and an arrow for its velocity (the way it will go in the next 3 s). */
+function drawMoving(ctx, cam, o, t, selected, bad) {
+  ctx.save();
+  ctx.globalAlpha = 0.35;
+  ctx.setLineDash([4, 3]);
+  shapePath(ctx, cam, o);
+  ctx.strokeStyle = '#2f3842';
+  ctx.stroke();
+  ctx.restore();
+  const now = movedBy(o, t);
+  drawObstacle(ctx, cam, now, selected, bad);
+  const from = now.type === 'polygon'
+    ? now.vertices.reduce((a, p) => [a[0] + p[0] / now.vertices.length, a[1] + p[1] / now.vertices.length], [0, 0])
+    : now.center;
+  const to = [from[0] + 3 * o.velocity[0], from[1] + 3 * o.velocity[1]];
+  const a = cam.toScreen(from);
+  const b = cam.toScreen(to);
+  const ang = Math.atan2(b[1] - a[1], b[0] - a[0]);
+  ctx.save();
+  ctx.strokeStyle = '#e65100';
+  ctx.fillStyle = '#e65100';
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  ctx.moveTo(a[0], a[1]);
+  ctx.lineTo(b[0], b[1]);
+  ctx.stroke();
+  ctx.beginPath();
+  ctx.moveTo(b[0], b[1]);
+  ctx.lineTo(b[0] - 9 * Math.cos(ang - 0.4), b[1] - 9 * Math.sin(ang - 0.4));
+  ctx.lineTo(b[0] - 9 * Math.cos(ang + 0.4), b[1] - 9 * Math.sin(ang + 0.4));
+  ctx.closePath();
+  ctx.fill();
   ctx.restore();
 }
 

@@ -1,9 +1,24 @@
-// The selection panel: exact numbers for the selected obstacle, the start or the goal, with
-// rotation and heading in degrees and a delete button. Edits here are undo steps too.
+// The selection panel: exact numbers for the selected obstacle (its velocity too, for one that
+// moves), the start or the goal, with rotation and heading in degrees and a delete button. Edits
+// here are undo steps too.
 
 import { DEG, fmt, fmtShort, round } from './geom.js';
 
 const num = (label, value, unit, onSet, extra = {}) => ({ label, value, unit, onSet, ...extra });
+
+/** Any obstacle may move: `velocity` [north, east] m/s from t = 0; both zero makes it still again. */
+function motion(o) {
+  const set = (axis) => (v) => {
+    const w = o.velocity ? [...o.velocity] : [0, 0];
+    w[axis] = v;
+    if (w[0] === 0 && w[1] === 0) delete o.velocity;
+    else o.velocity = w;
+  };
+  return [
+    num('Velocity north', o.velocity ? o.velocity[0] : 0, 'm/s', set(0), { name: 'velocity-north' }),
+    num('Velocity east', o.velocity ? o.velocity[1] : 0, 'm/s', set(1), { name: 'velocity-east' }),
+  ];
+}
 
 function fieldsFor(app) {
   const s = app.sel;
@@ -45,6 +60,7 @@ function fieldsFor(app) {
         num('Centre north x', o.center[0], 'm', (v) => { o.center[0] = v; }),
         num('Centre east y', o.center[1], 'm', (v) => { o.center[1] = v; }),
         num('Radius', o.radius, 'm', (v) => { o.radius = v; }, { field: 'radius' }),
+        ...motion(o),
       ],
     };
   }
@@ -57,10 +73,11 @@ function fieldsFor(app) {
         num('Length (along x)', o.size[0], 'm', (v) => { o.size[0] = v; }),
         num('Width (along y)', o.size[1], 'm', (v) => { o.size[1] = v; }),
         num('Rotation (clockwise)', (o.rotation || 0) / DEG, '°', (v) => { o.rotation = round(v * DEG, 5); }, { name: 'rotation' }),
+        ...motion(o),
       ],
     };
   }
-  return { title, path, deletable: true, fields: [], note: `${o.vertices.length} vertices: drag them on the map.` };
+  return { title, path, deletable: true, fields: motion(o), note: `${o.vertices.length} vertices: drag them on the map.` };
 }
 
 export class SelectionPanel {

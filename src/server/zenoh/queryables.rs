@@ -15,7 +15,7 @@ use zenoh::bytes::Encoding;
 use zenoh::key_expr::KeyExpr;
 use zenoh::query::Query;
 
-use crate::api::{ApiError, PlanRequest, SimulateRequest, parse};
+use crate::api::{ApiError, FleetRequest, PlanRequest, SimulateRequest, parse};
 use crate::server::Service;
 use crate::server::pool::Source;
 
@@ -23,6 +23,7 @@ use crate::server::pool::Source;
 enum Route {
     Plan,
     Simulate,
+    Fleet,
 }
 
 impl Route {
@@ -31,19 +32,22 @@ impl Route {
         match self {
             Route::Plan => "zenoh/plan",
             Route::Simulate => "zenoh/simulate",
+            Route::Fleet => "zenoh/fleet",
         }
     }
 }
 
-/// Declare the four queryables; each gets a task that hands every query to a task of its own, so a
+/// Declare the six queryables; each gets a task that hands every query to a task of its own, so a
 /// long simulation never holds up a plan.
 pub async fn declare(session: &Session, svc: &Arc<Service>, prefix: &str, instance: &str) -> zenoh::Result<Vec<JoinHandle<()>>> {
     let mut tasks = Vec::new();
     let keys = [
         (format!("{prefix}/plan"), Route::Plan),
         (format!("{prefix}/simulate"), Route::Simulate),
+        (format!("{prefix}/fleet"), Route::Fleet),
         (format!("{prefix}/instance/{instance}/plan"), Route::Plan),
         (format!("{prefix}/instance/{instance}/simulate"), Route::Simulate),
+        (format!("{prefix}/instance/{instance}/fleet"), Route::Fleet),
     ];
     for (key, route) in keys {
         let key: KeyExpr<'static> = KeyExpr::try_from(key)?;
@@ -72,6 +76,7 @@ async fn answer(svc: Arc<Service>, route: Route, key: KeyExpr<'static>, query: Q
         match route {
             Route::Plan => plan(&svc, &body).await,
             Route::Simulate => simulate(&svc, &body).await,
+            Route::Fleet => fleet(&svc, &body).await,
         }
     };
     let status = result.as_ref().map_or_else(|e| e.status(), |_| 200);
@@ -100,4 +105,9 @@ async fn simulate(svc: &Arc<Service>, body: &[u8]) -> Result<String, ApiError> {
 
 fn to_json<T: serde::Serialize>(v: &T) -> String {
     serde_json::to_string(v).expect("reply serialises")
+}
+
+async fn fleet(svc: &Arc<Service>, body: &[u8]) -> Result<String, ApiError> {
+    let req: FleetRequest = parse(body)?;
+    svc.run(Source::Zenoh, "zenoh/fleet", move |engine, cancel| engine.fleet(&req, Some(cancel)).map(|r| to_json(&r))).await
 }
