@@ -61,7 +61,7 @@ paths:
   /v1/fleet:
     post:
       summary: Several vehicles flown side by side in one world, each avoiding the others.
-      description: "Every vehicle plans every `dt` (one for the whole fleet) against the others' announced paths (the first period of each one's choice, then the braking path that made it admissible), one after the other in the request's order; the referee checks every pair exactly along both flown segments. A vehicle whose flight has ended is held where it ended. Each vehicle is validated as a /v1/simulate request would be, its fields named under `vehicles.N`."
+      description: "Every vehicle plans every `dt` (one for the whole fleet) against the others' announced paths (the first period of each one's choice, then the braking path that made it admissible), one after the other in the request's order; the referee checks every pair exactly along both flown segments. A vehicle whose flight has ended (at its goal, say) brakes to rest along the path it last announced. Each vehicle is validated as a /v1/simulate request would be, its fields named under `vehicles.N`."
       requestBody:
         required: true
         content:

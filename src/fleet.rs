@@ -10,7 +10,11 @@
 //! first period and braking path, so if both then brake, they stay apart; and a vehicle that finds
 //! nothing new keeps braking along the path it announced, which the others have already avoided.
 //! Before a vehicle's first plan it announces straight braking from its start. A vehicle whose
-//! flight has ended (at its goal, say) is held where it ended and announces that point.
+//! flight has ended at its goal (or stalled, or ran out of time) brakes along the path it last
+//! announced, which the others are avoiding (they avoid that path, not the point where the flight
+//! ended). One ended by a contact stays where it is. And where a vehicle comes to rest must stay off
+//! the rest of every other's announced path (`Traffic::rest_clearance` in the braking check): that
+//! path is the other's way to rest, fixed, so the pair's check runs until both are at rest.
 //!
 //! Symmetric encounters: the fleet order breaks the symmetry. Two aircraft head-on never see the
 //! same picture: the second plans against the first's fresh choice.
@@ -90,14 +94,20 @@ pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<
         .zip(&radius)
         .map(|(m, &r)| Announced { t_start: 0.0, dt, points: braking_from(&m.planner, &m.start), radius: r })
         .collect();
+    // A vehicle whose flight ended other than by a contact (at its goal, stalled, out of time) goes
+    // on along the braking path it last announced, which the others are avoiding; one ended by a
+    // contact stays where it is.
+    let mut braking = vec![false; n];
     let mut k = 0usize;
     loop {
         let t = k as f64 * dt;
-        let from: Vec<(f64, f64)> = sorties.iter().map(position).collect();
+        let place = |i: usize, t: f64, sorties: &[Sortie], announced: &[Announced], braking: &[bool]| {
+            if braking[i] { announced[i].at(t) } else { position(&sorties[i]) }
+        };
+        let from: Vec<(f64, f64)> = (0..n).map(|i| place(i, t, &sorties, &announced, &braking)).collect();
         let mut next: Vec<Option<Pose>> = vec![None; n];
         for i in 0..n {
             if sorties[i].outcome.is_some() {
-                announced[i] = Announced { t_start: t, dt, points: vec![from[i]], radius: radius[i] };
                 continue;
             }
             let seen = Traffic { movers: traffic.movers.clone(), announced: (0..n).filter(|&j| j != i).map(|j| announced[j].clone()).collect() };
@@ -106,7 +116,7 @@ pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<
             if next[i].is_some() {
                 announced[i] = Announced { t_start: t, dt, points: std::mem::take(&mut sorties[i].intent), radius: radius[i] };
             } else {
-                announced[i] = Announced { t_start: t, dt, points: vec![from[i]], radius: radius[i] };
+                braking[i] = true;
             }
         }
         if next.iter().all(Option::is_none) {
@@ -118,8 +128,14 @@ pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<
                 sorties[i].fly(m.world, traffic, &m.goal, *p);
             }
         }
-        // Every pair, along both flown segments (a vehicle that did not fly this period stood still).
-        let to: Vec<(f64, f64)> = sorties.iter().map(position).collect();
+        let stop = |i: usize, at: (f64, f64), announced: &mut [Announced]| announced[i] = Announced { t_start: t + dt, dt, points: vec![at], radius: radius[i] };
+        for i in 0..n {
+            if next[i].is_some() && sorties[i].outcome.is_some() {
+                stop(i, position(&sorties[i]), &mut announced);
+            }
+        }
+        // Every pair, along both segments of this period.
+        let to: Vec<(f64, f64)> = (0..n).map(|i| place(i, t + dt, &sorties, &announced, &braking)).collect();
         for i in 0..n {
             for j in i + 1..n {
                 let (d, s) = closest_between(from[i], to[i], from[j], to[j]);
@@ -136,6 +152,7 @@ pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<
                     let (a, b, o) = (from[me], to[me], to[other]);
                     let into = (b.0 - o.0).hypot(b.1 - o.1) < (a.0 - o.0).hypot(a.1 - o.1) - 1e-9;
                     sorties[me].end(if into { Outcome::Collided } else { Outcome::Struck }, t + dt, gap);
+                    stop(me, to[me], &mut announced);
                 }
             }
         }

@@ -48,7 +48,7 @@ enum Cmd {
         /// Maps per family.
         #[arg(long, default_value_t = 20)]
         maps: usize,
-        /// Only this family (forest, city, corridor, wall, dead_end, posts, s_passage).
+        /// Only this family (forest, city, corridor, wall, dead_end, posts, s_passage; or encounters, the one with moving obstacles, which runs only when named)
         #[arg(long)]
         family: Option<String>,
         /// Only this mode (holonomic, nonholonomic, hybrid); the hybrid's dominance needs all three.
@@ -363,7 +363,7 @@ fn run(cli: Cli) -> Result<(), ApiError> {
         Cmd::Suite { seed, maps, family, mode, objective, threads, planner, dump } => {
             let families: Vec<Family> = match family {
                 Some(name) => vec![Family::by_name(&name).ok_or_else(|| {
-                    let names: Vec<&str> = Family::ALL.iter().map(|f| f.name()).collect();
+                    let names: Vec<&str> = Family::ALL.iter().chain(&Family::MOVING).map(|f| f.name()).collect();
                     ApiError::invalid("--family", format!("use one of {}", names.join(", ")))
                 })?],
                 None => Family::ALL.to_vec(),

@@ -183,7 +183,7 @@ impl RolloutSetup<'_> {
             } else {
                 moving_flown += (v.vx.abs() + v.vy.abs()) * self.response.dt + closing;
                 let guess = moving_anchor - moving_flown;
-                if guess > best.min(cap) && guess + bonus > escape_best.min(escape_cap) {
+                if guess > best.min(cap) && guess > escape_best.min(escape_cap) {
                     (here, guess)
                 } else {
                     (moving_anchor, moving_flown) = (self.traffic.distance(next.state.x, next.state.y, self.time(k)), 0.0);
@@ -198,13 +198,18 @@ impl RolloutSetup<'_> {
                 // and its escape clearance counts the contact (zero clearance plus the escape
                 // bonus of that time). Before this, every command that hit anything within 5 s was
                 // dropped, which kept a fast aircraft in a forest below half its top speed.
-                escape_best = escape_best.min(self.sidestep(&next.state, bonus).min(radius + bonus));
+                // A moving obstacle's contact gets no escape bonus: it closes on the vehicle by its
+                // own motion too, so waiting to side-step later is not the way out it is for a
+                // still one (a vehicle at rest, counting on it, was run down).
+                let escape = if moving <= radius { radius } else { self.sidestep(&next.state, bonus).min(radius + bonus) };
+                escape_best = escape_best.min(escape);
                 break;
             }
             duration = k as f64 * self.response.dt;
             scratch.push([next.state.x, next.state.y, still, moving]);
             best = best.min(here);
-            escape_best = escape_best.min(here + bonus);
+            // Near a moving obstacle the clearance counts as it is, without the escape bonus.
+            escape_best = escape_best.min(still + bonus).min(moving);
 
             record(&next.state);
             if k == 1 {
@@ -360,7 +365,14 @@ impl RolloutSetup<'_> {
             let spare = 2.0 * field.slack() + CLEARANCE_TOL;
             let braking = braking_distance_bound(&self.response.vehicle, v, self.response.dt);
             let traffic_clear = || self.traffic.is_empty() || self.traffic.distance(pose.state.x, pose.state.y, t) - radius > braking + closing + spare;
-            if (v.vx == 0.0 && v.vy == 0.0) || (here - radius > braking + spare && traffic_clear()) {
+            // Another vehicle's announced path is its way to rest, fixed: where this one comes to
+            // rest must stay off all of it that is still to come, or that vehicle, braking along
+            // it, would drive into this one (the fleet's induction needs both at rest, apart).
+            let off_paths = |reach: f64| self.traffic.announced.is_empty() || self.traffic.rest_clearance(pose.state.x, pose.state.y, t) - radius > reach;
+            if v.vx == 0.0 && v.vy == 0.0 {
+                return off_paths(0.0);
+            }
+            if here - radius > braking + spare && traffic_clear() && off_paths(braking + spare) {
                 return true;
             }
             let next = self.response.step(&pose, fallback);

@@ -1,12 +1,16 @@
-//! The built-in scenarios: the paper-like maps of `web/scenarios/`, embedded in the binary.
+//! The built-in scenarios: the paper-like maps of `web/scenarios/` and three encounters with a moving
+//! obstacle (crossing, head-on, overtaking), embedded in the binary.
 
 use crate::api::{Scenario, parse};
 
-const FILES: [&str; 4] = [
+const FILES: [&str; 7] = [
     include_str!("../web/scenarios/aligned.json"),
     include_str!("../web/scenarios/narrow-passage.json"),
     include_str!("../web/scenarios/wall-before-target.json"),
     include_str!("../web/scenarios/s-passage.json"),
+    include_str!("../web/scenarios/crossing-aircraft.json"),
+    include_str!("../web/scenarios/head-on.json"),
+    include_str!("../web/scenarios/overtaking.json"),
 ];
 
 /// Every built-in scenario, in a fixed order.

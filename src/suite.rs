@@ -5,7 +5,7 @@ use std::collections::VecDeque;
 use std::fmt::Write;
 use std::sync::Arc;
 
-use crate::api::{Engine, Map, Scenario, SimulateRequest, StateSpec, WorldSpec};
+use crate::api::{Engine, Map, ObstacleSpec, Scenario, SimulateRequest, StateSpec, WorldSpec};
 use crate::critics::least_time;
 use crate::planner::PlannerParams;
 use crate::rollout::Goal;
@@ -51,11 +51,17 @@ pub enum Family {
     Posts,
     /// Two dense fields of circles leaving one straight corridor off to one side: every route is an S.
     SPassage,
+    /// A light forest and one to four aircraft-sized moving obstacles (0-15 m/s, any course), each
+    /// timed to cross the straight line from start to goal about when a vehicle flying it would be
+    /// there: crossing, head-on and overtaking encounters. Not in [`Family::ALL`] (the still maps).
+    Encounters,
 }
 
 impl Family {
     pub const ALL: [Family; 7] =
         [Family::Forest, Family::City, Family::Corridor, Family::Wall, Family::DeadEnd, Family::Posts, Family::SPassage];
+    /// Families whose maps have moving obstacles.
+    pub const MOVING: [Family; 1] = [Family::Encounters];
     pub fn name(self) -> &'static str {
         match self {
             Family::Forest => "forest",
@@ -65,10 +71,11 @@ impl Family {
             Family::DeadEnd => "dead_end",
             Family::Posts => "posts",
             Family::SPassage => "s_passage",
+            Family::Encounters => "encounters",
         }
     }
     pub fn by_name(name: &str) -> Option<Family> {
-        Family::ALL.into_iter().find(|f| f.name() == name)
+        Family::ALL.into_iter().chain(Family::MOVING).find(|f| f.name() == name)
     }
     /// The vehicle that flies this family's maps.
     pub fn vehicle(self) -> Vehicle {
@@ -244,8 +251,37 @@ fn obstacles(family: Family, rng: &mut Rng) -> (Vec<ObstacleShape>, Bounds) {
             let (lo, hi) = (side * (near - 6.0 * near_rows as f64), side * (far + 24.0));
             bounds = Bounds { min: [PAPER_BOUNDS.min[0], lo.min(hi)], max: [PAPER_BOUNDS.max[0], lo.max(hi)] };
         }
+        Family::Encounters => {
+            for _ in 0..rng.range(10.0, 25.0) as usize {
+                out.push(circle(rng.range(30.0, LENGTH - 30.0), rng.range(-70.0, 70.0), rng.range(1.5, 3.0)));
+            }
+        }
     }
     (out, bounds)
+}
+
+/// The moving obstacles of one draw (drawn after its start and goal; none outside the encounters
+/// family, whose other draws are then the same as before it existed). Each is placed by where it
+/// meets the straight start-goal line: a point a fraction of the way along it, at the time a vehicle
+/// at 8-25 m/s would be there, on any course at 0-15 m/s, so some cross, some meet head-on and some
+/// are overtaken.
+fn movers(family: Family, rng: &mut Rng, start: [f64; 2], goal: [f64; 2]) -> Vec<ObstacleSpec> {
+    if family != Family::Encounters {
+        return Vec::new();
+    }
+    let (dx, dy) = (goal[0] - start[0], goal[1] - start[1]);
+    let length = dx.hypot(dy);
+    (0..rng.range(1.0, 5.0) as usize)
+        .map(|_| {
+            let along = rng.range(0.2, 0.8);
+            let meet = [start[0] + along * dx, start[1] + along * dy];
+            let when = along * length / rng.range(8.0, 25.0);
+            let (speed, course) = (rng.range(0.0, 15.0), rng.range(-std::f64::consts::PI, std::f64::consts::PI));
+            let velocity = [speed * course.cos(), speed * course.sin()];
+            let center = [meet[0] - velocity[0] * when, meet[1] - velocity[1] * when];
+            ObstacleSpec { shape: circle(center[0], center[1], rng.range(1.5, 4.0)), velocity: Some(velocity) }
+        })
+        .collect()
 }
 
 /// Start and goal of one draw, drawn after its obstacles.
@@ -302,10 +338,14 @@ pub fn generate(family: Family, seed: u64, index: usize) -> Scenario {
     for attempt in 0.. {
         let (shapes, bounds) = obstacles(family, &mut rng);
         let (start, goal) = ends(family, &mut rng);
+        let moving = movers(family, &mut rng, start, goal);
         let world = World::new(shapes.iter().cloned().map(|s| Obstacle::new(s).expect("generated shapes are valid")).collect(), Some(bounds));
         let field = ClearanceField::build(&world, 10.0, margin / 2.0, 1_000_000);
         let clear = vehicle.radius + margin;
+        // A moving obstacle may pass through the goal later, but not sit on the start at t = 0.
+        let start_free = moving.iter().all(|m| Obstacle::new(m.shape.clone()).is_ok_and(|o| o.signed_distance(start[0], start[1]) > clear + 2.0 * margin));
         if world.distance(start[0], start[1]) > clear + 2.0 * margin
+            && start_free
             && world.distance(goal[0], goal[1]) > clear
             && connected(&field, &bounds, start, goal, clear, margin)
         {
@@ -315,7 +355,7 @@ pub fn generate(family: Family, seed: u64, index: usize) -> Scenario {
                 request: SimulateRequest {
                     vehicle,
                     planner: PlannerParams::default(),
-                    world: WorldSpec { obstacles: shapes.into_iter().map(Into::into).collect(), bounds: Some(bounds) },
+                    world: WorldSpec { obstacles: shapes.into_iter().map(Into::into).chain(moving).collect(), bounds: Some(bounds) },
                     start: StateSpec { position: start, heading: 0.0, velocity: Velocity::new(speed, 0.0, 0.0) },
                     goal: Goal { position: goal, radius: goal_radius },
                     max_time,
@@ -356,6 +396,29 @@ pub struct Record {
     pub min_clearance: f64,
     /// The map's lower-bound time, s (see [`least_time`]).
     pub t_lb: f64,
+    /// For a `struck` flight: what hit the vehicle and what the vehicle was doing.
+    pub cause: Option<String>,
+}
+
+/// What struck a vehicle at the end of `reply`: the moving obstacle nearest to it then (index among
+/// the request's obstacles, size and speed), and the vehicle's own speed.
+fn struck_cause(req: &SimulateRequest, reply: &crate::api::SimulateReply) -> Option<String> {
+    let end = reply.trajectory.last()?;
+    let (x, y) = (end.position[0], end.position[1]);
+    let (i, mover) = req
+        .world
+        .obstacles
+        .iter()
+        .enumerate()
+        .filter_map(|(i, o)| Some((i, crate::world::Mover { obstacle: Obstacle::new(o.shape.clone()).ok()?, velocity: o.velocity? })))
+        .min_by(|a, b| a.1.distance(x, y, end.t).total_cmp(&b.1.distance(x, y, end.t)))?;
+    let size = match &req.world.obstacles[i].shape {
+        ObstacleShape::Circle { radius, .. } => format!("{radius:.1} m circle"),
+        _ => "shape".into(),
+    };
+    let own = end.velocity.vx.hypot(end.velocity.vy);
+    let doing = if own < 0.01 { "at rest".to_string() } else { format!("moving away at {own:.1} m/s") };
+    Some(format!("obstacle {i} ({size}, {:.1} m/s) hit the vehicle {doing} at t = {:.1} s", mover.speed(), end.t))
 }
 
 /// Fly `modes` on `maps` maps of each family (in parallel on `threads` threads), one record per
@@ -379,7 +442,8 @@ pub fn run(engine: &Engine, seed: u64, maps: usize, families: &[Family], modes: 
                     let reach = req.planner.clearance_horizon(&req.vehicle) + req.vehicle.radius;
                     let map = engine.map(&req.world, reach, scaling::field_spacing(&req.vehicle)).expect("generated maps are valid");
                     let t_lb = lower_bound_time(&map, &req);
-                    let record = Record { family, index, mode, outcome: reply.outcome, time: reply.time, min_clearance: reply.min_clearance, t_lb };
+                    let cause = (reply.outcome == Outcome::Struck).then(|| struck_cause(&req, &reply)).flatten();
+                    let record = Record { family, index, mode, outcome: reply.outcome, time: reply.time, min_clearance: reply.min_clearance, t_lb, cause };
                     records.lock().unwrap().push(record);
                 }
             });
@@ -428,8 +492,11 @@ pub fn report(records: &[Record], families: &[Family], modes: &[Mode]) -> String
         groups.push(("all", records.iter().collect()));
     }
     let mut out = String::new();
-    out.push_str("| family | mode | success | collided | stalled | timeout | median time to target (s) | median smallest clearance (m) | smallest clearance (m) |\n");
-    out.push_str("|---|---|---|---|---|---|---|---|---|\n");
+    // A `struck` column only where something moves, so that the still maps' tables keep their shape.
+    let moving = families.iter().any(|f| Family::MOVING.contains(f));
+    let struck_head = if moving { " struck |" } else { "" };
+    let _ = writeln!(out, "| family | mode | success | collided |{struck_head} stalled | timeout | median time to target (s) | median smallest clearance (m) | smallest clearance (m) |");
+    let _ = writeln!(out, "|---|---|---|---|{}---|---|---|---|---|", if moving { "---|" } else { "" });
     for (name, group) in &groups {
         for &mode in modes {
             let flights: Vec<&Record> = group.iter().copied().filter(|r| r.mode == mode).collect();
@@ -437,9 +504,10 @@ pub fn report(records: &[Record], families: &[Family], modes: &[Mode]) -> String
             let times = flights.iter().filter(|r| r.outcome == Outcome::Reached).map(|r| r.time).collect();
             let clearances: Vec<f64> = flights.iter().map(|r| r.min_clearance).collect();
             let smallest = clearances.iter().copied().reduce(f64::min);
+            let struck = if moving { format!(" {} |", count(&[Outcome::Struck])) } else { String::new() };
             let _ = writeln!(
                 out,
-                "| {name} | {} | {}/{} | {} | {} | {} | {} | {} | {} |",
+                "| {name} | {} | {}/{} | {} |{struck} {} | {} | {} | {} | {} |",
                 mode.name(),
                 count(&[Outcome::Reached]),
                 flights.len(),
@@ -475,6 +543,14 @@ pub fn report(records: &[Record], families: &[Family], modes: &[Mode]) -> String
         }
         out.push('\n');
     }
+    let struck: Vec<&Record> = records.iter().filter(|r| r.outcome == Outcome::Struck).collect();
+    if !struck.is_empty() {
+        out.push_str("\nStruck flights:\n\n");
+        for r in struck {
+            let cause = r.cause.as_deref().unwrap_or("cause unknown");
+            let _ = writeln!(out, "- {} map {}, {}: {cause}", r.family.name(), r.index, r.mode.name());
+        }
+    }
     out
 }
 
@@ -485,7 +561,7 @@ mod tests {
     #[test]
     fn generation_is_seeded_and_valid() {
         let engine = Engine::default();
-        for family in Family::ALL {
+        for family in Family::ALL.into_iter().chain(Family::MOVING) {
             let a = generate(family, 7, 3);
             let b = generate(family, 7, 3);
             assert_eq!(a, b, "same seed, same map");

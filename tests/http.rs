@@ -22,7 +22,7 @@ async fn health_scenarios_metrics_and_the_page() {
 
     let list: Value = c.get(s.url("/v1/scenarios")).send().await.unwrap().json().await.unwrap();
     let names: Vec<&str> = list.as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["aligned", "narrow-passage", "wall-before-target", "s-passage"]);
+    assert_eq!(names, ["aligned", "narrow-passage", "wall-before-target", "s-passage", "crossing-aircraft", "head-on", "overtaking"]);
     assert!(list[1]["request"]["world"]["obstacles"].as_array().unwrap().len() == 299);
 
     let page = c.get(s.url("/")).send().await.unwrap();

@@ -124,3 +124,23 @@ async fn bad_velocities_get_a_4xx_naming_the_field() {
     let (got, _, r) = post(&client(), &s.url("/v1/plan"), &body).await;
     assert_eq!((got, r["error"]["field"].as_str()), (413, Some("world.obstacles")), "{r}");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn seeded_encounters_never_drive_into_anything() {
+    // The suite's encounters family (`hdwa suite --family encounters`), a few maps in every mode,
+    // over HTTP: no contact with a still obstacle, none driven into; `struck` is the only contact.
+    let s = Server::default().await;
+    for index in 0..6 {
+        let scenario = hybrid_dwa::suite::generate(hybrid_dwa::suite::Family::Encounters, 5, index);
+        for mode in ["holonomic", "nonholonomic", "hybrid"] {
+            let mut body = serde_json::to_value(&scenario.request).unwrap();
+            body["planner"]["mode"] = json!(mode);
+            let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &body).await;
+            assert_eq!(status, 200, "{}: {r}", scenario.name);
+            assert_ne!(r["outcome"], "collided", "{} {mode}", scenario.name);
+            if r["outcome"] != "struck" {
+                assert!(r["min_clearance"].as_f64().unwrap() > 0.0, "{} {mode}: {}", scenario.name, r["min_clearance"]);
+            }
+        }
+    }
+}

@@ -2,7 +2,8 @@
 //! suite's posts family flies a robot-sized vehicle): every command lies in its mode's search space
 //! and the turn envelope; the flown footprint never touches an obstacle; the same input gives the
 //! same output; the hybrid's choice is never worse than its non-holonomic subset's best; among
-//! moving obstacles a flight never drives into anything (`struck` is the only contact there is).
+//! moving obstacles a flight never drives into anything (`struck` is the only contact there is); a
+//! fleet never touches itself.
 
 use hybrid_dwa::api::{Engine, ObstacleSpec, PlanRequest, StateSpec};
 use hybrid_dwa::envelope::{EnvelopeReading, turn_limit};
@@ -143,6 +144,29 @@ proptest! {
         for p in &r.trajectory {
             prop_assert!(in_space(mode, &req.vehicle, &p.command), "{:?} outside the {} space", p.command, mode.name());
         }
+    }
+
+    /// Random fleets of two to four vehicles (any modes) crossing an open map with a few trees: no
+    /// vehicle touches a still obstacle and no two footprints ever touch (the announced-intent rule).
+    #[test]
+    fn a_fleet_never_touches_itself(seed in 0u64..1000, vehicles in prop::collection::vec((mode(), -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), 2..5)) {
+        let map = generate(Family::Encounters, seed, 0).request;
+        let still: Vec<ObstacleSpec> = map.world.obstacles.iter().filter(|o| o.velocity.is_none()).cloned().collect();
+        let members: Vec<serde_json::Value> = vehicles.iter().map(|&(mode, a, b, c, d)| {
+            // Starts along the south edge and goals along the north one, so that paths cross.
+            serde_json::json!({"start": {"position": [10.0 * a, 80.0 * b]}, "goal": {"position": [240.0 + 10.0 * c, 80.0 * d]},
+                               "planner": {"mode": mode.name()}})
+        }).collect();
+        let req = serde_json::json!({"world": {"obstacles": still, "bounds": map.world.bounds}, "vehicles": members, "max_time": 90});
+        let req: hybrid_dwa::api::FleetRequest = serde_json::from_value(req).unwrap();
+        // Starts that overlap a tree or each other are refused: not a fleet to fly.
+        let Ok(r) = Engine::default().fleet(&req, None) else { return Ok(()) };
+        for (i, v) in r.vehicles.iter().enumerate() {
+            prop_assert!(v.outcome != Outcome::Collided && v.outcome != Outcome::Struck, "vehicle {i}: {:?}", v.outcome);
+            prop_assert!(v.min_clearance > 0.0, "vehicle {i}: min clearance {}", v.min_clearance);
+        }
+        let closest = r.closest_approach.unwrap();
+        prop_assert!(closest.distance > 0.0, "vehicles {:?} touched at t = {}: {}", closest.between, closest.t, closest.distance);
     }
 
     /// Single cycles from random free states: the command is in the space, admissible candidates

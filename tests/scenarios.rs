@@ -2,7 +2,8 @@
 //! nobody ever touches an obstacle, the hybrid planner reaches the target on every map, and the
 //! outcomes the paper reports hold in shape: on the S-shaped passage all three arrive, the hybrid
 //! within 10 % of the fastest; in front of the wall the non-holonomic planner stops or is slower while the hybrid
-//! side-steps.
+//! side-steps. The three encounters with a moving obstacle are held to passive safety: no mode drives
+//! into anything, and the hybrid planner arrives.
 
 use hybrid_dwa::api::Engine;
 use hybrid_dwa::scenarios;
@@ -86,7 +87,10 @@ fn the_paper_objective_never_collides_either() {
             req.planner.objective = hybrid_dwa::objective::ObjectiveKind::Paper;
             let r = Engine::default().simulate(&req, None).unwrap();
             assert_ne!(r.outcome, Outcome::Collided, "{}/{} paper objective collided", s.name, mode.name());
-            assert!(r.min_clearance > 0.0);
+            // Run down at rest or moving away by a moving obstacle is the one contact passive safety allows.
+            if r.outcome != Outcome::Struck {
+                assert!(r.min_clearance > 0.0, "{}/{}: {:?} with min clearance {}", s.name, mode.name(), r.outcome, r.min_clearance);
+            }
         }
     }
 }
@@ -130,4 +134,32 @@ fn with_a_still_clock_a_simulation_is_the_same_bytes_every_time() {
     assert_eq!(timed["trajectory"], untimed["trajectory"]);
     assert!(timed["stats"]["plan_time_us"]["median"].as_u64().unwrap() > 0);
     assert_eq!(untimed["stats"]["plan_time_us"]["median"], 0);
+}
+
+/// An encounter with a moving obstacle: no mode ever drives into anything (a vehicle run down at rest
+/// or moving away is `struck`, which passive safety allows), and the hybrid planner arrives.
+fn check_encounter(name: &str) {
+    for mode in Mode::ALL {
+        let r = fly(name, mode);
+        assert_ne!(r.outcome, Outcome::Collided, "{name}/{}: collided", mode.name());
+        if r.outcome != Outcome::Struck {
+            assert!(r.min_clearance > 0.0, "{name}/{}: {:?} with min clearance {}", mode.name(), r.outcome, r.min_clearance);
+        }
+    }
+    assert_eq!(fly(name, Mode::Hybrid).outcome, Outcome::Reached, "{name}: the hybrid planner must reach the target");
+}
+
+#[test]
+fn crossing_aircraft() {
+    check_encounter("crossing-aircraft");
+}
+
+#[test]
+fn head_on() {
+    check_encounter("head-on");
+}
+
+#[test]
+fn overtaking() {
+    check_encounter("overtaking");
 }

@@ -107,6 +107,19 @@ impl Announced {
         best
     }
 
+    /// Smallest distance (m) from the point `(x, y)` to this footprint anywhere along the path from
+    /// time `t` on, to its rest point: where a vehicle at rest at `(x, y)` must not be.
+    pub fn rest_clearance(&self, x: f64, y: f64, t: f64) -> f64 {
+        let first = self.piece(t).unwrap_or(if t <= self.t_start { 0 } else { self.points.len() - 1 });
+        let mut best = (x - self.at(t).0).hypot(y - self.at(t).1);
+        for w in self.points[first..].windows(2) {
+            let (d, _) = closest_between((x, y), (x, y), w[0], w[1]);
+            best = best.min(d);
+        }
+        let last = *self.points.last().expect("a path has a point");
+        best.min((x - last.0).hypot(y - last.1)) - self.radius
+    }
+
     /// Fastest speed along the path, m/s.
     pub fn speed(&self) -> f64 {
         self.points.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1) / self.dt).fold(0.0, f64::max)
@@ -157,6 +170,13 @@ impl Traffic {
     pub fn segment_clearance(&self, a: (f64, f64), ta: f64, b: (f64, f64), tb: f64, enough: f64, tol: f64) -> f64 {
         let paths = self.announced.iter().map(|p| p.segment_clearance(a, ta, b, tb));
         self.movers.iter().map(|m| m.segment_clearance(a, ta, b, tb, enough, tol)).chain(paths).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Smallest distance (m) from `(x, y)` to the rest of every announced path from time `t` on
+    /// ([`Announced::rest_clearance`]); infinite if there is none. Moving obstacles do not count:
+    /// what one does to a vehicle at rest is beyond braking.
+    pub fn rest_clearance(&self, x: f64, y: f64, t: f64) -> f64 {
+        self.announced.iter().map(|p| p.rest_clearance(x, y, t)).fold(f64::INFINITY, f64::min)
     }
 
     /// The fastest obstacle's speed, m/s (0 with none).
