@@ -24,7 +24,7 @@
 //! rest or moving away is `struck`).
 
 use crate::planner::Planner;
-use crate::rollout::Goal;
+use crate::rollout::{Goal, braking_positions};
 use crate::sim::{Budget, Clock, Flight, Outcome, Sortie};
 use crate::vehicle::{Pose, State, Velocity};
 use crate::world::{Announced, ClearanceField, Traffic, World, closest_between};
@@ -55,20 +55,6 @@ pub struct FleetFlight {
     pub closest: Option<Approach>,
 }
 
-/// Straight braking from `start`: a vehicle's announcement before its first plan.
-fn braking_from(planner: &Planner, start: &State) -> Vec<(f64, f64)> {
-    let mut pose = Pose::new(*start);
-    let mut path = vec![(start.x, start.y)];
-    for _ in 0..crate::rollout::braking_steps(planner.vehicle(), planner.params.dt) {
-        if pose.state.velocity.vx == 0.0 && pose.state.velocity.vy == 0.0 {
-            break;
-        }
-        pose = planner.response.step(&pose, &Velocity::ZERO);
-        path.push((pose.state.x, pose.state.y));
-    }
-    path
-}
-
 /// Fly every member from its start to its goal on one clock (all plan at the same `dt`), among
 /// `traffic` and each other. `cancel` and `clock` as for [`crate::sim::simulate`].
 pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<&AtomicBool>, clock: Clock) -> FleetFlight {
@@ -92,7 +78,8 @@ pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<
     let mut announced: Vec<Announced> = members
         .iter()
         .zip(&radius)
-        .map(|(m, &r)| Announced { t_start: 0.0, dt, points: braking_from(&m.planner, &m.start), radius: r })
+        // Before its first plan a vehicle announces straight braking from its start.
+        .map(|(m, &r)| Announced { t_start: 0.0, dt, points: braking_positions(&m.planner.response, &Pose::new(m.start), &Velocity::ZERO), radius: r })
         .collect();
     // A vehicle whose flight ended other than by a contact (at its goal, stalled, out of time) goes
     // on along the braking path it last announced, which the others are avoiding; one ended by a

@@ -15,6 +15,21 @@ pub fn braking_steps(vehicle: &crate::vehicle::Vehicle, dt: f64) -> usize {
     (crate::vehicle::braking_time_bound(vehicle, dt).min(MAX_BRAKING_TIME) / dt).ceil() as usize + 1
 }
 
+/// Positions (m) from `from` until rest (or the most braking steps) holding `fallback`, one per
+/// control period: the path a vehicle announces as its way to rest.
+pub fn braking_positions(response: &Response, from: &Pose, fallback: &Command) -> Vec<(f64, f64)> {
+    let mut pose = *from;
+    let mut path = vec![(pose.state.x, pose.state.y)];
+    for _ in 0..braking_steps(&response.vehicle, response.dt) {
+        if pose.state.velocity.vx == 0.0 && pose.state.velocity.vy == 0.0 {
+            break;
+        }
+        pose = response.step(&pose, fallback);
+        path.push((pose.state.x, pose.state.y));
+    }
+    path
+}
+
 /// Where a target is and how close counts as reached.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -323,16 +338,7 @@ impl RolloutSetup<'_> {
     /// there (straight braking if none does): what a fleet's vehicle announces after its first period.
     pub fn braking_path(&self, from: &Pose) -> Vec<(f64, f64)> {
         let fallback = self.fallbacks.iter().find(|f| self.can_brake(from, self.time(1), f)).copied().unwrap_or(crate::vehicle::Velocity::ZERO);
-        let mut pose = *from;
-        let mut path = vec![(pose.state.x, pose.state.y)];
-        for _ in 0..braking_steps(&self.response.vehicle, self.response.dt) {
-            if pose.state.velocity.vx == 0.0 && pose.state.velocity.vy == 0.0 {
-                break;
-            }
-            pose = self.response.step(&pose, &fallback);
-            path.push((pose.state.x, pose.state.y));
-        }
-        path
+        braking_positions(self.response, from, &fallback)
     }
 
     /// Can the vehicle, from `from`, holding `fallback` (a command with no translation), come to

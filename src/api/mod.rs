@@ -211,6 +211,8 @@ impl Engine {
         validate::world(&req.world, &self.limits)?;
         let dt = req.vehicles[0].planner.dt;
         let mut maps = Vec::with_capacity(n);
+        // The world's moving obstacles, the same for every vehicle.
+        let mut moving = Traffic::default();
         for (i, m) in req.vehicles.iter().enumerate() {
             let under = |e: ApiError| within(&format!("vehicles.{i}"), e);
             let (map, traffic) = self.prepare(&m.vehicle, &m.planner, &req.world).map_err(under)?;
@@ -227,8 +229,8 @@ impl Engine {
                 }
             }
             maps.push(map);
+            moving = traffic;
         }
-        let traffic = traffic(&req.world)?;
         let mut members: Vec<fleet::Member> = req
             .vehicles
             .iter()
@@ -242,7 +244,7 @@ impl Engine {
                 budget: Budget::for_vehicle(req.max_time, &m.vehicle),
             })
             .collect();
-        let flown = fleet::simulate_fleet(&mut members, &traffic, cancel, self.clock);
+        let flown = fleet::simulate_fleet(&mut members, &moving, cancel, self.clock);
         Ok(FleetReply {
             vehicles: members.iter().zip(&flown.flights).map(|(m, f)| simulate_reply(&m.planner.objective, f)).collect(),
             closest_approach: flown.closest.map(|c| ApproachReply { distance: c.distance.min(MAX_REPORTED_CLEARANCE), between: c.between, t: c.t }),
