@@ -54,9 +54,55 @@ function startServer() {
 
 const shot = (name) => page.screenshot({ path: path.join(SHOTS, `${name}.png`) });
 
-/** Client (page) coordinates of a world point [x north, y east] on the map canvas. */
+/** Client (page) coordinates of a world point [x north, y east] on the map canvas: the page's
+ * one test hook, because where the map puts a point is the camera's business (a person sees it). */
 const toClient = (p) => page.evaluate((q) => window.hdwa.toClient(q), p);
-const doc = () => page.evaluate(() => JSON.parse(JSON.stringify(window.hdwa.app.doc)));
+
+/** The map as a person can read it: the request JSON of the Import / export dialog. */
+async function exported() {
+  await page.click('#btn-json');
+  const text = await page.inputValue('#json-text');
+  await page.click('#btn-close');
+  return JSON.parse(text);
+}
+
+/** The selection panel: its title and its numbers by field name. */
+const selection = () => page.$eval('#selection-body', (el) => ({
+  title: el.querySelector('h3')?.textContent ?? '',
+  note: el.querySelector('p.muted')?.textContent ?? '',
+  values: Object.fromEntries([...el.querySelectorAll('input')].map((i) => [i.dataset.sel, Number(i.value)])),
+}));
+
+/** How many pixels of the map canvas are within `tol` (per channel) of colour `hex`. */
+const pixelsOf = (hex, tol = 8) => page.evaluate(([h, t]) => {
+  const want = [1, 3, 5].map((k) => parseInt(h.slice(k, k + 2), 16));
+  const c = document.querySelector('#map');
+  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  let n = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    if (Math.abs(d[i] - want[0]) <= t && Math.abs(d[i + 1] - want[1]) <= t && Math.abs(d[i + 2] - want[2]) <= t) n += 1;
+  }
+  return n;
+}, [hex, tol]);
+
+/** The brightness (r + g + b) of the map canvas at client point p. */
+const pixel = (p) => page.evaluate(([x, y]) => {
+  const canvas = document.querySelector('#map');
+  const r = canvas.getBoundingClientRect();
+  const k = canvas.width / r.width;
+  const d = canvas.getContext('2d').getImageData(Math.round((x - r.left) * k), Math.round((y - r.top) * k), 1, 1).data;
+  return d[0] + d[1] + d[2];
+}, p);
+
+/** The playback time the page shows, s ("12.3 / 40.0 s"). */
+const shownTime = async () => Number((await page.textContent('#time-label')).split('/')[0]);
+
+async function pause() {
+  if (await page.$eval('#btn-play', (b) => b.getAttribute('aria-pressed') === 'true')) await page.click('#btn-play');
+}
+
+/** Scrub the playback to t, as dragging the slider does. */
+const scrub = (t) => page.$eval('#time-range', (r, v) => { r.value = String(v); r.dispatchEvent(new Event('input')); }, t);
 
 async function drag(from, to, steps = 10) {
   await page.mouse.move(from[0], from[1]);
@@ -71,7 +117,9 @@ async function clickAt(p) {
   await page.mouse.up();
 }
 
+const MODE_COLOR = { holonomic: '#1f6fd1', nonholonomic: '#e07b00', hybrid: '#1a9a4b' };
 const outcomeCell = (mode) => `td[data-mode="${mode}"][data-field="outcome"]`;
+const near = (a, b, tol) => Math.abs(a - b) <= tol;
 
 describe('web page', { timeout: 600_000 }, () => {
   before(async () => {
@@ -108,22 +156,26 @@ describe('web page', { timeout: 600_000 }, () => {
 
   it('opens with the scenario list loaded', async () => {
     await page.goto(`${base}/`);
-    await page.waitForFunction(() => window.hdwa && window.hdwa.app.doc.world.obstacles.length > 0, null, { timeout: 30_000 });
+    // A scenario is loaded when its description shows.
+    await page.waitForFunction(() => document.querySelector('#scenario-desc').textContent.length > 0, null, { timeout: 30_000 });
     const names = await page.$$eval('#scenario-select option', (os) => os.map((o) => o.textContent));
     assert.ok(names.length >= 1, 'the scenario list is empty');
     if (names.includes('narrow-passage')) {
       assert.equal(await page.$eval('#scenario-select', (s) => s.selectedOptions[0].textContent), 'narrow-passage');
     }
+    assert.ok((await exported()).world.obstacles.length > 0, 'the opening scenario has no obstacles');
     await shot('01-opened');
     // The short "aligned" map keeps the flights quick.
     if (names.includes('aligned')) {
+      const desc = await page.textContent('#scenario-desc');
       await page.selectOption('#scenario-select', { label: 'aligned' });
-      await page.waitForFunction(() => window.hdwa.app.doc.world.obstacles.length === 3);
+      await page.waitForFunction((d) => document.querySelector('#scenario-desc').textContent !== d, desc);
+      assert.equal((await exported()).world.obstacles.length, 3);
     }
   });
 
   it('draws a circle and a polygon, moves the start', async () => {
-    const d0 = await doc();
+    const d0 = await exported();
     const n0 = d0.world.obstacles.length;
     const S = d0.start.position;
     const G = d0.goal.position;
@@ -134,18 +186,18 @@ describe('web page', { timeout: 600_000 }, () => {
       return [S[0] + dx * k - (dy / L) * side, S[1] + dy * k + (dx / L) * side];
     };
 
-    // Circle: press at the centre, drag out the radius (eastward on screen).
+    // Circle: press at the centre, drag out the radius (6 m east).
     await page.click('[data-tool="circle"]');
     const c = along(0.35, 18);
-    const cs = await toClient(c);
-    const scale = await page.evaluate(() => window.hdwa.app.cam.scale);
-    await drag(cs, [cs[0] + 6 * scale, cs[1]]);
-    let d = await doc();
+    await drag(await toClient(c), await toClient([c[0], c[1] + 6]));
+    let sel = await selection();
+    assert.equal(sel.title, `Obstacle #${n0 + 1}: circle`);
+    assert.ok(near(sel.values.Radius, 6, 0.5), `circle radius ${sel.values.Radius}`);
+    assert.ok(near(sel.values['Centre north x'], c[0], 1) && near(sel.values['Centre east y'], c[1], 1), JSON.stringify(sel.values));
+    let d = await exported();
     assert.equal(d.world.obstacles.length, n0 + 1);
-    const circle = d.world.obstacles[n0];
-    assert.equal(circle.type, 'circle');
-    assert.ok(Math.abs(circle.radius - 6) < 0.5, `circle radius ${circle.radius}`);
-    assert.ok(Math.abs(circle.center[0] - c[0]) < 1 && Math.abs(circle.center[1] - c[1]) < 1);
+    assert.equal(d.world.obstacles[n0].type, 'circle');
+    assert.ok(near(d.world.obstacles[n0].radius, sel.values.Radius, 0.01));
 
     // Polygon: click four vertices, then the first one again to close it.
     await page.click('[data-tool="polygon"]');
@@ -155,7 +207,10 @@ describe('web page', { timeout: 600_000 }, () => {
     for (const v of verts) vs.push(await toClient(v));
     for (const v of vs) await clickAt(v);
     await clickAt(vs[0]);
-    d = await doc();
+    sel = await selection();
+    assert.equal(sel.title, `Obstacle #${n0 + 2}: polygon`);
+    assert.match(sel.note, /^4 vertices/);
+    d = await exported();
     assert.equal(d.world.obstacles.length, n0 + 2);
     const poly = d.world.obstacles[n0 + 1];
     assert.equal(poly.type, 'polygon');
@@ -163,25 +218,30 @@ describe('web page', { timeout: 600_000 }, () => {
 
     // Move the start 8 m west with the select tool.
     await page.click('[data-tool="select"]');
-    const s0 = await toClient(S);
-    const s1 = await toClient([S[0], S[1] - 8]);
-    await drag(s0, s1);
-    d = await doc();
-    assert.ok(Math.abs(d.start.position[1] - (S[1] - 8)) < 0.7, `start at ${d.start.position}`);
-    assert.ok(Math.abs(d.start.position[0] - S[0]) < 0.7);
+    await drag(await toClient(S), await toClient([S[0], S[1] - 8]));
+    sel = await selection();
+    assert.equal(sel.title, 'Start');
+    assert.ok(near(sel.values['East y'], S[1] - 8, 0.7) && near(sel.values['North x'], S[0], 0.7), JSON.stringify(sel.values));
+    d = await exported();
+    assert.ok(near(d.start.position[1], S[1] - 8, 0.7), `start at ${d.start.position}`);
+    assert.ok(near(d.start.position[0], S[0], 0.7));
 
-    // Undo and redo the move, with the keyboard.
+    // Undo and redo the move, with the keyboard: the panel follows.
     await page.keyboard.press('Control+z');
-    d = await doc();
+    assert.deepEqual([(await selection()).values['North x'], (await selection()).values['East y']], S);
+    assert.equal(await page.isDisabled('#btn-redo'), false, 'nothing to redo after an undo');
+    d = await exported();
     assert.deepEqual(d.start.position, S);
     await page.keyboard.press('Control+y');
-    d = await doc();
-    assert.ok(Math.abs(d.start.position[1] - (S[1] - 8)) < 0.7);
+    assert.ok(near((await selection()).values['East y'], S[1] - 8, 0.7));
+    d = await exported();
+    assert.ok(near(d.start.position[1], S[1] - 8, 0.7));
     await shot('02-drawn');
   });
 
   it('flies the three modes and the hybrid one reaches the goal', async () => {
     for (const m of ['holonomic', 'nonholonomic', 'hybrid']) await page.check(`#mode-${m}`);
+    const before = await pixelsOf(MODE_COLOR.hybrid);
     await page.click('#btn-fly');
     await page.waitForFunction(() => {
       const cells = [...document.querySelectorAll('td[data-field="outcome"]')];
@@ -192,29 +252,58 @@ describe('web page', { timeout: 600_000 }, () => {
     console.log('page outcomes:', outcomes);
     const errors = await page.textContent('#fly-error');
     assert.equal(outcomes.hybrid, 'reached', `hybrid outcome ${outcomes.hybrid}; page says: ${errors}`);
-    const lengths = await page.evaluate(() => ['holonomic', 'nonholonomic', 'hybrid']
-      .map((m) => window.hdwa.app.flights[m]?.reply?.trajectory?.length || 0));
-    assert.ok(lengths.every((n) => n > 1), `trajectory lengths ${lengths}`);
+    // Each row's tooltip counts the flown steps.
+    const steps = await page.$$eval('#results tbody tr', (rows) => rows.map((r) => Number((/^(\d+) steps/.exec(r.title) || [])[1] || 0)));
+    assert.ok(steps.length === 3 && steps.every((n) => n > 1), `trajectory lengths ${steps}`);
     await page.waitForTimeout(1500); // let the playback run a little
+    assert.ok(await shownTime() > 0, 'the playback did not start');
+    const after = await pixelsOf(MODE_COLOR.hybrid);
+    assert.ok(after > before + 100, `hybrid-coloured pixels ${before} -> ${after}: no hybrid path drawn`);
     await shot('03-flown');
   });
 
   it('explains a command with the evaluation heat map', async () => {
-    const pt = await page.evaluate(() => {
-      const tr = window.hdwa.app.flights.hybrid.reply.trajectory;
-      return tr[Math.floor(tr.length * 0.3)].position;
-    });
-    await page.click('[data-tool="select"]');
-    await clickAt(await toClient(pt));
+    // "why?" in the table asks at the playback time: pause a third of the way in.
+    await pause();
+    const duration = Number((await page.textContent('#time-label')).split('/')[1].replace('s', ''));
+    await scrub(duration * 0.3);
+    const asked = page.waitForResponse((r) => r.url().endsWith('/v1/plan'));
+    await page.click('button[data-why="hybrid"]');
+    assert.equal((await asked).status(), 200);
     await page.waitForFunction(() => /candidates admissible/.test(document.querySelector('#why-info').textContent)
       || document.querySelector('#why-error').textContent, null, { timeout: 60_000 });
     assert.equal(await page.textContent('#why-error'), '');
-    const n = await page.evaluate(() => window.hdwa.app.why.reply.evaluation.length);
-    assert.ok(n > 0, 'the evaluation is empty');
-    // Step the lateral-speed slice with the keyboard, as a person would.
+    let info = await page.textContent('#why-info');
+    const evaluated = Number(/of (\d+) candidates admissible/.exec(info)[1]);
+    assert.ok(evaluated > 0, `the evaluation is empty: ${info}`);
+    // The heat map is painted: some cell in the colour ramp (neither white, grey nor black).
+    const painted = await page.$eval('#heatmap', (c) => {
+      const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      let n = 0;
+      for (let i = 0; i < d.length; i += 4) if (d[i + 3] > 0 && Math.max(d[i], d[i + 1], d[i + 2]) - Math.min(d[i], d[i + 1], d[i + 2]) > 60) n += 1;
+      return n;
+    });
+    assert.ok(painted > 100, `heat map cells painted: ${painted}`);
+
+    // Then click that point of the flown path on the map: the planner is asked there again.
+    const [, x, y] = /x (-?[\d.]+) y (-?[\d.]+)/.exec(info).map(Number);
+    await page.click('[data-tool="select"]');
+    const again = page.waitForResponse((r) => r.url().endsWith('/v1/plan'));
+    const at = await toClient([x, y]);
+    await clickAt(at);
+    assert.equal((await again).status(), 200);
+    await page.waitForFunction(() => /candidates admissible/.test(document.querySelector('#why-info').textContent), null, { timeout: 60_000 });
+    info = await page.textContent('#why-info');
+    const [, x2, y2] = /x (-?[\d.]+) y (-?[\d.]+)/.exec(info).map(Number);
+    const at2 = await toClient([x2, y2]);
+    assert.ok(Math.hypot(at2[0] - at[0], at2[1] - at[1]) <= 7, `asked at ${x2}, ${y2} after a click at ${x}, ${y}`);
+    // Step the lateral-speed slice with the keyboard, as a person would: the slice shown changes.
     if (!(await page.isDisabled('#vy-slice'))) {
+      const label = await page.textContent('#vy-label');
+      const atEnd = await page.$eval('#vy-slice', (r) => Number(r.value) >= Number(r.max));
       await page.focus('#vy-slice');
-      await page.keyboard.press('ArrowRight');
+      await page.keyboard.press(atEnd ? 'ArrowLeft' : 'ArrowRight');
+      assert.notEqual(await page.textContent('#vy-label'), label);
     }
     await shot('04-why');
   });
@@ -235,24 +324,30 @@ describe('web page', { timeout: 600_000 }, () => {
     assert.equal(res.status, 200, JSON.stringify(body));
     const shown = (await page.textContent(outcomeCell('hybrid'))).trim();
     assert.equal(body.outcome, shown);
-    const pageTime = await page.evaluate(() => window.hdwa.app.flights.hybrid.reply.time);
-    console.log(`exported request: ${body.outcome} in ${body.time} s (page: ${shown} in ${pageTime} s)`);
+    const shownTimeCell = (await page.textContent('td[data-mode="hybrid"][data-field="time"]')).trim();
+    assert.equal(body.time.toFixed(1), shownTimeCell, 'the page and the exported request flew for different times');
+    console.log(`exported request: ${body.outcome} in ${body.time} s (page: ${shown} in ${shownTimeCell} s)`);
   });
 
   it('makes an obstacle move and shows it moving during playback', async () => {
     // The circle drawn above, selected with the select tool, gets a velocity in the panel.
-    const d0 = await doc();
+    const d0 = await exported();
     const i = d0.world.obstacles.map((o) => o.type).lastIndexOf('circle');
     const circle = d0.world.obstacles[i];
     await page.click('[data-tool="select"]');
     await clickAt(await toClient(circle.center));
+    assert.equal((await selection()).title, `Obstacle #${i + 1}: circle`);
     await page.fill('input[data-sel="velocity-east"]', '-4');
     await page.press('input[data-sel="velocity-east"]', 'Enter');
-    const moving = (await doc()).world.obstacles[i];
+    const moving = (await exported()).world.obstacles[i];
     assert.deepEqual(moving.velocity, [0, -4], `the obstacle: ${JSON.stringify(moving)}`);
+    // The old flights no longer match the map, and the legend says so.
+    assert.match(await page.textContent('#legend'), /map changed since this flight/);
     // Fly the hybrid mode alone: the request carries the velocity, the flight ends without a contact.
     for (const m of ['holonomic', 'nonholonomic']) await page.uncheck(`#mode-${m}`);
+    const flown = page.waitForRequest((r) => r.url().endsWith('/v1/simulate'));
     await page.click('#btn-fly');
+    assert.deepEqual(JSON.parse((await flown).postData()).world.obstacles[i].velocity, [0, -4]);
     await page.waitForFunction(() => {
       const c = document.querySelector('td[data-mode="hybrid"][data-field="outcome"]');
       return c && !/flying/.test(c.textContent);
@@ -260,17 +355,12 @@ describe('web page', { timeout: 600_000 }, () => {
     const outcome = (await page.textContent(outcomeCell('hybrid'))).trim();
     console.log('hybrid among a moving obstacle:', outcome);
     assert.ok(!['collided', 'error'].includes(outcome), `outcome ${outcome}`);
+    assert.equal(await page.$$eval('#results tbody tr', (rs) => rs.length), 1);
     // Scrub to t = 5 s: the canvas shows the circle 20 m west of where it started, and only a faint
     // outline where it was.
-    if (await page.$eval('#btn-play', (b) => b.getAttribute('aria-pressed') === 'true')) await page.click('#btn-play');
-    await page.$eval('#time-range', (r) => { r.value = '5'; r.dispatchEvent(new Event('input')); });
-    const pixel = (p) => page.evaluate(([x, y]) => {
-      const canvas = document.querySelector('#map');
-      const r = canvas.getBoundingClientRect();
-      const k = canvas.width / r.width;
-      const d = canvas.getContext('2d').getImageData(Math.round((x - r.left) * k), Math.round((y - r.top) * k), 1, 1).data;
-      return d[0] + d[1] + d[2];
-    }, p);
+    await pause();
+    await scrub(5);
+    assert.equal(await shownTime(), 5);
     // The median brightness of five points within 2 m of a centre (a flown path may cross one).
     const around = async (c) => {
       const v = [];
@@ -284,7 +374,7 @@ describe('web page', { timeout: 600_000 }, () => {
     // Still again (both components zero), and the three modes back, for the steps below.
     await page.fill('input[data-sel="velocity-east"]', '0');
     await page.press('input[data-sel="velocity-east"]', 'Enter');
-    assert.equal((await doc()).world.obstacles[i].velocity, undefined);
+    assert.equal((await exported()).world.obstacles[i].velocity, undefined);
     for (const m of ['holonomic', 'nonholonomic']) await page.check(`#mode-${m}`);
   });
 

@@ -1,8 +1,7 @@
 // Small time charts of the flown body velocity: forward speed vx, lateral speed vy and turn
-// rate omega (shown in deg/s), one line per mode, with the playback time as a cursor.
+// rate omega (shown in deg/s), one line per flight in its colour, with the playback time as a cursor.
 
 import { DEG, fmt } from './geom.js';
-import { MODES, MODE_COLOR } from './modes.js';
 import { niceStep } from './view.js';
 
 const SERIES = [
@@ -26,8 +25,9 @@ export class Charts {
     this.duration = 0;
   }
 
+  /** flights: [{ colour, reply: { trajectory } }]; time: the playback time, s. */
   draw(flights, time) {
-    const trs = MODES.filter((m) => flights[m]?.reply?.trajectory?.length).map((m) => [m, flights[m].reply.trajectory]);
+    const trs = flights.filter((f) => f.reply?.trajectory?.length).map((f) => [f.colour, f.reply.trajectory]);
     this.duration = Math.max(0, ...trs.map(([, tr]) => tr[tr.length - 1].t));
     SERIES.forEach((s, i) => this.drawOne(this.canvases[i], s, trs, time));
   }
@@ -87,8 +87,8 @@ export class Charts {
     ctx.textBaseline = 'top';
     const ts = niceStep(T / 5);
     for (let tt = 0; tt <= T; tt += ts) ctx.fillText(`${fmt(tt, ts < 1 ? 1 : 0)}`, X(tt), h - b + 2);
-    for (const [mode, tr] of trs) {
-      ctx.strokeStyle = MODE_COLOR[mode];
+    for (const [colour, tr] of trs) {
+      ctx.strokeStyle = colour;
       ctx.lineWidth = 1.5;
       ctx.beginPath();
       tr.forEach((p, i) => {

@@ -1,34 +1,38 @@
-// Draws the map: grid, bounds, obstacles, start, goal, flown trajectories, the vehicles at the
-// playback time, the "why" rollout, the shape being drawn and the selection's handles.
+// Draws the map from the state alone: grid, bounds, obstacles, goals, starts, flown
+// trajectories, the vehicles at the playback time, the "why" rollout, the shape being drawn and
+// the selection's handles. A pure function of (canvas context, camera, state).
 
 import { dirOf, rectCorners } from './geom.js';
-import { MODES, MODE_COLOR } from './modes.js';
 import { drawGrid } from './view.js';
-import { arrowLength, handlesFor } from './tools.js';
+import { arrowLength, handlesFor } from './picking.js';
 import { stateAt } from './playback.js';
+import { startColour, goalColour } from './modes.js';
 
-export function render(app) {
-  const { ctx, cam } = app;
+const SELECTED = '#c2185b';
+
+export function render(ctx, cam, state) {
   const dpr = window.devicePixelRatio || 1;
   ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
   ctx.fillStyle = '#fbfcfd';
   ctx.fillRect(0, 0, cam.width, cam.height);
   drawGrid(ctx, cam);
-  drawBounds(ctx, cam, app.doc.world.bounds);
-  const sel = app.sel;
-  app.doc.world.obstacles.forEach((o, i) => {
+  drawBounds(ctx, cam, state.doc.world.bounds);
+  const { sel, errorTarget } = state;
+  state.doc.world.obstacles.forEach((o, i) => {
     const selected = sel && sel.kind === 'obstacle' && sel.index === i;
-    const bad = app.errorTarget && app.errorTarget.kind === 'obstacle' && app.errorTarget.index === i;
-    if (o.velocity) drawMoving(ctx, cam, o, app.time || 0, selected, bad);
+    const bad = errorTarget && errorTarget.kind === 'obstacle' && errorTarget.index === i;
+    if (o.velocity) drawMoving(ctx, cam, o, state.time || 0, selected, bad);
     else drawObstacle(ctx, cam, o, selected, bad);
   });
-  drawGoal(ctx, cam, app.doc.goal, sel && sel.kind === 'goal');
-  drawTrajectories(app);
-  drawWhy(app);
-  drawStart(app, sel && sel.kind === 'start');
-  drawVehicles(app);
-  if (app.draft) drawDraft(app);
-  drawHandles(app);
+  const vs = state.doc.vehicles;
+  const picked = (kind, v) => sel && sel.kind === kind && sel.vehicle === v;
+  vs.forEach((v, i) => drawGoal(ctx, cam, v.goal, picked('goal', i), goalColour(i, vs.length), vs.length > 1 ? `goal ${i + 1}` : 'goal'));
+  drawTrajectories(ctx, cam, state);
+  drawWhy(ctx, cam, state);
+  vs.forEach((v, i) => drawStart(ctx, cam, v.start, state.radius, picked('start', i), startColour(i, vs.length), vs.length > 1 ? `start ${i + 1}` : 'start'));
+  drawVehicles(ctx, cam, state);
+  if (state.draft) drawDraft(ctx, cam, state.draft);
+  drawHandles(ctx, cam, state);
 }
 
 function pathOf(ctx, cam, pts, close) {
@@ -74,7 +78,7 @@ function drawObstacle(ctx, cam, o, selected, bad) {
   ctx.fillStyle = bad ? 'rgba(214, 40, 40, 0.55)' : 'rgba(70, 82, 96, 0.75)';
   ctx.fill();
   ctx.lineWidth = selected || bad ? 2.5 : 1;
-  ctx.strokeStyle = bad ? '#c00' : selected ? '#c2185b' : '#2f3842';
+  ctx.strokeStyle = bad ? '#c00' : selected ? SELECTED : '#2f3842';
   ctx.stroke();
   ctx.restore();
 }
@@ -123,7 +127,7 @@ function drawMoving(ctx, cam, o, t, selected, bad) {
   ctx.restore();
 }
 
-function drawGoal(ctx, cam, g, selected) {
+function drawGoal(ctx, cam, g, selected, colour, label) {
   const c = cam.toScreen(g.position);
   const r = Math.max(4, g.radius * cam.scale);
   ctx.save();
@@ -132,7 +136,7 @@ function drawGoal(ctx, cam, g, selected) {
   ctx.fillStyle = 'rgba(26, 154, 75, 0.15)';
   ctx.fill();
   ctx.lineWidth = selected ? 2.5 : 1.5;
-  ctx.strokeStyle = selected ? '#c2185b' : '#14753a';
+  ctx.strokeStyle = selected ? SELECTED : colour;
   ctx.stroke();
   ctx.beginPath();
   ctx.moveTo(c[0] - 6, c[1]);
@@ -140,9 +144,9 @@ function drawGoal(ctx, cam, g, selected) {
   ctx.moveTo(c[0], c[1] - 6);
   ctx.lineTo(c[0], c[1] + 6);
   ctx.stroke();
-  ctx.fillStyle = '#14753a';
+  ctx.fillStyle = colour;
   ctx.font = '12px system-ui, sans-serif';
-  ctx.fillText('goal', c[0] + r + 4, c[1] - 4);
+  ctx.fillText(label, c[0] + r + 4, c[1] - 4);
   ctx.restore();
 }
 
@@ -173,15 +177,13 @@ export function drawVehicle(ctx, cam, position, heading, radius, colour) {
   ctx.restore();
 }
 
-function drawStart(app, selected) {
-  const { ctx, cam } = app;
-  const st = app.doc.start;
+function drawStart(ctx, cam, st, radius, selected, colour, label) {
   const c = cam.toScreen(st.position);
   const d = dirOf(st.heading);
-  const L = arrowLength(app);
+  const L = arrowLength(radius, cam);
   const tip = cam.toScreen([st.position[0] + d[0] * L, st.position[1] + d[1] * L]);
   ctx.save();
-  ctx.strokeStyle = selected ? '#c2185b' : '#6a1b9a';
+  ctx.strokeStyle = selected ? SELECTED : colour;
   ctx.fillStyle = ctx.strokeStyle;
   ctx.lineWidth = 2;
   ctx.beginPath();
@@ -196,25 +198,23 @@ function drawStart(app, selected) {
   ctx.closePath();
   ctx.fill();
   ctx.beginPath();
-  ctx.arc(c[0], c[1], Math.max(5, app.vehicleRadius() * cam.scale), 0, 2 * Math.PI);
-  ctx.fillStyle = 'rgba(106, 27, 154, 0.2)';
+  ctx.arc(c[0], c[1], Math.max(5, radius * cam.scale), 0, 2 * Math.PI);
+  ctx.fillStyle = `${colour}33`;
   ctx.fill();
   ctx.stroke();
   ctx.font = '12px system-ui, sans-serif';
   ctx.fillStyle = ctx.strokeStyle;
-  ctx.fillText('start', c[0] + 9, c[1] + 16);
+  ctx.fillText(label, c[0] + 9, c[1] + 16);
   ctx.restore();
 }
 
-function drawTrajectories(app) {
-  const { ctx, cam } = app;
-  for (const mode of MODES) {
-    const fl = app.flights[mode];
-    const tr = fl && fl.reply && fl.reply.trajectory;
+function drawTrajectories(ctx, cam, state) {
+  for (const f of state.flights) {
+    const tr = f.reply && f.reply.trajectory;
     if (!tr || tr.length === 0) continue;
     ctx.save();
-    ctx.globalAlpha = app.flightsStale ? 0.35 : 1;
-    ctx.strokeStyle = MODE_COLOR[mode];
+    ctx.globalAlpha = state.stale ? 0.35 : 1;
+    ctx.strokeStyle = f.colour;
     ctx.lineWidth = 2.5;
     ctx.lineJoin = 'round';
     pathOf(ctx, cam, tr.map((p) => p.position), false);
@@ -222,7 +222,7 @@ function drawTrajectories(app) {
     // Step dots show where a click asks "why?".
     const spacing = tr.length > 1 ? cam.scale * Math.hypot(...[0, 1].map((k) => tr[tr.length - 1].position[k] - tr[0].position[k])) / tr.length : 0;
     if (spacing > 2.5 || cam.scale > 3) {
-      ctx.fillStyle = MODE_COLOR[mode];
+      ctx.fillStyle = f.colour;
       for (const p of tr) {
         const s = cam.toScreen(p.position);
         ctx.fillRect(s[0] - 1.5, s[1] - 1.5, 3, 3);
@@ -232,10 +232,9 @@ function drawTrajectories(app) {
   }
 }
 
-function drawWhy(app) {
-  const w = app.why;
+function drawWhy(ctx, cam, state) {
+  const w = state.why;
   if (!w || !w.state) return;
-  const { ctx, cam } = app;
   ctx.save();
   const s = cam.toScreen(w.state.position);
   ctx.strokeStyle = '#111';
@@ -244,34 +243,31 @@ function drawWhy(app) {
   ctx.arc(s[0], s[1], 8, 0, 2 * Math.PI);
   ctx.stroke();
   const pr = w.reply && w.reply.predicted;
-  if (pr && pr.length && app.showPredicted) {
+  if (pr && pr.length && state.showPredicted) {
     ctx.setLineDash([5, 4]);
     ctx.strokeStyle = '#111';
     pathOf(ctx, cam, [w.state.position, ...pr.map((p) => p.position)], false);
     ctx.stroke();
     const last = pr[pr.length - 1];
     ctx.setLineDash([]);
-    drawVehicle(ctx, cam, last.position, last.heading, app.vehicleRadius(), '#111111');
+    drawVehicle(ctx, cam, last.position, last.heading, state.radius, '#111111');
   }
   ctx.restore();
 }
 
-function drawVehicles(app) {
-  for (const mode of MODES) {
-    const fl = app.flights[mode];
-    const tr = fl && fl.reply && fl.reply.trajectory;
+function drawVehicles(ctx, cam, state) {
+  for (const f of state.flights) {
+    const tr = f.reply && f.reply.trajectory;
     if (!tr || tr.length === 0) continue;
-    const st = stateAt(tr, app.time);
-    drawVehicle(app.ctx, app.cam, st.position, st.heading, fl.radius ?? app.vehicleRadius(), MODE_COLOR[mode]);
+    const st = stateAt(tr, state.time);
+    drawVehicle(ctx, cam, st.position, st.heading, f.radius ?? state.radius, f.colour);
   }
 }
 
-function drawDraft(app) {
-  const { ctx, cam } = app;
-  const d = app.draft;
+function drawDraft(ctx, cam, d) {
   ctx.save();
   ctx.setLineDash([5, 4]);
-  ctx.strokeStyle = '#c2185b';
+  ctx.strokeStyle = SELECTED;
   ctx.fillStyle = 'rgba(194, 24, 91, 0.12)';
   ctx.lineWidth = 1.5;
   if (d.type === 'shape') {
@@ -291,7 +287,7 @@ function drawDraft(app) {
       const s = cam.toScreen(v);
       ctx.beginPath();
       ctx.arc(s[0], s[1], i === 0 ? 6 : 3.5, 0, 2 * Math.PI);
-      ctx.fillStyle = i === 0 ? '#fff' : '#c2185b';
+      ctx.fillStyle = i === 0 ? '#fff' : SELECTED;
       ctx.fill();
       ctx.stroke();
     });
@@ -299,17 +295,16 @@ function drawDraft(app) {
   ctx.restore();
 }
 
-function drawHandles(app) {
-  const { ctx, cam } = app;
-  const hs = handlesFor(app);
+function drawHandles(ctx, cam, state) {
+  const hs = handlesFor(state, cam);
   if (!hs.length) return;
   ctx.save();
   const rot = hs.find((h) => h.id === 'rotate');
   if (rot) {
-    const o = app.doc.world.obstacles[app.sel.index];
+    const o = state.doc.world.obstacles[state.sel.index];
     const a = cam.toScreen(o.center);
     const b = cam.toScreen(rot.p);
-    ctx.strokeStyle = '#c2185b';
+    ctx.strokeStyle = SELECTED;
     ctx.beginPath();
     ctx.moveTo(a[0], a[1]);
     ctx.lineTo(b[0], b[1]);
@@ -318,7 +313,7 @@ function drawHandles(app) {
   for (const h of hs) {
     const s = cam.toScreen(h.p);
     ctx.fillStyle = '#fff';
-    ctx.strokeStyle = '#c2185b';
+    ctx.strokeStyle = SELECTED;
     ctx.lineWidth = 1.5;
     ctx.beginPath();
     if (h.id === 'rotate' || h.id === 'heading') ctx.arc(s[0], s[1], 6, 0, 2 * Math.PI);

@@ -2,17 +2,18 @@
 // moves), the start or the goal, with rotation and heading in degrees and a delete button. Edits
 // here are undo steps too.
 
-import { DEG, fmt, fmtShort, round } from './geom.js';
+import { DEG, fmtShort, round } from './geom.js';
 
-const num = (label, value, unit, onSet, extra = {}) => ({ label, value, unit, onSet, ...extra });
+const num = (label, value, unit, set, extra = {}) => ({ label, value, unit, set, ...extra });
 
 /** Any obstacle may move: `velocity` [north, east] m/s from t = 0; both zero makes it still again. */
-function motion(o) {
-  const set = (axis) => (v) => {
-    const w = o.velocity ? [...o.velocity] : [0, 0];
+function motion(o, at) {
+  const set = (axis) => (doc, v) => {
+    const ob = at(doc);
+    const w = ob.velocity ? [...ob.velocity] : [0, 0];
     w[axis] = v;
-    if (w[0] === 0 && w[1] === 0) delete o.velocity;
-    else o.velocity = w;
+    if (w[0] === 0 && w[1] === 0) delete ob.velocity;
+    else ob.velocity = w;
   };
   return [
     num('Velocity north', o.velocity ? o.velocity[0] : 0, 'm/s', set(0), { name: 'velocity-north' }),
@@ -20,47 +21,55 @@ function motion(o) {
   ];
 }
 
-function fieldsFor(app) {
-  const s = app.sel;
-  const doc = app.doc;
+/** What the panel shows for the selection: { title, path, fields: [{ label, value, unit, set(doc, v) }] }. */
+function fieldsFor(state) {
+  const s = state.sel;
+  const doc = state.doc;
   if (!s) return null;
-  if (s.kind === 'start') {
-    const st = doc.start;
+  const fleet = doc.vehicles.length > 1;
+  if (s.kind === 'start' || s.kind === 'goal') {
+    const i = s.vehicle;
+    const v = doc.vehicles[i];
+    if (!v) return null;
+    const path = fleet ? `vehicles.${i}.${s.kind}` : s.kind;
+    const title = `${s.kind === 'start' ? 'Start' : 'Goal'}${fleet ? ` of vehicle ${i + 1}` : ''}`;
+    if (s.kind === 'start') {
+      const st = v.start;
+      return {
+        title,
+        path,
+        fields: [
+          num('North x', st.position[0], 'm', (d, x) => { d.vehicles[i].start.position[0] = x; }),
+          num('East y', st.position[1], 'm', (d, x) => { d.vehicles[i].start.position[1] = x; }),
+          num('Heading', st.heading / DEG, '°', (d, x) => { d.vehicles[i].start.heading = round(x * DEG, 5); }),
+          num('Initial speed vx', st.velocity[0], 'm/s', (d, x) => { d.vehicles[i].start.velocity[0] = x; }),
+        ],
+      };
+    }
+    const g = v.goal;
     return {
-      title: 'Start',
-      path: 'start',
+      title,
+      path,
       fields: [
-        num('North x', st.position[0], 'm', (v) => { st.position[0] = v; }),
-        num('East y', st.position[1], 'm', (v) => { st.position[1] = v; }),
-        num('Heading', st.heading / DEG, '°', (v) => { st.heading = round(v * DEG, 5); }),
-        num('Initial speed vx', st.velocity[0], 'm/s', (v) => { st.velocity[0] = v; }),
-      ],
-    };
-  }
-  if (s.kind === 'goal') {
-    const g = doc.goal;
-    return {
-      title: 'Goal',
-      path: 'goal',
-      fields: [
-        num('North x', g.position[0], 'm', (v) => { g.position[0] = v; }),
-        num('East y', g.position[1], 'm', (v) => { g.position[1] = v; }),
-        num('Radius', g.radius, 'm', (v) => { g.radius = v; }),
+        num('North x', g.position[0], 'm', (d, x) => { d.vehicles[i].goal.position[0] = x; }),
+        num('East y', g.position[1], 'm', (d, x) => { d.vehicles[i].goal.position[1] = x; }),
+        num('Radius', g.radius, 'm', (d, x) => { d.vehicles[i].goal.radius = x; }),
       ],
     };
   }
   const o = doc.world.obstacles[s.index];
   if (!o) return null;
+  const at = (d) => d.world.obstacles[s.index];
   const path = `world.obstacles.${s.index}`;
   const title = `Obstacle #${s.index + 1}: ${o.type}`;
   if (o.type === 'circle') {
     return {
       title, path, deletable: true,
       fields: [
-        num('Centre north x', o.center[0], 'm', (v) => { o.center[0] = v; }),
-        num('Centre east y', o.center[1], 'm', (v) => { o.center[1] = v; }),
-        num('Radius', o.radius, 'm', (v) => { o.radius = v; }, { field: 'radius' }),
-        ...motion(o),
+        num('Centre north x', o.center[0], 'm', (d, v) => { at(d).center[0] = v; }),
+        num('Centre east y', o.center[1], 'm', (d, v) => { at(d).center[1] = v; }),
+        num('Radius', o.radius, 'm', (d, v) => { at(d).radius = v; }, { field: 'radius' }),
+        ...motion(o, at),
       ],
     };
   }
@@ -68,33 +77,33 @@ function fieldsFor(app) {
     return {
       title, path, deletable: true,
       fields: [
-        num('Centre north x', o.center[0], 'm', (v) => { o.center[0] = v; }),
-        num('Centre east y', o.center[1], 'm', (v) => { o.center[1] = v; }),
-        num('Length (along x)', o.size[0], 'm', (v) => { o.size[0] = v; }),
-        num('Width (along y)', o.size[1], 'm', (v) => { o.size[1] = v; }),
-        num('Rotation (clockwise)', (o.rotation || 0) / DEG, '°', (v) => { o.rotation = round(v * DEG, 5); }, { name: 'rotation' }),
-        ...motion(o),
+        num('Centre north x', o.center[0], 'm', (d, v) => { at(d).center[0] = v; }),
+        num('Centre east y', o.center[1], 'm', (d, v) => { at(d).center[1] = v; }),
+        num('Length (along x)', o.size[0], 'm', (d, v) => { at(d).size[0] = v; }),
+        num('Width (along y)', o.size[1], 'm', (d, v) => { at(d).size[1] = v; }),
+        num('Rotation (clockwise)', (o.rotation || 0) / DEG, '°', (d, v) => { at(d).rotation = round(v * DEG, 5); }, { name: 'rotation' }),
+        ...motion(o, at),
       ],
     };
   }
-  return { title, path, deletable: true, fields: motion(o), note: `${o.vertices.length} vertices: drag them on the map.` };
+  return { title, path, deletable: true, fields: motion(o, at), note: `${o.vertices.length} vertices: drag them on the map.` };
 }
 
 export class SelectionPanel {
-  constructor(el, app) {
+  /** Shows the store's selection in `el`; onDelete removes the selected obstacle. */
+  constructor(el, store, onDelete) {
     this.el = el;
-    this.app = app;
-    this.error = null; // { path, message } from the service
-  }
-
-  setError(err) {
-    this.error = err;
+    this.store = store;
+    this.onDelete = onDelete;
+    store.subscribe((st, prev) => {
+      if (st.doc !== prev.doc || st.sel !== prev.sel || st.selError !== prev.selError) this.render();
+    });
     this.render();
   }
 
   render() {
-    const app = this.app;
-    const spec = fieldsFor(app);
+    const state = this.store.get();
+    const spec = fieldsFor(state);
     this.el.innerHTML = '';
     if (!spec) {
       const p = document.createElement('p');
@@ -120,9 +129,7 @@ export class SelectionPanel {
       input.addEventListener('change', () => {
         const v = Number(input.value);
         if (input.value.trim() === '' || !Number.isFinite(v)) return;
-        f.onSet(v);
-        app.commit();
-        app.redraw();
+        this.store.commit((doc) => f.set(doc, v));
       });
       const unit = document.createElement('span');
       unit.className = 'unit';
@@ -136,11 +143,12 @@ export class SelectionPanel {
       p.textContent = spec.note;
       this.el.append(p);
     }
-    if (this.error && this.error.path.startsWith(spec.path)) {
+    const err = state.selError;
+    if (err && err.path.startsWith(spec.path)) {
       const p = document.createElement('p');
       p.className = 'error';
       p.setAttribute('role', 'alert');
-      p.textContent = this.error.message;
+      p.textContent = err.message;
       this.el.append(p);
     }
     if (spec.deletable) {
@@ -148,7 +156,7 @@ export class SelectionPanel {
       b.type = 'button';
       b.id = 'btn-delete-selected';
       b.textContent = 'Delete obstacle';
-      b.addEventListener('click', () => app.deleteSelected());
+      b.addEventListener('click', () => this.onDelete());
       this.el.append(b);
     }
   }

@@ -1,0 +1,52 @@
+// The map document and the settings as the service's requests (api/openapi.yaml), and back.
+// Pure functions: the page's state in, JSON out.
+
+import { clone } from './geom.js';
+import { normaliseRequest } from './io.js';
+import { MODES } from './modes.js';
+
+export const EMPTY_DOC = {
+  world: { obstacles: [], bounds: { min: [-50, -150], max: [350, 150] } },
+  vehicles: [{ start: { position: [0, 0], heading: 0, velocity: [10, 0, 0] }, goal: { position: [300, 0], radius: 5 }, mode: 'hybrid' }],
+  max_time: 300,
+};
+
+function world(doc) {
+  const w = { obstacles: clone(doc.world.obstacles) };
+  if (doc.world.bounds) w.bounds = clone(doc.world.bounds);
+  return w;
+}
+
+/** settings: { vehicle, planner } as Settings.read() gives them. */
+function plannerFor(settings, objective, mode) {
+  return { ...clone(settings.planner), mode, objective };
+}
+
+/** The /v1/simulate request of the first vehicle flown in `mode`. */
+export function simulateRequest(doc, settings, objective, mode) {
+  const v = doc.vehicles[0];
+  const req = { vehicle: clone(settings.vehicle), planner: plannerFor(settings, objective, mode), world: world(doc), start: clone(v.start), goal: clone(v.goal) };
+  if (doc.max_time !== undefined) req.max_time = doc.max_time;
+  return req;
+}
+
+const vehicleOf = (start, goal, mode) => ({
+  start: { position: [...start.position], heading: start.heading ?? 0, velocity: start.velocity ? [...start.velocity] : [0, 0, 0] },
+  goal: { position: [...goal.position], radius: goal.radius ?? 5 },
+  mode: MODES.includes(mode) ? mode : 'hybrid',
+});
+
+/**
+ * A request (a /v1/simulate or /v1/plan request, or a scenario file) as
+ * { doc, vehicle, planner } for the page, or { problem } in words.
+ */
+export function fromRequest(v) {
+  const { request: r, problem } = normaliseRequest(v);
+  if (problem) return { problem };
+  const doc = {
+    world: { obstacles: clone(r.world.obstacles), bounds: r.world.bounds ? clone(r.world.bounds) : null },
+    vehicles: [vehicleOf(r.start, r.goal, r.planner?.mode)],
+  };
+  if (r.max_time !== undefined) doc.max_time = r.max_time;
+  return { doc, vehicle: r.vehicle || {}, planner: r.planner || {} };
+}

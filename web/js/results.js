@@ -1,0 +1,90 @@
+// What the flights came to, as DOM: the result table under the Fly button and the map's legend.
+// Both are drawn from the state alone.
+
+import { fmt } from './geom.js';
+import { MODE_LABEL } from './modes.js';
+
+/** A colour swatch: a mode's (styled by CSS) or a fleet vehicle's. */
+function swatch(f) {
+  const i = document.createElement('i');
+  i.className = 'sw';
+  if (f.vehicle === undefined) i.dataset.mode = f.mode;
+  else i.style.background = f.colour;
+  return i;
+}
+
+/** The table's rows, one per flight; onWhy(id) asks "why?" at the playback time. */
+export function renderResults(table, state, onWhy) {
+  const fleet = state.flights.some((f) => f.vehicle !== undefined);
+  table.querySelector('thead th').textContent = fleet ? 'Vehicle' : 'Mode';
+  const tbody = table.querySelector('tbody');
+  tbody.innerHTML = '';
+  for (const f of state.flights) {
+    const tr = document.createElement('tr');
+    const key = f.vehicle === undefined ? { mode: f.mode } : { vehicle: String(f.vehicle + 1) };
+    Object.assign(tr.dataset, key);
+    const cell = (field, text, cls) => {
+      const td = document.createElement('td');
+      Object.assign(td.dataset, key, { field });
+      td.textContent = text;
+      if (cls) td.className = cls;
+      tr.append(td);
+      return td;
+    };
+    const name = document.createElement('td');
+    name.append(swatch(f), f.vehicle === undefined ? f.mode : `${f.vehicle + 1} (${f.mode})`);
+    tr.append(name);
+    if (f.pending) {
+      cell('outcome', 'flying…');
+      ['time', 'path_length', 'min_clearance'].forEach((k) => cell(k, ''));
+    } else if (f.error) {
+      cell('outcome', 'error', 'o-error').title = f.error.message;
+      ['time', 'path_length', 'min_clearance'].forEach((k) => cell(k, ''));
+    } else {
+      const r = f.reply;
+      cell('outcome', String(r.outcome), `o-${r.outcome}`);
+      cell('time', fmt(r.time, 1));
+      cell('path_length', fmt(r.path_length, 1));
+      cell('min_clearance', fmt(r.min_clearance, 2));
+      const st = r.stats || {};
+      const pt = st.plan_time_us || {};
+      tr.title = `${st.steps ?? r.trajectory?.length ?? '?'} steps; planning ${fmt(pt.median, 0)} µs median, ${fmt(pt.p99, 0)} µs p99`;
+    }
+    const td = document.createElement('td');
+    // A fleet vehicle's "why" would need the others' announced paths, which /v1/plan cannot take.
+    if (f.reply?.trajectory?.length && f.vehicle === undefined) {
+      const b = document.createElement('button');
+      b.type = 'button';
+      b.textContent = 'why?';
+      b.title = 'Show the candidates the planner scored at the playback time';
+      b.dataset.why = f.mode;
+      b.addEventListener('click', () => onWhy(f.id));
+      td.append(b);
+    }
+    tr.append(td);
+    tbody.append(tr);
+  }
+}
+
+export function renderLegend(el, state) {
+  el.innerHTML = '';
+  for (const f of state.flights) {
+    if (!f.reply) continue;
+    const d = document.createElement('div');
+    const who = f.vehicle === undefined ? MODE_LABEL[f.mode] : `Vehicle ${f.vehicle + 1} (${f.mode})`;
+    d.append(swatch(f), `${who}: ${f.reply.outcome}, ${fmt(f.reply.time, 1)} s`);
+    el.append(d);
+  }
+  if (state.why && state.why.reply && state.showPredicted) {
+    const d = document.createElement('div');
+    d.innerHTML = '<i class="sw dashed"></i>';
+    d.append('chosen rollout (why)');
+    el.append(d);
+  }
+  if (state.stale && el.childElementCount) {
+    const d = document.createElement('div');
+    d.className = 'muted';
+    d.textContent = 'map changed since this flight: fly again';
+    el.append(d);
+  }
+}
