@@ -378,6 +378,93 @@ describe('web page', { timeout: 600_000 }, () => {
     for (const m of ['holonomic', 'nonholonomic']) await page.check(`#mode-${m}`);
   });
 
+  it('flies two vehicles head-on as one fleet and shows their closest approach', async () => {
+    await page.click('#btn-new'); // no obstacles: just the two vehicles
+    let d = await exported();
+    assert.equal(d.world.obstacles.length, 0);
+    const S = d.start.position;
+    const G = d.goal.position;
+    assert.equal(await page.isVisible('#modes'), true, 'a lone vehicle has no mode ticks');
+
+    // A second vehicle appears beside the first; drag its start onto the first one's goal, turn it
+    // round, and drag its goal onto the first one's start: head-on.
+    await page.click('#btn-add-vehicle');
+    let sel = await selection();
+    assert.equal(sel.title, 'Start of vehicle 2');
+    assert.equal(await page.isVisible('#modes'), false, 'the mode ticks are for a lone vehicle');
+    await page.click('[data-tool="select"]');
+    await drag(await toClient([sel.values['North x'], sel.values['East y']]), await toClient(G));
+    sel = await selection();
+    assert.equal(sel.title, 'Start of vehicle 2');
+    assert.ok(near(sel.values['North x'], G[0], 0.7) && near(sel.values['East y'], G[1], 0.7), JSON.stringify(sel.values));
+    await page.fill('input[data-sel="Heading"]', '180');
+    await page.press('input[data-sel="Heading"]', 'Enter');
+    d = await exported();
+    assert.equal(await page.textContent('#json-endpoint'), '/v1/fleet');
+    assert.equal(d.vehicles.length, 2);
+    await drag(await toClient(d.vehicles[1].goal.position), await toClient(S));
+    assert.equal((await selection()).title, 'Goal of vehicle 2');
+    await page.selectOption('select[data-vehicle="2"]', 'nonholonomic');
+    d = await exported();
+    const [one, two] = d.vehicles;
+    assert.ok(Math.hypot(two.start.position[0] - G[0], two.start.position[1] - G[1]) < 1, `start 2 at ${two.start.position}`);
+    assert.ok(near(Math.abs(two.start.heading), Math.PI, 1e-3), `heading 2 ${two.start.heading}`);
+    assert.ok(Math.hypot(two.goal.position[0] - S[0], two.goal.position[1] - S[1]) < 1, `goal 2 at ${two.goal.position}`);
+    assert.deepEqual([one.planner.mode, two.planner.mode], ['hybrid', 'nonholonomic']);
+
+    // Fly: one /v1/fleet request and no /v1/simulate.
+    const colours = ['#1f6fd1', '#d81b60']; // the page's first two vehicle colours
+    const before = [await pixelsOf(colours[0]), await pixelsOf(colours[1])];
+    const simulated = [];
+    const onRequest = (r) => { if (r.url().endsWith('/v1/simulate')) simulated.push(r.url()); };
+    page.on('request', onRequest);
+    const replied = page.waitForResponse((r) => r.url().endsWith('/v1/fleet'), { timeout: FLY_TIMEOUT });
+    await page.click('#btn-fly');
+    const res = await replied;
+    assert.equal(res.status(), 200, await res.text());
+    const reply = await res.json();
+    await page.waitForFunction(() => [1, 2].every((n) => {
+      const c = document.querySelector(`td[data-vehicle="${n}"][data-field="outcome"]`);
+      return c && !/flying/.test(c.textContent);
+    }), null, { timeout: 30_000, polling: 250 });
+    page.off('request', onRequest);
+    assert.deepEqual(simulated, []);
+    const outcomes = [];
+    for (const n of [1, 2]) outcomes.push((await page.textContent(`td[data-vehicle="${n}"][data-field="outcome"]`)).trim());
+    console.log('fleet outcomes:', outcomes, 'closest approach:', reply.closest_approach);
+    assert.deepEqual(outcomes, reply.vehicles.map((v) => v.outcome));
+    assert.ok(outcomes.every((o) => !['collided', 'struck', 'error'].includes(o)), `outcomes ${outcomes}`);
+    assert.equal(await page.$$eval('#results button[data-why]', (bs) => bs.length), 0, 'a fleet vehicle offers "why?"');
+
+    // Both trajectories are drawn, each in its vehicle's colour.
+    await pause();
+    const after = [await pixelsOf(colours[0]), await pixelsOf(colours[1])];
+    assert.ok(after[0] > before[0] + 100 && after[1] > before[1] + 100, `vehicle pixels ${before} -> ${after}`);
+
+    // The closest approach, in words, and a jump to its moment.
+    assert.equal(await page.isVisible('#closest'), true);
+    const text = await page.textContent('#closest-text');
+    const m = /Closest approach: (-?[\d.]+) m between vehicles (\d+) and (\d+) at t = ([\d.]+) s/.exec(text);
+    assert.ok(m, `the closest approach reads: ${text}`);
+    const [, distance, a, b, t] = m;
+    assert.ok(Number(distance) > 0, `closest approach ${distance} m`);
+    assert.deepEqual([a, b].map(Number).sort(), [1, 2]);
+    assert.equal(Number(t), Number(reply.closest_approach.t.toFixed(1)));
+    await scrub(0);
+    assert.equal(await shownTime(), 0);
+    await page.click('#btn-closest');
+    assert.equal(await shownTime(), Number(t), 'the jump did not move the playback to the closest approach');
+    assert.ok(Number(t) > 0);
+    await shot('07-fleet');
+
+    // Back to a lone vehicle for the steps below: the page flies the ticked modes again.
+    await page.click('[data-remove="2"]');
+    assert.equal(await page.isVisible('#modes'), true);
+    d = await exported();
+    assert.equal(await page.textContent('#json-endpoint'), '/v1/simulate');
+    assert.deepEqual(d.start.position, S);
+  });
+
   it('shows a service error next to the field at fault', async () => {
     await page.fill('input[data-field="planner.dt"]', '0');
     expectHttpError = true;
@@ -391,7 +478,7 @@ describe('web page', { timeout: 600_000 }, () => {
     assert.equal(await page.isDisabled('#btn-fly'), false, 'the Fly button stayed disabled');
     expectHttpError = false;
     await page.$eval('label[data-field="planner.dt"]', (e) => e.scrollIntoView());
-    await shot('07-error');
+    await shot('08-error');
   });
 
   it('had no console error and no request off the machine', () => {

@@ -16,7 +16,8 @@ import { MODES } from './modes.js';
 import { EMPTY_DOC, fromRequest } from './request.js';
 import { createFlights } from './flight.js';
 import { installMapFields } from './mapfields.js';
-import { renderLegend, renderResults } from './results.js';
+import { renderClosest, renderLegend, renderResults } from './results.js';
+import { installVehicles } from './vehicles.js';
 import { clone, fmt, obstacleBox } from './geom.js';
 
 const $ = (id) => document.getElementById(id);
@@ -26,7 +27,8 @@ const store = createStore({
   sel: null, // { kind: 'obstacle', index } | { kind: 'start' | 'goal', vehicle }
   tool: 'select',
   draft: null, // the shape being drawn
-  flights: [], // [{ id, mode, colour, pending?, request?, reply?, error?, radius? }]
+  flights: [], // [{ id, mode, vehicle? (a fleet's), colour, pending?, request?, reply?, error?, radius? }]
+  closest: null, // a fleet's closest_approach: { distance, between: [i, j], t }
   stale: false, // the map changed since the flights
   time: 0, // playback time, s
   why: null, // { id, index, state, t, reply? }
@@ -80,6 +82,7 @@ const settings = new Settings($('vehicle-fields'), $('planner-fields'), () => {
 });
 new SelectionPanel($('selection-body'), store, deleteSelected);
 installMapFields(store, $('sec-map'), $);
+installVehicles(store, { list: $('vehicle-list'), add: $('btn-add-vehicle'), note: $('fleet-note'), modes: $('modes') });
 const playback = new Playback({ play: $('btn-play'), range: $('time-range'), label: $('time-label'), speed: $('play-speed') }, (t) => {
   store.set({ time: t });
 });
@@ -103,6 +106,7 @@ function chrome(st, prev) {
     renderLegend($('legend'), st);
   }
   if (st.flights !== prev.flights || st.time !== prev.time) charts.draw(st.flights, st.time);
+  if (st.closest !== prev.closest) renderClosest($('closest'), $('closest-text'), st);
   if (st.tool !== prev.tool) {
     for (const b of document.querySelectorAll('#toolbar [data-tool]')) b.setAttribute('aria-pressed', String(b.dataset.tool === st.tool));
     $('hint').textContent = TOOLS[st.tool];
@@ -135,9 +139,9 @@ const exportMode = () => {
   return on.includes('hybrid') || !on.length ? 'hybrid' : on[0];
 };
 const dialog = new JsonDialog({
-  dialog: $('json-dialog'), text: $('json-text'), error: $('json-msg'), curl: $('curl-line'), copy: $('btn-copy'),
+  dialog: $('json-dialog'), text: $('json-text'), error: $('json-msg'), curl: $('curl-line'), endpoint: $('json-endpoint'), what: $('json-what'), copy: $('btn-copy'),
   download: $('btn-download'), upload: $('btn-upload'), file: $('json-file'), load: $('btn-load'), close: $('btn-close'),
-}, { getRequest: () => flights.request(exportMode()), loadRequest });
+}, { getRequest: () => flights.exported(exportMode()), loadRequest });
 
 let scenarios = [];
 async function loadScenarios() {
@@ -172,6 +176,10 @@ $('btn-redo').addEventListener('click', store.redo);
 $('btn-delete').addEventListener('click', deleteSelected);
 $('btn-fit').addEventListener('click', fitView);
 $('btn-fly').addEventListener('click', flights.fly);
+$('btn-closest').addEventListener('click', () => {
+  playback.pause();
+  playback.set(store.get().closest.t);
+});
 $('btn-json').addEventListener('click', () => dialog.open());
 $('btn-new').addEventListener('click', () => store.commit((doc) => { doc.world.obstacles = []; }, { sel: null }));
 $('show-predicted').addEventListener('change', () => store.set({ showPredicted: $('show-predicted').checked }));

@@ -3,8 +3,8 @@
 
 import * as api from './api.js';
 import { DEG, fmt } from './geom.js';
-import { MODES, MODE_COLOR, MODE_LABEL } from './modes.js';
-import { simulateRequest } from './request.js';
+import { MODES, MODE_COLOR, MODE_LABEL, vehicleColour } from './modes.js';
+import { fleetRequest, simulateRequest } from './request.js';
 import { fieldLabel } from './settings.js';
 import { terms } from './heatmap.js';
 import { stepIndexAt } from './playback.js';
@@ -18,10 +18,16 @@ export function createFlights({ store, settings, playback, heat, els }) {
   let generation = 0; // bumped whenever the flights are cleared, so late replies of old flights are dropped
 
   const request = (mode) => simulateRequest(store.get().doc, settings.read(), els.objective.value, mode);
+  const isFleet = () => store.get().doc.vehicles.length > 1;
+
+  /** What Import / export shows: { path, body } of the request Fly would send (one mode of a lone vehicle). */
+  const exported = (mode) => (isFleet()
+    ? { path: '/v1/fleet', body: fleetRequest(store.get().doc, settings.read(), els.objective.value) }
+    : { path: '/v1/simulate', body: request(mode) });
 
   function clear() {
     generation += 1;
-    store.set({ flights: [], stale: false, why: null });
+    store.set({ flights: [], stale: false, why: null, closest: null });
     heat.clear();
     els.whyError.textContent = '';
     playback.pause();
@@ -50,6 +56,10 @@ export function createFlights({ store, settings, playback, heat, els }) {
   async function fly() {
     if (busy) return;
     clearErrors();
+    if (isFleet()) {
+      await flyFleet();
+      return;
+    }
     const modes = MODES.filter((m) => els.modeBox(m).checked);
     if (!modes.length) {
       els.error.textContent = 'Tick at least one mode to fly.';
@@ -81,6 +91,39 @@ export function createFlights({ store, settings, playback, heat, els }) {
       playback.set(0);
       playback.play();
     }
+  }
+
+  /** Every vehicle in one /v1/fleet request: one flight per vehicle, and their closest approach. */
+  async function flyFleet() {
+    clear();
+    const gen = generation;
+    setBusy(true);
+    const t0 = performance.now();
+    const doc = store.get().doc;
+    const req = fleetRequest(doc, settings.read(), els.objective.value);
+    els.status.textContent = `flying a fleet of ${doc.vehicles.length}…`;
+    const row = (v, i) => ({ id: `vehicle-${i + 1}`, vehicle: i, mode: v.mode, colour: vehicleColour(i) });
+    store.set({ flights: doc.vehicles.map((v, i) => ({ ...row(v, i), pending: true })) });
+    const res = await api.fleet(req);
+    setBusy(false);
+    if (gen !== generation) {
+      els.status.textContent = 'the map changed: that flight was dropped';
+      return;
+    }
+    els.status.textContent = `done in ${fmt((performance.now() - t0) / 1000, 1)} s`;
+    const radius = store.get().radius;
+    if (!res.ok) {
+      store.set({ flights: doc.vehicles.map((v, i) => ({ ...row(v, i), request: req.vehicles[i], error: res.error })) });
+      showServiceErrors([{ what: 'the fleet', error: res.error }], els.error, true);
+      return;
+    }
+    store.set({
+      flights: doc.vehicles.map((v, i) => ({ ...row(v, i), request: req.vehicles[i], reply: res.data.vehicles[i], radius })),
+      closest: res.data.closest_approach || null,
+    });
+    updateDuration();
+    playback.set(0);
+    playback.play();
   }
 
   /** Ask the planner what it weighed at step `index` of flight `id` (at the playback time without one). */
@@ -142,6 +185,15 @@ export function createFlights({ store, settings, playback, heat, els }) {
 
   function markField(field, message) {
     if (!field) return;
+    // A fleet's fields are named under vehicles.N: the vehicle's start or goal, or a setting.
+    const v = /^vehicles\.(\d+)\.(.*)$/.exec(field);
+    if (v && store.get().doc.vehicles[Number(v[1])]) {
+      const [, n, rest] = v;
+      if (rest.startsWith('start') || rest.startsWith('goal')) {
+        store.set({ sel: { kind: rest.startsWith('start') ? 'start' : 'goal', vehicle: Number(n) }, selError: { path: field, message } });
+      } else settings.showError(rest, message);
+      return;
+    }
     if (settings.showError(field, message)) return;
     if (field === 'planner.objective' || field === 'planner.mode') return;
     const m = /^world\.obstacles\.(\d+)/.exec(field);
@@ -157,5 +209,5 @@ export function createFlights({ store, settings, playback, heat, els }) {
     if (field.startsWith('world.bounds') || field === 'max_time') store.set({ mapError: { field, message } });
   }
 
-  return { fly, whyAt, clear, clearErrors, request };
+  return { fly, whyAt, clear, clearErrors, exported };
 }

@@ -1,10 +1,12 @@
-// Import and export of the map as the contract's /v1/simulate request JSON: a file download
-// and upload, the clipboard, and a text box to paste into.
+// Import and export of the map as the contract's request JSON (/v1/simulate for one vehicle,
+// /v1/fleet for several): a file download and upload, the clipboard, and a text box to paste into.
 
 export class JsonDialog {
+  /** getRequest() -> { path, body }: the request and where it goes. */
   constructor(els, { getRequest, loadRequest }) {
-    this.els = els; // { dialog, text, error, curl, copy, download, upload, file, load, close }
-    this.getRequest = getRequest;
+    this.els = els; // { dialog, text, error, curl, endpoint, what, copy, download, upload, file, load, close }
+    this.getRequest = () => getRequest().body;
+    this.getPath = () => getRequest().path;
     this.loadRequest = loadRequest;
     els.copy.addEventListener('click', () => this.copy());
     els.download.addEventListener('click', () => this.download());
@@ -17,7 +19,10 @@ export class JsonDialog {
   open() {
     this.els.text.value = JSON.stringify(this.getRequest(), null, 2);
     this.els.error.textContent = '';
-    this.els.curl.textContent = `curl -s -X POST ${location.origin}/v1/simulate -H 'content-type: application/json' -d @hdwa-request.json`;
+    const path = this.getPath();
+    this.els.endpoint.textContent = path;
+    this.els.what.textContent = path === '/v1/fleet' ? 'every vehicle, each in its mode' : 'mode: the hybrid one when ticked';
+    this.els.curl.textContent = `curl -s -X POST ${location.origin}${path} -H 'content-type: application/json' -d @hdwa-request.json`;
     this.els.dialog.showModal();
   }
 

@@ -2,7 +2,7 @@
 // trajectories, the vehicles at the playback time, the "why" rollout, the shape being drawn and
 // the selection's handles. A pure function of (canvas context, camera, state).
 
-import { dirOf, rectCorners } from './geom.js';
+import { dirOf, fmt, rectCorners } from './geom.js';
 import { drawGrid } from './view.js';
 import { arrowLength, handlesFor } from './picking.js';
 import { stateAt } from './playback.js';
@@ -26,11 +26,15 @@ export function render(ctx, cam, state) {
   });
   const vs = state.doc.vehicles;
   const picked = (kind, v) => sel && sel.kind === kind && sel.vehicle === v;
-  vs.forEach((v, i) => drawGoal(ctx, cam, v.goal, picked('goal', i), goalColour(i, vs.length), vs.length > 1 ? `goal ${i + 1}` : 'goal'));
+  // A lone goal keeps its light green disc; a fleet's are tinted with their vehicle's colour.
+  const fleet = vs.length > 1;
+  vs.forEach((v, i) => drawGoal(ctx, cam, v.goal, picked('goal', i), goalColour(i, vs.length),
+    fleet ? `${goalColour(i, vs.length)}26` : 'rgba(26, 154, 75, 0.15)', fleet ? `goal ${i + 1}` : 'goal'));
   drawTrajectories(ctx, cam, state);
   drawWhy(ctx, cam, state);
-  vs.forEach((v, i) => drawStart(ctx, cam, v.start, state.radius, picked('start', i), startColour(i, vs.length), vs.length > 1 ? `start ${i + 1}` : 'start'));
+  vs.forEach((v, i) => drawStart(ctx, cam, v.start, state.radius, picked('start', i), startColour(i, vs.length), fleet ? `start ${i + 1}` : 'start'));
   drawVehicles(ctx, cam, state);
+  drawClosest(ctx, cam, state);
   if (state.draft) drawDraft(ctx, cam, state.draft);
   drawHandles(ctx, cam, state);
 }
@@ -127,13 +131,13 @@ function drawMoving(ctx, cam, o, t, selected, bad) {
   ctx.restore();
 }
 
-function drawGoal(ctx, cam, g, selected, colour, label) {
+function drawGoal(ctx, cam, g, selected, colour, fill, label) {
   const c = cam.toScreen(g.position);
   const r = Math.max(4, g.radius * cam.scale);
   ctx.save();
   ctx.beginPath();
   ctx.arc(c[0], c[1], r, 0, 2 * Math.PI);
-  ctx.fillStyle = 'rgba(26, 154, 75, 0.15)';
+  ctx.fillStyle = fill;
   ctx.fill();
   ctx.lineWidth = selected ? 2.5 : 1.5;
   ctx.strokeStyle = selected ? SELECTED : colour;
@@ -262,6 +266,33 @@ function drawVehicles(ctx, cam, state) {
     const st = stateAt(tr, state.time);
     drawVehicle(ctx, cam, st.position, st.heading, f.radius ?? state.radius, f.colour);
   }
+}
+
+/** A fleet's closest approach: where the two were at that moment, joined by a dashed line. */
+function drawClosest(ctx, cam, state) {
+  const c = state.closest;
+  if (!c) return;
+  const at = c.between.map((i) => state.flights.find((f) => f.vehicle === i)?.reply?.trajectory);
+  if (!at.every((tr) => tr && tr.length)) return;
+  const [a, b] = at.map((tr) => cam.toScreen(stateAt(tr, c.t).position));
+  ctx.save();
+  ctx.strokeStyle = '#111';
+  ctx.lineWidth = 1.5;
+  ctx.setLineDash([3, 3]);
+  ctx.beginPath();
+  ctx.moveTo(a[0], a[1]);
+  ctx.lineTo(b[0], b[1]);
+  ctx.stroke();
+  ctx.setLineDash([]);
+  for (const p of [a, b]) {
+    ctx.beginPath();
+    ctx.arc(p[0], p[1], 5, 0, 2 * Math.PI);
+    ctx.stroke();
+  }
+  ctx.fillStyle = '#111';
+  ctx.font = '12px system-ui, sans-serif';
+  ctx.fillText(`closest ${fmt(c.distance, 2)} m at ${fmt(c.t, 1)} s`, Math.max(a[0], b[0]) + 8, (a[1] + b[1]) / 2);
+  ctx.restore();
 }
 
 function drawDraft(ctx, cam, d) {

@@ -30,6 +30,16 @@ export function simulateRequest(doc, settings, objective, mode) {
   return req;
 }
 
+/** The /v1/fleet request of every vehicle, each in its own mode. */
+export function fleetRequest(doc, settings, objective) {
+  const vehicles = doc.vehicles.map((v) => ({
+    vehicle: clone(settings.vehicle), planner: plannerFor(settings, objective, v.mode), start: clone(v.start), goal: clone(v.goal),
+  }));
+  const req = { world: world(doc), vehicles };
+  if (doc.max_time !== undefined) req.max_time = doc.max_time;
+  return req;
+}
+
 const vehicleOf = (start, goal, mode) => ({
   start: { position: [...start.position], heading: start.heading ?? 0, velocity: start.velocity ? [...start.velocity] : [0, 0, 0] },
   goal: { position: [...goal.position], radius: goal.radius ?? 5 },
@@ -37,10 +47,11 @@ const vehicleOf = (start, goal, mode) => ({
 });
 
 /**
- * A request (a /v1/simulate or /v1/plan request, or a scenario file) as
+ * A request (a /v1/simulate or /v1/plan request, a scenario file, or a /v1/fleet request) as
  * { doc, vehicle, planner } for the page, or { problem } in words.
  */
 export function fromRequest(v) {
+  if (v && typeof v === 'object' && Array.isArray((v.request || v).vehicles)) return fromFleet(v.request || v);
   const { request: r, problem } = normaliseRequest(v);
   if (problem) return { problem };
   const doc = {
@@ -49,4 +60,20 @@ export function fromRequest(v) {
   };
   if (r.max_time !== undefined) doc.max_time = r.max_time;
   return { doc, vehicle: r.vehicle || {}, planner: r.planner || {} };
+}
+
+function fromFleet(r) {
+  const vs = r.vehicles;
+  if (!vs.length) return { problem: 'The fleet has no vehicles.' };
+  for (const [i, m] of vs.entries()) {
+    const { problem } = normaliseRequest({ world: r.world, start: m && m.start, goal: m && m.goal });
+    if (problem) return { problem: `Vehicle ${i + 1}: ${problem}` };
+  }
+  const doc = {
+    world: { obstacles: clone(r.world.obstacles), bounds: r.world.bounds ? clone(r.world.bounds) : null },
+    vehicles: vs.map((m) => vehicleOf(m.start, m.goal, m.planner?.mode)),
+  };
+  if (r.max_time !== undefined) doc.max_time = r.max_time;
+  // One vehicle and planner panel for the fleet: the first vehicle's settings.
+  return { doc, vehicle: vs[0].vehicle || {}, planner: vs[0].planner || {} };
 }

@@ -1,5 +1,5 @@
-// What the flights came to, as DOM: the result table under the Fly button and the map's legend.
-// Both are drawn from the state alone.
+// What the flights came to, as DOM: the result table under the Fly button, a fleet's closest
+// approach and the map's legend. All drawn from the state alone.
 
 import { fmt } from './geom.js';
 import { MODE_LABEL } from './modes.js';
@@ -87,4 +87,13 @@ export function renderLegend(el, state) {
     d.textContent = 'map changed since this flight: fly again';
     el.append(d);
   }
+}
+
+/** A fleet's closest approach in words (el: its box, text: the span inside it). */
+export function renderClosest(el, text, state) {
+  const c = state.closest;
+  el.hidden = !c;
+  if (!c) return;
+  const [a, b] = c.between;
+  text.textContent = `Closest approach: ${fmt(c.distance, 2)} m between vehicles ${a + 1} and ${b + 1} at t = ${fmt(c.t, 1)} s`;
 }

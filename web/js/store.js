@@ -37,8 +37,9 @@ export function createStore(initial) {
     errorTarget: null,
     selError: null,
     mapError: null,
-    sel: state.sel && state.sel.kind === 'obstacle' && !doc.world.obstacles[state.sel.index] ? null : state.sel,
+    sel: stillThere(state.sel, doc) ? state.sel : null,
   });
+  const stillThere = (sel, doc) => !sel || (sel.kind === 'obstacle' ? !!doc.world.obstacles[sel.index] : !!doc.vehicles[sel.vehicle]);
 
   /** A copy of the map with `recipe` applied to it (recipe may be absent). */
   const changed = (recipe) => {
