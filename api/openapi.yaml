@@ -336,10 +336,11 @@ components:
         velocity: { $ref: "#/components/schemas/Velocity" }
     EvaluationEntry:
       type: object
-      required: [command, admissible, distance, total]
+      required: [command, admissible, straightened, distance, total]
       properties:
         command: { $ref: "#/components/schemas/Velocity" }
         admissible: { type: boolean, description: "Clear over the horizon and able to brake to rest after one control period." }
+        straightened: { type: boolean, description: "The rollout holds the command for a while and then straightens out (turn rate and, unless holonomic, lateral speed to zero); the default objective scores every command both ways, so each appears twice. false: held for the whole horizon." }
       additionalProperties: { type: number }
     PlanReply:
       type: object

@@ -15,17 +15,17 @@ pub struct Fan {
     steps: usize,
     /// The current pair's (vx, vy) after each step.
     pair: Vec<(f64, f64)>,
-    pair_cmd: Option<(f64, f64)>,
+    pair_cmd: Option<(f64, f64, bool)>,
     /// The current pair never exceeds the transition speed: its turn tables are shareable.
     pair_low_speed: bool,
     /// (omega, cos, sin, heading) after each step, for shared omega commands, `steps` rows each.
     turn_shared: Vec<(f64, f64, f64, f64)>,
-    shared_index: HashMap<u64, usize>,
+    shared_index: HashMap<(u64, bool), usize>,
     /// Above the transition speed the envelope varies with vx, so turn tables are shared only
     /// between pairs with the same vx profile: consecutive pairs (one vx command, several vy) have it.
     profile_vx: Vec<f64>,
     turn_profile: Vec<(f64, f64, f64, f64)>,
-    profile_index: HashMap<u64, usize>,
+    profile_index: HashMap<(u64, bool), usize>,
 }
 
 impl Fan {
@@ -40,29 +40,36 @@ impl Fan {
         self.profile_index.clear();
     }
 
-    fn turn_rows(response: &Response, start: &Pose, omega_cmd: f64, pair: &[(f64, f64)], out: &mut Vec<(f64, f64, f64, f64)>) {
+    fn turn_rows(response: &Response, start: &Pose, omega_cmd: f64, after: Option<usize>, pair: &[(f64, f64)], out: &mut Vec<(f64, f64, f64, f64)>) {
         let (mut cos, mut sin) = start.cos_sin();
         let mut heading = start.state.heading;
         let mut omega = start.state.velocity.omega;
-        for &(vx, _) in pair {
-            omega = response.turn_step(omega, omega_cmd, vx);
+        for (i, &(vx, _)) in pair.iter().enumerate() {
+            let held = if after.is_some_and(|a| i >= a) { 0.0 } else { omega_cmd };
+            omega = response.turn_step(omega, held, vx);
             (cos, sin, heading) = response.heading_step(cos, sin, heading, omega);
             out.push((omega, cos, sin, heading));
         }
     }
 
-    /// A closure giving the pose after step k (1-based) of `command` from `start`. Candidates should
-    /// come grouped by (vx, vy), as `window::candidates` orders them, for the pair table to be reused.
-    pub fn poses<'a>(&'a mut self, response: &'a Response, start: &Pose, command: &Command) -> impl FnMut(usize) -> Pose + 'a {
+    /// A closure giving the pose after step k (1-based) of `command` from `start`, switching to
+    /// `tail` after its step count (`RolloutSetup::tail`; within one cycle a (vx, vy) pair's tail
+    /// pair is always the same). Candidates should come grouped by (vx, vy), as `window::candidates`
+    /// orders them, for the pair table to be reused.
+    pub fn poses<'a>(&'a mut self, response: &'a Response, start: &Pose, command: &Command, tail: Option<(usize, Command)>) -> impl FnMut(usize) -> Pose + 'a {
         let n = self.steps;
-        if self.pair_cmd != Some((command.vx, command.vy)) {
+        if self.pair_cmd != Some((command.vx, command.vy, tail.is_some())) {
             self.pair.clear();
             let (mut vx, mut vy) = (start.state.velocity.vx, start.state.velocity.vy);
-            for _ in 0..n {
-                (vx, vy) = response.translation_step(vx, vy, command.vx, command.vy);
+            for i in 0..n {
+                let held = match tail {
+                    Some((after, t)) if i >= after => t,
+                    _ => *command,
+                };
+                (vx, vy) = response.translation_step(vx, vy, held.vx, held.vy);
                 self.pair.push((vx, vy));
             }
-            self.pair_cmd = Some((command.vx, command.vy));
+            self.pair_cmd = Some((command.vx, command.vy, tail.is_some()));
             let vc = response.vehicle.transition_speed;
             self.pair_low_speed = self.pair.iter().all(|&(vx, _)| vx <= vc);
             if !self.pair_low_speed && !self.pair.iter().map(|p| p.0).eq(self.profile_vx.iter().copied()) {
@@ -78,9 +85,10 @@ impl Fan {
             (&mut self.turn_profile, &mut self.profile_index)
         };
         let len = rows.len();
-        let at = *index.entry(command.omega.to_bits()).or_insert(len);
+        let after = tail.map(|(a, _)| a);
+        let at = *index.entry((command.omega.to_bits(), after.is_some())).or_insert(len);
         if at == len {
-            Self::turn_rows(response, start, command.omega, &self.pair, rows);
+            Self::turn_rows(response, start, command.omega, after, &self.pair, rows);
         }
         let turn = &rows[at..at + n];
         let pair = &self.pair;
@@ -104,16 +112,23 @@ mod tests {
     fn shared_tables_give_exactly_what_stepping_gives() {
         let r = Response::new(&Vehicle::default(), 0.2, EnvelopeReading::Coordinated);
         let mut fan = Fan::default();
-        for start_v in [Velocity::new(3.0, 1.0, 0.1), Velocity::new(22.0, 0.0, -0.05)] {
-            let start = Pose::new(State { x: 5.0, y: -3.0, heading: 3.1, velocity: start_v });
-            fan.reset(25);
-            for c in [Velocity::new(10.0, 2.0, 0.2), Velocity::new(10.0, 2.0, -0.3), Velocity::new(10.0, -1.0, 0.2), Velocity::new(25.0, 0.0, 0.1), Velocity::new(10.0, 2.0, 0.2)] {
-                let mut p = start;
-                let mut poses = fan.poses(&r, &start, &c);
-                for k in 1..=25 {
-                    p = r.step(&p, &c);
-                    let q = poses(k);
-                    assert_eq!(p.state, q.state, "step {k} of {c:?} from {start_v:?}");
+        for straighten in [None, Some(5)] {
+            for start_v in [Velocity::new(3.0, 1.0, 0.1), Velocity::new(22.0, 0.0, -0.05)] {
+                let start = Pose::new(State { x: 5.0, y: -3.0, heading: 3.1, velocity: start_v });
+                fan.reset(25);
+                for c in [Velocity::new(10.0, 2.0, 0.2), Velocity::new(10.0, 2.0, -0.3), Velocity::new(10.0, -1.0, 0.2), Velocity::new(25.0, 0.0, 0.1), Velocity::new(10.0, 2.0, 0.2)] {
+                    let tail = straighten.map(|after| (after, Velocity::new(c.vx, 0.0, 0.0)));
+                    let mut p = start;
+                    let mut poses = fan.poses(&r, &start, &c, tail);
+                    for k in 1..=25 {
+                        let held = match tail {
+                            Some((after, t)) if k > after => t,
+                            _ => c,
+                        };
+                        p = r.step(&p, &held);
+                        let q = poses(k);
+                        assert_eq!(p.state, q.state, "step {k} of {c:?} from {start_v:?}, tail {tail:?}");
+                    }
                 }
             }
         }

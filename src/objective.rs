@@ -11,7 +11,7 @@ use crate::vehicle::{Response, Vehicle};
 use crate::window::Mode;
 use crate::world::CostToGo;
 use crate::planner::PlannerParams;
-use crate::rollout::{Escape, Rollout};
+use crate::rollout::{Escape, Rollout, Straighten};
 use crate::scaling;
 
 /// Which objective the planner maximises.
@@ -75,6 +75,8 @@ pub struct RolloutNeeds {
     pub escape: Option<Escape>,
     /// Rollouts end where they enter the goal radius (where the flight would end).
     pub stop_at_goal: bool,
+    /// Each command is also tried straightening out after a hold (see `rollout::Straighten`).
+    pub straighten: Option<Straighten>,
 }
 
 /// Term values of one rollout, in the objective's order, and their weighted sum.
@@ -101,6 +103,10 @@ impl Objective {
                     clearance_reach: CONTACT_ONLY,
                     escape: Some(Escape { acceleration: scaling::escape_acceleration(vehicle), after: p.dt + scaling::escape_lag(vehicle), reach: scale }),
                     stop_at_goal: true,
+                    straighten: Some(Straighten {
+                        after: ((scaling::straighten_after(vehicle) / p.dt).round() as usize).max(1),
+                        keep_lateral: p.mode == Mode::Holonomic,
+                    }),
                 },
             ),
             (ObjectiveKind::Paper, _) => (
@@ -109,7 +115,7 @@ impl Objective {
                     (Box::new(PaperVelocity), w.velocity),
                     (Box::new(PaperDistance { influence: p.obstacle_influence }), w.distance),
                 ],
-                RolloutNeeds { clearance_reach: p.obstacle_influence, escape: None, stop_at_goal: false },
+                RolloutNeeds { clearance_reach: p.obstacle_influence, escape: None, stop_at_goal: false, straighten: None },
             ),
             (ObjectiveKind::Progress | ObjectiveKind::Navigation, _) => (
                 vec![
@@ -118,7 +124,7 @@ impl Objective {
                     (Box::new(Clearance { scale }), w.distance),
                     (Box::new(Hysteresis), w.hysteresis),
                 ],
-                RolloutNeeds { clearance_reach: scale, escape: None, stop_at_goal: true },
+                RolloutNeeds { clearance_reach: scale, escape: None, stop_at_goal: true, straighten: None },
             ),
         };
         assert!(terms.len() <= MAX_TERMS);

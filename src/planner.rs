@@ -112,6 +112,8 @@ pub enum PlanStatus {
 pub struct Evaluated {
     pub command: Command,
     pub admissible: bool,
+    /// Its rollout straightens out after the hold (`rollout::Straighten`).
+    pub straightened: bool,
     pub score: Score,
 }
 
@@ -210,6 +212,7 @@ impl Planner {
             fallbacks: &self.fallbacks,
             traffic,
             t0: t,
+            straighten: self.objective.needs.straighten,
         };
         let cx = CycleContext {
             state,
@@ -224,9 +227,19 @@ impl Planner {
         self.rollouts.clear();
         self.rollouts.reserve(self.candidates.len());
         self.fan.reset(setup.steps);
+        // Every command held for the horizon, then (where the objective asks for it) every command
+        // that straightens out after its hold: two rollouts per command, each pass grouped by
+        // (vx, vy) so that the fan's tables are shared.
         for c in &self.candidates {
-            let poses = self.fan.poses(&self.response, &start, c);
+            let poses = self.fan.poses(&self.response, &start, c, None);
             let r = setup.evaluate(&start, start_lb, c, &mut self.scratch, |_| {}, poses);
+            self.rollouts.push((r, Score::default()));
+        }
+        for c in &self.candidates {
+            let Some(tail) = setup.tail(c).filter(|(_, t)| t != c) else { continue };
+            let poses = self.fan.poses(&self.response, &start, c, Some(tail));
+            let mut r = setup.evaluate(&start, start_lb, c, &mut self.scratch, |_| {}, poses);
+            r.straightened = true;
             self.rollouts.push((r, Score::default()));
         }
         // Safety needs the first period clear and a way to rest after it (checked below); a command
@@ -267,6 +280,7 @@ impl Planner {
         }
         let admissible_count = if evaluation { admissible.iter().filter(|a| **a).count() } else { clear_count };
 
+        let straightened = chosen.is_some_and(|i| rollouts[i].0.straightened);
         let (command, status, score) = match chosen {
             Some(i) => (rollouts[i].0.command, PlanStatus::Ok, rollouts[i].1),
             None => {
@@ -276,7 +290,8 @@ impl Planner {
         };
         let mut predicted = Vec::with_capacity(setup.steps);
         let mut k = 0;
-        setup.run(&start, start_lb, &command, &mut self.scratch, |s| {
+        let tail = if straightened { setup.tail(&command) } else { None };
+        setup.run_tailed(&start, start_lb, &command, tail, &mut self.scratch, |s| {
             k += 1;
             predicted.push((k as f64 * p.dt, *s));
         });
@@ -284,7 +299,7 @@ impl Planner {
             rollouts
                 .iter()
                 .zip(&admissible)
-                .map(|((r, s), &a)| Evaluated { command: r.command, admissible: a, score: *s })
+                .map(|((r, s), &a)| Evaluated { command: r.command, admissible: a, straightened: r.straightened, score: *s })
                 .collect()
         });
         let intent = if traffic.is_empty() {

@@ -77,6 +77,12 @@ pub struct Rollout {
     pub escape_clearance: f64,
     /// Time (s) at which the rollout entered the goal radius, if it did.
     pub arrival: Option<f64>,
+    /// Seconds flown close to obstacles, weighted by how close (see [`Escape::closeness`]): what the
+    /// rollout's own path costs on top of its duration, in the navigation function's terms. 0 when
+    /// the setup has no escape model.
+    pub proximity: f64,
+    /// The rollout straightens out after its hold (see [`Straighten`]).
+    pub straightened: bool,
 }
 
 /// Everything a rollout needs that does not change between candidates of one cycle.
@@ -97,6 +103,22 @@ pub struct RolloutSetup<'a> {
     pub traffic: &'a Traffic,
     /// Time (s, on the traffic's clock) of the cycle's starting state.
     pub t0: f64,
+    /// Where a rollout stops holding its command, if it does (see [`Straighten`]).
+    pub straighten: Option<Straighten>,
+}
+
+/// A rollout holds its command for `after` steps and then straightens out: turn rate to zero and,
+/// unless `keep_lateral`, lateral speed to zero, at the same forward speed. A command held for the
+/// whole horizon can only say "turn for five seconds": a vehicle that needs to swing 20 degrees
+/// round a tree, or sidestep a metre, and then fly on, had no candidate that did that, and the
+/// planner slowed down and squeezed past instead. The flight still flies only the first period of
+/// the choice; the tail changes what the terms see of what comes after. Fallbacks keep their
+/// command: their rollout is their braking path.
+#[derive(Clone, Copy, Debug)]
+pub struct Straighten {
+    pub after: usize,
+    /// Holonomic flight steers with its lateral speed alone: it keeps it.
+    pub keep_lateral: bool,
 }
 
 /// Escape clearance: an obstacle met late in a held-command rollout matters less than one met soon,
@@ -120,6 +142,17 @@ impl Escape {
         let late = (t - self.after).max(0.0);
         0.5 * self.acceleration * late * late
     }
+
+    /// How much a second at escape clearance `c` (m) costs on top of itself: (1 - c / reach)^2
+    /// inside `reach`, 0 beyond it. The navigation function charges each metre within the same reach
+    /// of an obstacle by the same weight (`CostToGo::build`), so the rollout's own path and the path
+    /// after it are priced alike; before this, two rollouts that ended alike cost the same whether
+    /// they passed a tree at 0.2 m or at 3 m.
+    #[inline]
+    pub fn closeness(&self, c: f64) -> f64 {
+        let inside = (1.0 - c / self.reach).max(0.0);
+        inside * inside
+    }
 }
 
 impl RolloutSetup<'_> {
@@ -138,11 +171,39 @@ impl RolloutSetup<'_> {
         scratch: &mut Vec<[f64; 4]>,
         record: impl FnMut(&State),
     ) -> Rollout {
+        self.run_tailed(start, start_lb, command, self.tail(command), scratch, record)
+    }
+
+    /// [`run`](Self::run) with an explicit tail (`None`: the command held throughout).
+    pub fn run_tailed(
+        &self,
+        start: &Pose,
+        start_lb: f64,
+        command: &Command,
+        tail: Option<(usize, Command)>,
+        scratch: &mut Vec<[f64; 4]>,
+        record: impl FnMut(&State),
+    ) -> Rollout {
         let mut pose = *start;
-        self.evaluate(start, start_lb, command, scratch, record, |_| {
-            pose = self.response.step(&pose, command);
+        let mut r = self.evaluate(start, start_lb, command, scratch, record, |k| {
+            let held = match tail {
+                Some((after, t)) if k > after => t,
+                _ => *command,
+            };
+            pose = self.response.step(&pose, &held);
             pose
-        })
+        });
+        r.straightened = tail.is_some();
+        r
+    }
+
+    /// After how many steps `command`'s rollout switches to which command, if it does.
+    pub fn tail(&self, command: &Command) -> Option<(usize, Command)> {
+        let s = self.straighten?;
+        if self.fallbacks.contains(command) {
+            return None;
+        }
+        Some((s.after, Command { vx: command.vx, vy: if s.keep_lateral { command.vy } else { 0.0 }, omega: 0.0 }))
     }
 
     /// [`run`](Self::run) with the states supplied by `next(k)` (the pose after step `k`, 1-based):
@@ -171,6 +232,7 @@ impl RolloutSetup<'_> {
         // Smallest escape clearance (centre distance plus bonus) at a step end so far, and where it
         // stops mattering.
         let mut escape_best = f64::INFINITY;
+        let mut proximity = 0.0;
         let mut duration = 0.0;
         let mut first_clear = false;
         let escape_cap = self.escape.map_or(f64::NEG_INFINITY, |e| e.reach + radius);
@@ -187,7 +249,8 @@ impl RolloutSetup<'_> {
             flown += (v.vx.abs() + v.vy.abs()) * self.response.dt;
             let bonus = self.escape.map_or(0.0, |e| e.bonus(k as f64 * self.response.dt));
             let guess = anchor - flown;
-            let here = if guess > best.min(cap) && guess + bonus > escape_best.min(escape_cap) {
+            // Within the escape reach every step is looked up: the proximity charge needs its value.
+            let here = if guess > best.min(cap) && guess + bonus >= escape_cap {
                 guess
             } else {
                 (anchor, flown) = (field.lower_bound(next.state.x, next.state.y), 0.0);
@@ -198,7 +261,7 @@ impl RolloutSetup<'_> {
             } else {
                 moving_flown += (v.vx.abs() + v.vy.abs()) * self.response.dt + closing;
                 let guess = moving_anchor - moving_flown;
-                if guess > best.min(cap) && guess > escape_best.min(escape_cap) {
+                if guess > best.min(cap) && guess >= escape_cap {
                     (here, guess)
                 } else {
                     (moving_anchor, moving_flown) = (self.traffic.distance(next.state.x, next.state.y, self.time(k)), 0.0);
@@ -224,7 +287,11 @@ impl RolloutSetup<'_> {
             scratch.push([next.state.x, next.state.y, still, moving]);
             best = best.min(here);
             // Near a moving obstacle the clearance counts as it is, without the escape bonus.
-            escape_best = escape_best.min(still + bonus).min(moving);
+            let escape_here = (still + bonus).min(moving);
+            escape_best = escape_best.min(escape_here);
+            if let Some(e) = &self.escape {
+                proximity += self.response.dt * e.closeness(escape_here - radius);
+            }
 
             record(&next.state);
             if k == 1 {
@@ -291,7 +358,7 @@ impl RolloutSetup<'_> {
             low = best;
         }
         let escape_clearance = if self.escape.is_some() { escape_best.min(escape_cap) - radius } else { low - radius };
-        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, arrival }
+        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, arrival, proximity, straightened: false }
     }
 
     /// Centre distance (m) the vehicle would have at `s`'s position had it escaped sideways by `by`
@@ -400,6 +467,23 @@ mod tests {
     use crate::vehicle::{Velocity, Vehicle};
     use crate::world::{Obstacle, ObstacleShape, World};
 
+    /// A 5 s horizon at 0.2 s with an escape model and the one fallback of stopping.
+    fn setup_for<'a>(response: &'a Response, field: &'a ClearanceField, goal: &'a Goal, traffic: &'a Traffic, straighten: Option<Straighten>) -> RolloutSetup<'a> {
+        RolloutSetup {
+            response,
+            field,
+            goal,
+            steps: 25,
+            enough: 0.1,
+            stop_at_goal: true,
+            escape: Some(Escape { acceleration: 3.5, after: 0.7, reach: 4.0 }),
+            fallbacks: &[Velocity::ZERO],
+            traffic,
+            t0: 0.0,
+            straighten,
+        }
+    }
+
     /// Escape clearance (m) of holding 15 m/s north from (0, 0) toward an obstacle 40 m ahead.
     fn escape_clearance_toward(obstacle: ObstacleShape) -> f64 {
         let world = World::new(vec![Obstacle::new(obstacle).unwrap()], None);
@@ -407,18 +491,8 @@ mod tests {
         let vehicle = Vehicle::default();
         let response = Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated);
         let goal = Goal { position: [500.0, 0.0], radius: 5.0 };
-        let setup = RolloutSetup {
-            response: &response,
-            field: &field,
-            goal: &goal,
-            steps: 25,
-            enough: 0.1,
-            stop_at_goal: true,
-            escape: Some(Escape { acceleration: 3.5, after: 0.7, reach: 4.0 }),
-            fallbacks: &[Velocity::ZERO],
-            traffic: &Traffic::default(),
-            t0: 0.0,
-        };
+        let traffic = Traffic::default();
+        let setup = setup_for(&response, &field, &goal, &traffic, None);
         let start = Pose::new(State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(15.0, 0.0, 0.0) });
         let command = Velocity::new(15.0, 0.0, 0.0);
         let r = setup.run(&start, field.lower_bound(0.0, 0.0), &command, &mut Vec::new(), |_| {});
@@ -435,5 +509,41 @@ mod tests {
         let wall = escape_clearance_toward(ObstacleShape::Rectangle { center: [41.0, 0.0], size: [2.0, 200.0], rotation: 0.0 });
         assert!(post > 3.0, "post: {post}");
         assert!(wall < 0.5, "wall: {wall}");
+    }
+
+    #[test]
+    fn a_straightening_rollout_turns_for_its_hold_then_flies_straight_and_flying_close_costs_time() {
+        // A post whose edge is 2 m west of the line 8 m ahead; turning at 10 deg/s from 10 m/s north.
+        let post = ObstacleShape::Circle { center: [8.0, -2.5], radius: 0.5 };
+        let world = World::new(vec![Obstacle::new(post).unwrap()], None);
+        let field = ClearanceField::build(&world, 20.0, 0.25, 1_000_000);
+        let vehicle = Vehicle::default();
+        let response = Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated);
+        let goal = Goal { position: [500.0, 0.0], radius: 5.0 };
+        let traffic = Traffic::default();
+        let setup = setup_for(&response, &field, &goal, &traffic, Some(Straighten { after: 5, keep_lateral: false }));
+        let start = Pose::new(State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(10.0, 0.0, 0.0) });
+        let turn = Velocity::new(10.0, 1.0, 10f64.to_radians());
+        let (after, tail) = setup.tail(&turn).unwrap();
+        assert_eq!((after, tail), (5, Velocity::new(10.0, 0.0, 0.0)));
+        assert_eq!(setup.tail(&Velocity::ZERO), None, "a fallback keeps its command");
+        let mut states = Vec::new();
+        let held = setup.run_tailed(&start, field.lower_bound(0.0, 0.0), &turn, None, &mut Vec::new(), |_| {});
+        let straight = setup.run_tailed(&start, field.lower_bound(0.0, 0.0), &turn, Some((after, tail)), &mut Vec::new(), |s| states.push(*s));
+        assert!(straight.straightened && !held.straightened);
+        // The same first second, then the turn rate decays to nothing and the heading settles.
+        let turned_by_the_hold = states[4].heading;
+        let end = &states.last().unwrap();
+        assert!(end.velocity.omega.abs() < 1e-3 && end.velocity.vy.abs() < 0.1, "{:?}", end.velocity);
+        assert!(end.heading < 3.0 * turned_by_the_hold && held.end.heading > 2.0 * end.heading, "{} {}", end.heading, held.end.heading);
+        // Straight on past the post, 0.5 m clear within the first second (before an escape could
+        // tell), costs proximity; the same with the post far away costs none.
+        let ahead = setup.run_tailed(&start, field.lower_bound(0.0, 0.0), &Velocity::new(10.0, 0.0, 0.0), None, &mut Vec::new(), |_| {});
+        assert!(ahead.min_clearance > 0.0 && ahead.proximity > 0.1, "{} {}", ahead.min_clearance, ahead.proximity);
+        let distant = World::new(vec![Obstacle::new(ObstacleShape::Circle { center: [8.0, -40.0], radius: 0.5 }).unwrap()], None);
+        let distant = ClearanceField::build(&distant, 20.0, 0.25, 1_000_000);
+        let far = RolloutSetup { field: &distant, ..setup };
+        let clear = far.run(&start, distant.lower_bound(0.0, 0.0), &Velocity::new(10.0, 0.0, 0.0), &mut Vec::new(), |_| {});
+        assert_eq!(clear.proximity, 0.0, "nothing near, nothing charged");
     }
 }

@@ -72,6 +72,15 @@ pub fn escape_lag(v: &Vehicle) -> f64 {
     v.tau_y.min(v.tau_omega)
 }
 
+/// Seconds a straightening rollout holds its command before it straightens out
+/// (`rollout::Straighten`): twice the turn-rate lag (1 s for ours), long enough for a commanded turn
+/// rate to build up and short beside the horizon. On suite seeds 5 and 6 (six maps per family),
+/// 1 s against 2 s: the same arrivals, 2 s a little faster but with the median closest approach
+/// back at the braking check's edge (0.2-0.3 m against 1.2-1.5 m for the hybrid planner).
+pub fn straighten_after(v: &Vehicle) -> f64 {
+    2.0 * v.tau_omega
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -86,6 +95,7 @@ mod tests {
         assert_eq!(navigation_spacing(&v), 1.0);
         assert_eq!(stall_progress(&v), 1.0);
         assert!((stall_window(&v) - (2.0 * 30.0 / 4.0 + 9.0)).abs() < 1e-9);
+        assert_eq!(straighten_after(&v), 1.0);
     }
 
     #[test]

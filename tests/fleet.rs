@@ -7,6 +7,9 @@ mod common;
 use common::zenoh::{ask, client, free_port, instance, querier};
 use common::{Server, post};
 use serde_json::{Value, json};
+use std::time::Duration;
+
+use hybrid_dwa::server::Config;
 
 fn client_http() -> reqwest::Client {
     reqwest::Client::new()
@@ -51,9 +54,15 @@ async fn head_on_both_give_way_and_arrive() {
     }
 }
 
+/// A server whose deadline a swap of eight hybrid vehicles fits in: about a minute of planning on
+/// this project's 2-core machines with other tests running, past the default 60 s (README, Fleets).
+async fn patient_server() -> Server {
+    Server::start(Default::default(), Config { deadline: Duration::from_secs(600), ..Config::default() }).await
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_antipodal_swap_of_two_four_and_eight() {
-    let s = Server::default().await;
+    let s = patient_server().await;
     for n in [2, 4, 8] {
         let (status, _, r) = post(&client_http(), &s.url("/v1/fleet"), &antipodal(n, 120.0)).await;
         assert_eq!(status, 200, "{r}");
@@ -111,7 +120,8 @@ async fn the_fleet_queryable_answers_what_http_answers() {
     let (svc, t) = instance("f1", "only", port, &[]).await;
     let s = Server::start(Default::default(), Default::default()).await;
     drop(svc);
-    let body = antipodal(4, 60.0);
+    // Four vehicles on a small circle: a few seconds of planning, inside the query's timeout.
+    let body = antipodal(4, 40.0);
     let (_, _, over_http) = post(&client_http(), &s.url("/v1/fleet"), &body).await;
     let c = client(&[port]).await;
     let reply = ask(&querier(&c, "f1/fleet").await, body.to_string()).await.expect("the fleet flies");

@@ -308,6 +308,7 @@ pub fn plan_reply(objective: &Objective, plan: Plan) -> PlanReply {
                 .map(|e| EvaluationEntry {
                     command: e.command,
                     admissible: e.admissible,
+                    straightened: e.straightened,
                     score: score_map(objective, &e.score.terms, e.score.total),
                 })
                 .collect()

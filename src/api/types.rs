@@ -158,6 +158,8 @@ pub struct CandidateCounts {
 pub struct EvaluationEntry {
     pub command: Velocity,
     pub admissible: bool,
+    /// This rollout straightens out after its hold (the same command appears held as well).
+    pub straightened: bool,
     #[serde(flatten)]
     pub score: ScoreMap,
 }

@@ -169,7 +169,9 @@ impl Critic for Arrival {
             Some(t) => (t, 2.0 * (r.end.velocity.vx - self.arrival_speed(cx.goal)).max(0.0) / self.response.vehicle.ax_max),
             None => (r.duration, self.time_to_go(&r.end, cx.goal)),
         };
-        let lost = elapsed + to_go - self.reference;
+        // Seconds flown close to obstacles count on top (`Rollout::proximity`), as the navigation
+        // function charges the metres after them.
+        let lost = elapsed + r.proximity + to_go - self.reference;
         if !lost.is_finite() {
             return f64::NEG_INFINITY;
         }

@@ -45,7 +45,7 @@ export class HeatMap {
       ev, vxs, vys, oms, cmd,
       lo: totals.length ? Math.min(...totals) : 0,
       hi: totals.length ? Math.max(...totals) : 1,
-      cells: new Map(ev.map((c) => [`${key(c.command[0])}|${key(c.command[1])}|${key(c.command[2])}`, c])),
+      cells: bestPerCommand(ev),
     };
     let best = 0;
     vys.forEach((v, i) => { if (Math.abs(v - cmd[1]) < Math.abs(vys[best] - cmd[1])) best = i; });
@@ -170,6 +170,22 @@ export class HeatMap {
       + `J ${fmt(c.total, 3)} (${terms(c)})`
       + `${c.admissible ? '' : ', inadmissible'}`;
   }
+}
+
+/**
+ * One cell per command: a command is scored twice under the default objective (held for the horizon,
+ * and straightening out after a hold, `straightened`), and the cell shows the better of the two,
+ * admissible first.
+ */
+function bestPerCommand(ev) {
+  const rank = (c) => (c.admissible && Number.isFinite(c.total) ? c.total : -Infinity);
+  const cells = new Map();
+  for (const c of ev) {
+    const k = `${key(c.command[0])}|${key(c.command[1])}|${key(c.command[2])}`;
+    const had = cells.get(k);
+    if (!had || rank(c) > rank(had)) cells.set(k, c);
+  }
+  return cells;
 }
 
 /** "heading 0.91, velocity 0.40, ..." for every objective term of a candidate or score. */
