@@ -126,7 +126,8 @@ function loadRequest(v) {
   if (problem) return problem;
   settings.load(vehicle, planner);
   const objective = planner.objective;
-  $('objective').value = objective === 'paper' || objective === 'navigation' ? objective : 'progress';
+  // The service's default when the request names none.
+  $('objective').value = objective === 'paper' || objective === 'progress' ? objective : 'navigation';
   flights.clear();
   flights.clearErrors();
   store.replace(doc, { sel: null, stale: false, radius: settings.read().vehicle.radius ?? 1.5 });
