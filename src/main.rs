@@ -22,7 +22,7 @@ enum Cmd {
     /// Fly a scenario file or /v1/simulate request (`-` for stdin); prints the reply JSON.
     Simulate {
         file: String,
-        #[arg(long, value_parser = parse_mode)]
+        #[arg(long, value_enum)]
         mode: Option<Mode>,
         /// Also draw the map and the flight as SVG (north up).
         #[arg(long)]
@@ -33,9 +33,8 @@ enum Cmd {
     /// Fly the three modes on one scenario and print a table.
     Compare {
         file: String,
-        /// `navigation` (the default: guided by the cost-to-go around obstacles), `progress`, or
-        /// `paper` (Eq. 8-11 as written); the scenario's own setting if left out.
-        #[arg(long, value_parser = parse_objective)]
+        /// The objective; the scenario's own setting if left out.
+        #[arg(long, value_enum)]
         objective: Option<ObjectiveKind>,
         /// Draw the three flights on the map as SVG (north up).
         #[arg(long)]
@@ -51,11 +50,11 @@ enum Cmd {
         /// Only this family (forest, city, corridor, wall, dead_end, posts, s_passage; or encounters, the one with moving obstacles, which runs only when named)
         #[arg(long)]
         family: Option<String>,
-        /// Only this mode (holonomic, nonholonomic, hybrid); the hybrid's dominance needs all three.
-        #[arg(long, value_parser = parse_mode)]
+        /// Only this mode; the hybrid's dominance needs all three.
+        #[arg(long, value_enum)]
         mode: Option<Mode>,
-        /// `navigation` (the default), `progress` or `paper`.
-        #[arg(long, value_parser = parse_objective)]
+        /// The objective (default: navigation).
+        #[arg(long, value_enum)]
         objective: Option<ObjectiveKind>,
         /// Flights at a time (default: one per core).
         #[arg(long)]
@@ -162,19 +161,6 @@ struct ZenohArgs {
     /// Do not start the zenoh transport.
     #[arg(long)]
     no_zenoh: bool,
-}
-
-fn parse_objective(s: &str) -> Result<ObjectiveKind, String> {
-    match s {
-        "progress" => Ok(ObjectiveKind::Progress),
-        "paper" => Ok(ObjectiveKind::Paper),
-        "navigation" => Ok(ObjectiveKind::Navigation),
-        _ => Err(format!("unknown objective `{s}`: use progress, paper or navigation")),
-    }
-}
-
-fn parse_mode(s: &str) -> Result<Mode, String> {
-    Mode::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| format!("unknown mode `{s}`: use holonomic, nonholonomic or hybrid"))
 }
 
 fn read_input(file: &str) -> Result<Vec<u8>, ApiError> {

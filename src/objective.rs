@@ -16,6 +16,7 @@ use crate::scaling;
 
 /// Which objective the planner maximises.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "server", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum ObjectiveKind {
     /// Straight-line guidance: heading with arrival, signed progress, clearance over

@@ -8,6 +8,7 @@ use crate::vehicle::{Command, Response, Velocity};
 
 /// Which region of the (vx, vy, omega) space a planner searches.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "server", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
     /// Low-speed envelope only: vx in [vx_min, v_c], vy free, omega = 0 (heading held).
