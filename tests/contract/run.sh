@@ -21,10 +21,11 @@ for _ in $(seq 1 100); do
 done
 [ -n "$url" ] || { echo "hdwa serve did not start:"; cat "$log"; exit 1; }
 # A fixed seed: the same cases every run, so a red run is reproducible (SCHEMATHESIS_SEED overrides).
-# The request timeout is past the service's own 60 s deadline, so that a schema-valid request that
-# costs that much gets the contract's answer (504 timeout) rather than the tool's 10 s default: a
+# The request timeout and the response-time check are past the service's own 60 s deadline, so that
+# a schema-valid request that costs that much gets the contract's answer (504 timeout) rather than
+# failing the tool's 10 s default: a
 # hybrid flight of the default 300 s toward a target 424 km away took 10-30 s on this project's
 # 2-core machines once straightening doubled the rollouts per cycle.
 "$venv/bin/schemathesis" --config-file tests/contract/schemathesis.toml run api/openapi.yaml \
   --url "$url" --checks all --max-examples "${SCHEMATHESIS_EXAMPLES:-100}" --seed "${SCHEMATHESIS_SEED:-1}" \
-  --request-timeout 70
+  --request-timeout 70 --max-response-time 70
