@@ -7,6 +7,7 @@
 
 use std::collections::HashMap;
 
+use crate::rollout::held_at;
 use crate::vehicle::{Command, Pose, Response, State, Velocity};
 
 /// Tables for one cycle; reuse one `Fan` across cycles to keep its buffers.
@@ -40,13 +41,12 @@ impl Fan {
         self.profile_index.clear();
     }
 
-    fn turn_rows(response: &Response, start: &Pose, omega_cmd: f64, after: Option<usize>, pair: &[(f64, f64)], out: &mut Vec<(f64, f64, f64, f64)>) {
+    fn turn_rows(response: &Response, start: &Pose, command: &Command, tail: Option<(usize, Command)>, pair: &[(f64, f64)], out: &mut Vec<(f64, f64, f64, f64)>) {
         let (mut cos, mut sin) = start.cos_sin();
         let mut heading = start.state.heading;
         let mut omega = start.state.velocity.omega;
         for (i, &(vx, _)) in pair.iter().enumerate() {
-            let held = if after.is_some_and(|a| i >= a) { 0.0 } else { omega_cmd };
-            omega = response.turn_step(omega, held, vx);
+            omega = response.turn_step(omega, held_at(command, tail, i + 1).omega, vx);
             (cos, sin, heading) = response.heading_step(cos, sin, heading, omega);
             out.push((omega, cos, sin, heading));
         }
@@ -62,10 +62,7 @@ impl Fan {
             self.pair.clear();
             let (mut vx, mut vy) = (start.state.velocity.vx, start.state.velocity.vy);
             for i in 0..n {
-                let held = match tail {
-                    Some((after, t)) if i >= after => t,
-                    _ => *command,
-                };
+                let held = held_at(command, tail, i + 1);
                 (vx, vy) = response.translation_step(vx, vy, held.vx, held.vy);
                 self.pair.push((vx, vy));
             }
@@ -85,10 +82,9 @@ impl Fan {
             (&mut self.turn_profile, &mut self.profile_index)
         };
         let len = rows.len();
-        let after = tail.map(|(a, _)| a);
-        let at = *index.entry((command.omega.to_bits(), after.is_some())).or_insert(len);
+        let at = *index.entry((command.omega.to_bits(), tail.is_some())).or_insert(len);
         if at == len {
-            Self::turn_rows(response, start, command.omega, after, &self.pair, rows);
+            Self::turn_rows(response, start, command, tail, &self.pair, rows);
         }
         let turn = &rows[at..at + n];
         let pair = &self.pair;
@@ -121,11 +117,7 @@ mod tests {
                     let mut p = start;
                     let mut poses = fan.poses(&r, &start, &c, tail);
                     for k in 1..=25 {
-                        let held = match tail {
-                            Some((after, t)) if k > after => t,
-                            _ => c,
-                        };
-                        p = r.step(&p, &held);
+                        p = r.step(&p, &crate::rollout::held_at(&c, tail, k));
                         let q = poses(k);
                         assert_eq!(p.state, q.state, "step {k} of {c:?} from {start_v:?}, tail {tail:?}");
                     }

@@ -121,6 +121,16 @@ pub struct Straighten {
     pub keep_lateral: bool,
 }
 
+/// The command a rollout of `command` with `tail` (see [`RolloutSetup::tail`]) holds during step
+/// `k` (1-based): the command itself, then the tail after its step count.
+#[inline]
+pub fn held_at(command: &Command, tail: Option<(usize, Command)>, k: usize) -> Command {
+    match tail {
+        Some((after, t)) if k > after => t,
+        _ => *command,
+    }
+}
+
 /// Escape clearance: an obstacle met late in a held-command rollout matters less than one met soon,
 /// because the planner replans every control period and can swerve meanwhile. At time t the clearance
 /// c(t) counts as c(t) + a (t - t0)^2 / 2: what a lateral escape at acceleration `a` would add, begun
@@ -186,11 +196,7 @@ impl RolloutSetup<'_> {
     ) -> Rollout {
         let mut pose = *start;
         let mut r = self.evaluate(start, start_lb, command, scratch, record, |k| {
-            let held = match tail {
-                Some((after, t)) if k > after => t,
-                _ => *command,
-            };
-            pose = self.response.step(&pose, &held);
+            pose = self.response.step(&pose, &held_at(command, tail, k));
             pose
         });
         r.straightened = tail.is_some();
