@@ -50,13 +50,19 @@ struct Args {
     /// Simulated-time budget, s (default: the scenario's).
     #[arg(long)]
     max_time: Option<f64>,
+    /// Move the scenario's start and goal this many metres east, to fly several vehicles side by
+    /// side (each is planned among the others: two on one spot would be in contact).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    east: f64,
 }
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let args = Args::parse();
     let scenario = hybrid_dwa::scenarios::by_name(&args.scenario).ok_or_else(|| format!("no built-in scenario `{}`", args.scenario))?;
-    let req = scenario.request;
+    let mut req = scenario.request;
+    req.start.position[1] += args.east;
+    req.goal.position[1] += args.east;
     let obstacles = req.world.obstacles.iter().map(|o| Obstacle::new(o.shape.clone())).collect::<Result<Vec<_>, _>>()?;
     let world = World::new(obstacles, req.world.bounds);
     let dt = 1.0 / args.rate;

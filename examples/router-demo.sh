@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Scale-out through a zenoh router (run by .ci/run; needs zenohd, `cargo install zenohd`):
 # zenohd on loopback, two `hdwa serve` instances connected to it, three ground stations flying the
-# aligned scenario through it. Each vehicle is planned by the instance its id hashes to.
+# aligned scenario side by side through it. Each vehicle is planned by the instance its id hashes
+# to, among the others.
 #   ZENOHD=/path/to/zenohd bash examples/router-demo.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,10 +24,14 @@ for name in a b; do
 done
 sleep 3
 stations=()
+# Side by side, 30 m apart: each vehicle is planned among the other two (api/zenoh.md, "Fleets
+# over the stream").
+east=-30
 for id in uav1 uav2 uav3; do
   target/debug/examples/ground_station --config "$tmp/peer.json5" --connect tcp/127.0.0.1:17447 \
-    --scenario aligned --id $id --speedup 4 > "$tmp/$id.out" 2>&1 &
+    --scenario aligned --id $id --east $east --speedup 4 > "$tmp/$id.out" 2>&1 &
   stations+=($!)
+  east=$((east + 30))
 done
 wait "${stations[@]}"
 status=0

@@ -129,8 +129,9 @@ pub struct Plan {
     pub admissible: usize,
     /// Every candidate, admissible or not, when asked for.
     pub evaluation: Option<Vec<Evaluated>>,
-    /// With traffic: positions (m) at each control period from the cycle's state, through the chosen
-    /// command's first period, then to rest by the fallback that made it admissible (`fleet`).
+    /// Positions (m) at each control period from the cycle's state, through the chosen command's
+    /// first period, then to rest by the fallback that made it admissible: what a fleet's other
+    /// vehicles plan around (`fleet`, `server::intents`).
     pub intent: Vec<(f64, f64)>,
 }
 
@@ -302,13 +303,8 @@ impl Planner {
                 .map(|((r, s), &a)| Evaluated { command: r.command, admissible: a, straightened: r.straightened, score: *s })
                 .collect()
         });
-        let intent = if traffic.is_empty() {
-            Vec::new()
-        } else {
-            let mut path = vec![(state.x, state.y)];
-            path.extend(setup.braking_path(&self.response.step(&start, &command)));
-            path
-        };
+        let mut intent = vec![(state.x, state.y)];
+        intent.extend(setup.braking_path(&self.response.step(&start, &command)));
         Plan { command, status, score, predicted, evaluated: rollouts.len(), admissible: admissible_count, evaluation, intent }
     }
 }

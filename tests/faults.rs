@@ -142,10 +142,13 @@ impl Station {
             for seq in 0u64.. {
                 tick.tick().await;
                 st.lock().unwrap().insert(seq, Instant::now());
-                for v in &fleet {
+                for (i, v) in fleet.iter().enumerate() {
+                    // Side by side, 20 m apart (each plans among the others, which must not overlap).
+                    let mut state = req.start;
+                    state.position[1] += 20.0 * i as f64;
                     // The context rides along every second, so that an instance that missed it
                     // (it was cut off) has it again soon.
-                    let mut m = json!({ "seq": seq, "stamp": unix_now(), "state": req.start });
+                    let mut m = json!({ "seq": seq, "stamp": unix_now(), "state": state });
                     if seq % 10 == 0 {
                         m["world"] = json!(req.world);
                         m["goal"] = json!(req.goal);

@@ -126,7 +126,10 @@ async fn hours_in_minutes_memory_and_latency_stay_flat() {
                     return;
                 }
                 for v in 0..4 {
-                    let mut m = json!({ "seq": seq, "state": req.start });
+                    // Side by side, 20 m apart: each is planned among the others.
+                    let mut state = req.start;
+                    state.position[1] += 20.0 * v as f64;
+                    let mut m = json!({ "seq": seq, "state": state });
                     if seq % 50 == 0 {
                         m["world"] = json!(req.world);
                         m["goal"] = json!(req.goal);

@@ -18,7 +18,7 @@ use crate::planner::{Plan, Planner};
 use crate::sim::{self, Budget};
 use crate::fleet;
 use crate::vehicle::State;
-use crate::world::{ClearanceField, Mover, Obstacle, Traffic, World};
+use crate::world::{Announced, ClearanceField, Mover, Obstacle, Traffic, World};
 
 /// What one request may cost. Every cap has a safe default and is configurable on `hdwa serve`.
 #[derive(Clone, Debug)]
@@ -167,12 +167,23 @@ impl Engine {
 
     /// POST /v1/plan.
     pub fn plan(&self, req: &PlanRequest) -> Result<PlanReply, ApiError> {
-        let (map, traffic) = self.prepare(&req.vehicle, &req.planner, &req.world)?;
+        self.plan_among(req, Vec::new()).map(|(reply, _)| reply)
+    }
+
+    /// One plan among other vehicles' announced paths (`others`, on the clock of the request's
+    /// state), as the zenoh stream plans a fleet: the reply, and the vehicle's own intent (where it
+    /// will be if it flies the command for one period and then brakes, one point per `dt`). The
+    /// others do not count against the start: a stale path over the vehicle is planned around
+    /// (at worst, the stop command), not refused.
+    pub fn plan_among(&self, req: &PlanRequest, others: Vec<Announced>) -> Result<(PlanReply, Vec<(f64, f64)>), ApiError> {
+        let (map, mut traffic) = self.prepare(&req.vehicle, &req.planner, &req.world)?;
         validate::state("state", &req.state, &req.vehicle, &map.world, &traffic)?;
         validate::goal(&req.goal, &map.world)?;
+        traffic.announced = others;
         let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
-        let plan = planner.plan_among(&State::from(&req.state), &req.goal, &map.field, &traffic, 0.0, req.evaluation);
-        Ok(plan_reply(&planner.objective, plan))
+        let mut plan = planner.plan_among(&State::from(&req.state), &req.goal, &map.field, &traffic, 0.0, req.evaluation);
+        let intent = std::mem::take(&mut plan.intent);
+        Ok((plan_reply(&planner.objective, plan), intent))
     }
 
     /// POST /v1/simulate. `cancel` ends the flight early (client gone, deadline).

@@ -20,7 +20,7 @@ const MAX_SPEED: f64 = 1000.0;
 /// with a braking check that must finish, and a lag of 1e6 s made one cycle step for minutes.
 const MAX_LAG: f64 = 60.0;
 
-fn finite(field: &str, v: f64) -> Check {
+pub(crate) fn finite(field: &str, v: f64) -> Check {
     if v.is_finite() && v.abs() <= MAX_MAGNITUDE {
         Ok(())
     } else {
@@ -28,7 +28,7 @@ fn finite(field: &str, v: f64) -> Check {
     }
 }
 
-fn positive(field: &str, v: f64) -> Check {
+pub(crate) fn positive(field: &str, v: f64) -> Check {
     finite(field, v)?;
     if v > 0.0 { Ok(()) } else { Err(ApiError::invalid(field, format!("must be greater than 0, got {v}"))) }
 }
@@ -38,7 +38,7 @@ fn non_negative(field: &str, v: f64) -> Check {
     if v >= 0.0 { Ok(()) } else { Err(ApiError::invalid(field, format!("must be 0 or more, got {v}"))) }
 }
 
-fn point(field: &str, p: &[f64; 2]) -> Check {
+pub(crate) fn point(field: &str, p: &[f64; 2]) -> Check {
     for (i, v) in p.iter().enumerate() {
         let f = format!("{field}.{i}");
         finite(&f, *v)?;

@@ -3,6 +3,7 @@
 
 pub mod connections;
 pub mod http;
+pub mod intents;
 pub mod metrics;
 pub mod pool;
 pub mod vehicles;

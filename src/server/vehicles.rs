@@ -19,11 +19,12 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use super::intents::Heard;
 use super::zenoh::messages::{StateMessage, world_bytes};
 use crate::api::{ApiError, Code, StateSpec, WorldSpec};
 use crate::planner::PlannerParams;
 use crate::rollout::Goal;
-use crate::vehicle::Vehicle;
+use crate::vehicle::{Vehicle, braking_distance_bound};
 
 /// The store's bounds.
 #[derive(Clone, Copy, Debug)]
@@ -43,6 +44,9 @@ pub struct Job {
     pub state: StateSpec,
     pub seq: Option<u64>,
     pub stamp: Option<f64>,
+    /// When the state holds, Unix seconds: its stamp, or when it was heard (the clock of the
+    /// vehicle's intent).
+    pub t: f64,
 }
 
 /// What a plan needs besides the state.
@@ -82,6 +86,9 @@ struct Entry {
     pending: Option<Job>,
     newest_seq: Option<u64>,
     newest_answered: Option<u64>,
+    /// The newest state taken, and when it holds (Unix seconds), owned or not: where the others
+    /// expect this vehicle before it has announced an intent.
+    latest: Option<(StateSpec, f64)>,
 }
 
 impl Entry {
@@ -98,6 +105,7 @@ impl Entry {
             pending: None,
             newest_seq: None,
             newest_answered: None,
+            latest: None,
         }
     }
 }
@@ -227,6 +235,8 @@ impl Store {
         if let Some(p) = msg.planner {
             e.planner = p;
         }
+        let t = msg.stamp.unwrap_or(unix_now);
+        e.latest = Some((msg.state, t));
         if !owns {
             return Filed::Kept;
         }
@@ -242,7 +252,7 @@ impl Store {
             let text = format!("the state assumes context {assumed} but this instance holds {held} for vehicle `{id}`: resend world and goal with context {assumed}");
             return Filed::Refused(ApiError::invalid("context", text));
         }
-        let job = Job { state: msg.state, seq: msg.seq, stamp: msg.stamp };
+        let job = Job { state: msg.state, seq: msg.seq, stamp: msg.stamp, t };
         if e.busy {
             return Filed::Waiting { replaced: e.pending.replace(job).is_some() };
         }
@@ -260,6 +270,20 @@ impl Store {
             planner: e.planner.clone(),
             version: e.version,
         }
+    }
+
+    /// The newest state of every vehicle that could come within `reach` m of `(x, y)` before it is
+    /// at rest (`intents::Heard`), for the plans of the others.
+    pub fn heard(&self, x: f64, y: f64, reach: f64) -> Vec<Heard> {
+        self.map
+            .iter()
+            .filter_map(|(id, e)| {
+                let (state, t) = e.latest?;
+                let stops_within = braking_distance_bound(&e.vehicle, &state.velocity, e.planner.dt) + e.vehicle.radius;
+                let far = (state.position[0] - x).hypot(state.position[1] - y) > reach + stops_within;
+                (!far).then(|| Heard { id: id.clone(), state, t, vehicle: e.vehicle.clone(), planner: e.planner.clone() })
+            })
+            .collect()
     }
 
     /// A plan finished: the waiting job to plan next, or `None` (the vehicle is idle again).

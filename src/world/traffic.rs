@@ -120,6 +120,11 @@ impl Announced {
         best.min((x - last.0).hypot(y - last.1)) - self.radius
     }
 
+    /// Speed (m/s) at time `t`: along the piece that holds it, 0 before the start and at rest.
+    pub fn speed_at(&self, t: f64) -> f64 {
+        self.piece(t).map_or(0.0, |k| (self.points[k + 1].0 - self.points[k].0).hypot(self.points[k + 1].1 - self.points[k].1) / self.dt)
+    }
+
     /// Fastest speed along the path, m/s.
     pub fn speed(&self) -> f64 {
         self.points.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1) / self.dt).fold(0.0, f64::max)

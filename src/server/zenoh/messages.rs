@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::api::{ApiError, PlanReply, StateSpec, WorldSpec};
 use crate::planner::PlannerParams;
 use crate::rollout::Goal;
+use crate::server::intents::Intent;
 use crate::vehicle::Vehicle;
 
 /// The payload of `<prefix>/vehicle/<id>/state`.
@@ -62,6 +63,35 @@ pub struct ErrorMessage<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub seq: Option<u64>,
     pub instance: &'a str,
+}
+
+/// The payload of `<prefix>/vehicle/<id>/intent`: where the vehicle will be if it flies its newest
+/// command for one control period and then brakes (`server::intents::Intent`). The owner of a
+/// vehicle publishes one with each command; anyone else may publish them for aircraft the service
+/// does not plan (a manned aircraft's track), and every instance plans its vehicles around them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntentMessage {
+    /// When the vehicle is at `path[0]`, Unix seconds (UTC).
+    pub stamp: f64,
+    /// Seconds between points.
+    pub dt: f64,
+    /// Footprint radius, m.
+    pub radius: f64,
+    /// Centre positions `[north, east]`, m, one per `dt` from `stamp`; at rest at the last.
+    pub path: Vec<[f64; 2]>,
+    /// The seq of the state this answers, when planned by an instance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seq: Option<u64>,
+    /// The instance that planned it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub instance: Option<String>,
+}
+
+impl IntentMessage {
+    pub fn intent(self) -> Intent {
+        Intent { stamp: self.stamp, dt: self.dt, radius: self.radius, path: self.path }
+    }
 }
 
 /// Heap bytes a stored world holds, to charge against the context store's budget.

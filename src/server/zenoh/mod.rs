@@ -25,7 +25,7 @@ use zenoh::sample::SampleKind;
 use super::Service;
 use crate::api::{ApiError, Code};
 pub use shard::Membership;
-pub use messages::{CommandMessage, StateMessage};
+pub use messages::{CommandMessage, IntentMessage, StateMessage};
 pub use stream::StreamStats;
 
 /// What the transport needs besides zenoh's own configuration.

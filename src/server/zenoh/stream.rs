@@ -1,9 +1,10 @@
 //! Streaming control: states on `<prefix>/vehicle/<id>/state`, commands (the /v1/plan reply plus
 //! `seq`, `context` and `instance`) on `<prefix>/vehicle/<id>/command`, errors on
-//! `<prefix>/vehicle/<id>/error`.
+//! `<prefix>/vehicle/<id>/error`, and each vehicle's intent on `<prefix>/vehicle/<id>/intent`.
 //!
 //! The adapter between zenoh and the transport-free context store (`server/vehicles.rs`, where the
-//! admission rules, the pending slot and the newest-answer bookkeeping live):
+//! admission rules, the pending slot and the newest-answer bookkeeping live) and intent board
+//! (`server/intents.rs`, the other vehicles each plan is made among):
 //! - states and other instances' commands are parsed and filed on one intake thread, in arrival
 //!   order, never on the async runtime; a context is checked with the engine before it is filed;
 //! - plans run on the shared pool, one drain task per busy vehicle;
@@ -20,10 +21,11 @@ use zenoh::Session;
 use zenoh::bytes::Encoding;
 use zenoh::sample::Sample;
 
-use super::messages::{CommandMessage, ErrorMessage, StateMessage};
+use super::messages::{CommandMessage, ErrorMessage, IntentMessage, StateMessage};
 use super::{Membership, Settings};
-use crate::api::{ApiError, PlanReply, PlanRequest, parse};
+use crate::api::{ApiError, PlanReply, PlanRequest, StateSpec, parse};
 use crate::server::Service;
+use crate::server::intents::{self, Board, Intent};
 use crate::server::pool::Source;
 use crate::server::vehicles::{self, Bounds, Filed, Job, Store};
 
@@ -48,6 +50,13 @@ pub struct StreamStats {
     /// Plans not published: begun under another membership, or another instance had answered
     /// the same or a newer seq.
     pub superseded: u64,
+    /// Intents taken from the stream (published by other instances or by anyone else).
+    pub intents: u64,
+    /// Intents refused as malformed.
+    pub intents_refused: u64,
+    /// Plans that gave way (`intents::Board::due`) and stopped waiting for a vehicle's new intent
+    /// (after `GIVE_WAY_PERIODS`), planning against its older one.
+    pub gave_way_late: u64,
 }
 
 pub struct Streams {
@@ -57,6 +66,7 @@ pub struct Streams {
     members: Arc<Membership>,
     settle: Duration,
     store: Mutex<Store>,
+    board: Mutex<Board>,
     states: AtomicU64,
     planned: AtomicU64,
     coalesced: AtomicU64,
@@ -64,12 +74,25 @@ pub struct Streams {
     stale: AtomicU64,
     expired: AtomicU64,
     superseded: AtomicU64,
+    intents: AtomicU64,
+    intents_refused: AtomicU64,
+    gave_way_late: AtomicU64,
+    /// Woken whenever an intent is filed (for plans giving way, `Board::due`).
+    filed: tokio::sync::Notify,
 }
 
 enum Heard {
     State(Sample),
     Command(Sample),
+    Intent(Sample),
 }
+
+/// Longest a plan waits for the vehicles it gives way to (`intents::Board::due`), in control
+/// periods of the waiting vehicle (and never over a second). Waiting is the safe side: a vehicle
+/// without a new command flies the path it announced, which the others avoid, while two plans made
+/// at once are each checked against the other's old path only. But a vehicle whose planner froze
+/// holds up the others this long, once (after that its intent is too old to be waited for).
+const GIVE_WAY_PERIODS: f64 = 2.0;
 
 /// What an instance reads of another's command.
 #[derive(serde::Deserialize)]
@@ -90,6 +113,7 @@ pub async fn start(session: &Session, svc: &Arc<Service>, settings: &Settings, m
         members,
         settle: settings.settle,
         store: Mutex::new(Store::new(bounds)),
+        board: Mutex::new(Board::new(settings.max_vehicles, settings.vehicle_ttl)),
         states: AtomicU64::new(0),
         planned: AtomicU64::new(0),
         coalesced: AtomicU64::new(0),
@@ -97,17 +121,23 @@ pub async fn start(session: &Session, svc: &Arc<Service>, settings: &Settings, m
         stale: AtomicU64::new(0),
         expired: AtomicU64::new(0),
         superseded: AtomicU64::new(0),
+        intents: AtomicU64::new(0),
+        intents_refused: AtomicU64::new(0),
+        gave_way_late: AtomicU64::new(0),
+        filed: tokio::sync::Notify::new(),
     });
     // zenoh's default handler is a bounded FIFO (256), and so is the channel to the intake thread:
     // if intake ever fell behind, zenoh would apply backpressure rather than buffer without bound.
     let states = session.declare_subscriber(format!("{prefix}/vehicle/*/state")).await?;
     let commands = session.declare_subscriber(format!("{prefix}/vehicle/*/command")).await?;
+    let intents = session.declare_subscriber(format!("{prefix}/vehicle/*/intent")).await?;
     let (tx, mut rx) = tokio::sync::mpsc::channel::<Heard>(256);
     let receive = tokio::spawn(async move {
         loop {
             let heard = tokio::select! {
                 s = states.recv_async() => s.map(Heard::State),
                 c = commands.recv_async() => c.map(Heard::Command),
+                i = intents.recv_async() => i.map(Heard::Intent),
             };
             let Ok(heard) = heard else { return };
             if tx.send(heard).await.is_err() {
@@ -126,6 +156,7 @@ pub async fn start(session: &Session, svc: &Arc<Service>, settings: &Settings, m
                 match heard {
                     Heard::State(sample) => s.on_state(&sample),
                     Heard::Command(sample) => s.on_command(&sample),
+                    Heard::Intent(sample) => s.on_intent(&sample),
                 }
             }
         })
@@ -137,6 +168,7 @@ pub async fn start(session: &Session, svc: &Arc<Service>, settings: &Settings, m
         loop {
             tick.tick().await;
             s.store().expire(Instant::now());
+            s.board().expire(Instant::now());
         }
     });
     Ok((streams, vec![receive, sweep]))
@@ -150,6 +182,10 @@ fn unix_now() -> f64 {
 impl Streams {
     fn store(&self) -> std::sync::MutexGuard<'_, Store> {
         self.store.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn board(&self) -> std::sync::MutexGuard<'_, Board> {
+        self.board.lock().unwrap_or_else(|p| p.into_inner())
     }
 
     pub fn stats(&self) -> StreamStats {
@@ -167,6 +203,9 @@ impl Streams {
             stale: self.stale.load(Ordering::Relaxed),
             expired: self.expired.load(Ordering::Relaxed),
             superseded: self.superseded.load(Ordering::Relaxed),
+            intents: self.intents.load(Ordering::Relaxed),
+            intents_refused: self.intents_refused.load(Ordering::Relaxed),
+            gave_way_late: self.gave_way_late.load(Ordering::Relaxed),
         }
     }
 
@@ -254,11 +293,62 @@ impl Streams {
         }
     }
 
+    /// Another vehicle's intent: file it on the board (an instance files its own as it publishes).
+    fn on_intent(&self, sample: &Sample) {
+        let Some(id) = self.vehicle_of(sample.key_expr().as_str(), "/intent") else { return };
+        let refused = |why: &str| {
+            self.intents_refused.fetch_add(1, Ordering::Relaxed);
+            tracing::info!(vehicle = id, "intent refused: {why}");
+        };
+        if sample.payload().len() > self.svc.config.max_body_bytes {
+            return refused("over the size cap");
+        }
+        let msg: IntentMessage = match parse(&sample.payload().to_bytes()) {
+            Ok(m) => m,
+            Err(e) => return refused(&e.to_string()),
+        };
+        if msg.instance.as_deref() == Some(self.members.me()) {
+            return;
+        }
+        match msg.intent().checked() {
+            Ok(intent) => {
+                if self.board().file(id, intent, Instant::now()) {
+                    self.intents.fetch_add(1, Ordering::Relaxed);
+                    self.filed.notify_waiters();
+                }
+            }
+            Err(e) => refused(&e.to_string()),
+        }
+    }
+
+    /// The paths of every other vehicle, for a plan of vehicle `id` from `state` at time `t`, once
+    /// the vehicles it gives way to this cycle have announced (or a period has passed).
+    async fn others(&self, id: &str, state: &StateSpec, t: f64, cx: &vehicles::Context) -> Vec<Intent> {
+        let ([x, y], dt) = (state.position, cx.planner.dt);
+        let reach = intents::reach(&cx.vehicle, &cx.planner);
+        let speed = state.velocity.vx.hypot(state.velocity.vy);
+        let until = tokio::time::Instant::now() + Duration::from_secs_f64((GIVE_WAY_PERIODS * dt).min(1.0));
+        loop {
+            let filed = self.filed.notified();
+            if self.board().due(id, &cx.vehicle, x, y, t, dt, speed).is_empty() {
+                break;
+            }
+            if tokio::time::timeout_at(until, filed).await.is_err() {
+                self.gave_way_late.fetch_add(1, Ordering::Relaxed);
+                break;
+            }
+        }
+        let heard = self.store().heard(x, y, reach);
+        self.board().others(id, &heard, x, y, reach)
+    }
+
     /// Plan `job`, publish, then plan the newest pending state, until none is pending.
     async fn drain(self: Arc<Self>, id: String, mut job: Job) {
         loop {
             let cx = self.store().context(&id);
-            let Job { state, seq, stamp } = job;
+            let Job { state, seq, stamp, t } = job;
+            let others = self.others(&id, &state, t, &cx).await;
+            let (radius, dt) = (cx.vehicle.radius, cx.planner.dt);
             let epoch = self.members.epoch();
             // A state that waited (for the pool, or behind the plan before it) may have aged out.
             let result = match self.too_old(stamp) {
@@ -267,8 +357,9 @@ impl Streams {
                     self.svc
                         .run(Source::Zenoh, "zenoh/stream", move |engine, _| {
                             // The world is copied here, on the worker, not on the runtime.
+                            let near = others.iter().map(|i| i.announced(t)).collect();
                             let req = PlanRequest { vehicle: cx.vehicle, planner: cx.planner, world: (*cx.world).clone(), state, goal: cx.goal, evaluation: false };
-                            engine.plan(&req)
+                            engine.plan_among(&req, near)
                         })
                         .await
                 }
@@ -289,7 +380,15 @@ impl Streams {
             }
             if first && fresh && self.members.owns(&id) {
                 match result {
-                    Ok(reply) => self.publish_command(&id, &reply, seq, cx.version).await,
+                    Ok((reply, path)) => {
+                        let intent = Intent { stamp: t, dt, radius, path: path.into_iter().map(|(x, y)| [x, y]).collect() };
+                        // Filed and sent before the command, so that the others have it by the
+                        // time the vehicle flies it.
+                        self.board().file(&id, intent.clone(), Instant::now());
+                        self.filed.notify_waiters();
+                        self.publish_intent(&id, intent, seq).await;
+                        self.publish_command(&id, &reply, seq, cx.version).await;
+                    }
                     Err(e) => self.publish_error(&id, &e, seq),
                 }
             }
@@ -306,6 +405,15 @@ impl Streams {
         self.planned.fetch_add(1, Ordering::Relaxed);
         let key = format!("{}/vehicle/{id}/command", self.prefix);
         if let Err(e) = self.session.put(&key, body).encoding(Encoding::APPLICATION_JSON).await {
+            tracing::warn!(%key, "zenoh: cannot publish: {e}");
+        }
+    }
+
+    async fn publish_intent(&self, id: &str, intent: Intent, seq: Option<u64>) {
+        let Intent { stamp, dt, radius, path } = intent;
+        let msg = IntentMessage { stamp, dt, radius, path, seq, instance: Some(self.members.me().to_string()) };
+        let key = format!("{}/vehicle/{id}/intent", self.prefix);
+        if let Err(e) = self.session.put(&key, serde_json::to_string(&msg).expect("intent serialises")).encoding(Encoding::APPLICATION_JSON).await {
             tracing::warn!(%key, "zenoh: cannot publish: {e}");
         }
     }

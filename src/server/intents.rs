@@ -1,0 +1,260 @@
+//! The other vehicles a streamed vehicle is planned among, with no transport in it.
+//!
+//! Every instance hears every vehicle's states and intents on the stream. An *intent* is where a
+//! vehicle will be if it flies its newest command for one control period and then brakes
+//! (`Plan::intent`, the path its braking check proved clear), time-stamped on the wall clock.
+//! When an instance plans one of its vehicles it takes every other vehicle nearby as a moving
+//! obstacle: by its newest intent, or, for one that has announced none yet, braking straight from
+//! its newest state. This is the fleet simulation's rule (`fleet.rs`) carried over to vehicles
+//! planned by different instances, in parallel and over a network (api/zenoh.md, "Fleets over the
+//! stream", says what that costs the guarantee).
+
+use std::collections::HashMap;
+use std::time::{Duration, Instant};
+
+use crate::api::validate::{point, positive};
+use crate::api::{ApiError, StateSpec};
+use crate::planner::PlannerParams;
+use crate::rollout::braking_positions;
+use crate::vehicle::{Pose, Response, State, Vehicle, Velocity, braking_distance_bound, braking_time_bound};
+use crate::world::Announced;
+
+/// Most points an intent may carry (a braking path from 1000 m/s at dt = 0.2 s has fewer).
+pub const MAX_PATH: usize = 4096;
+
+/// One vehicle's announced path: its footprint (a circle of `radius`, m) at `path[k]` at wall-clock
+/// time `stamp + k dt` (Unix seconds), straight and uniform between points, at rest after the last.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Intent {
+    pub stamp: f64,
+    pub dt: f64,
+    pub radius: f64,
+    pub path: Vec<[f64; 2]>,
+}
+
+impl Intent {
+    /// Checked as it came off the wire, fields named as in the message.
+    pub fn checked(self) -> Result<Self, ApiError> {
+        if !self.stamp.is_finite() {
+            return Err(ApiError::invalid("stamp", "must be a finite number of Unix seconds"));
+        }
+        positive("dt", self.dt)?;
+        positive("radius", self.radius)?;
+        if self.path.is_empty() || self.path.len() > MAX_PATH {
+            return Err(ApiError::invalid("path", format!("must hold 1 to {MAX_PATH} points, got {}", self.path.len())));
+        }
+        for (i, p) in self.path.iter().enumerate() {
+            point(&format!("path.{i}"), p)?;
+        }
+        Ok(self)
+    }
+
+    /// The path on the clock of a plan whose t = 0 is `t_ref` (Unix seconds).
+    pub fn announced(&self, t_ref: f64) -> Announced {
+        Announced { t_start: self.stamp - t_ref, dt: self.dt, points: self.path.iter().map(|p| (p[0], p[1])).collect(), radius: self.radius }
+    }
+}
+
+/// A vehicle's newest state as heard, for one that has announced no intent.
+#[derive(Clone, Debug)]
+pub struct Heard {
+    pub id: String,
+    pub state: StateSpec,
+    /// Unix seconds: the state's stamp, or when it was heard.
+    pub t: f64,
+    pub vehicle: Vehicle,
+    pub planner: PlannerParams,
+}
+
+impl Heard {
+    /// Braking straight from the state, as its own planner would step it.
+    pub fn intent(&self) -> Intent {
+        let response = Response::new(&self.vehicle, self.planner.dt, self.planner.envelope);
+        let path = braking_positions(&response, &Pose::new(State::from(&self.state)), &Velocity::ZERO);
+        Intent { stamp: self.t, dt: self.planner.dt, radius: self.vehicle.radius, path: path.into_iter().map(|(x, y)| [x, y]).collect() }
+    }
+}
+
+/// The newest intent of every vehicle heard, forgotten after `ttl` without a new one.
+pub struct Board {
+    intents: HashMap<String, (Intent, Instant)>,
+    max: usize,
+    ttl: Duration,
+}
+
+impl Board {
+    pub fn new(max: usize, ttl: Duration) -> Self {
+        Board { intents: HashMap::new(), max: max.max(1), ttl }
+    }
+
+    pub fn len(&self) -> usize {
+        self.intents.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.intents.is_empty()
+    }
+
+    /// File `intent` for vehicle `id` if it is newer than the one held. `false`: not taken (older,
+    /// or the board is full of live vehicles).
+    pub fn file(&mut self, id: &str, intent: Intent, now: Instant) -> bool {
+        if let Some((held, heard)) = self.intents.get_mut(id) {
+            if intent.stamp <= held.stamp {
+                return false;
+            }
+            (*held, *heard) = (intent, now);
+            return true;
+        }
+        if self.intents.len() >= self.max {
+            self.expire(now);
+        }
+        if self.intents.len() >= self.max {
+            return false;
+        }
+        self.intents.insert(id.to_string(), (intent, now));
+        true
+    }
+
+    pub fn get(&self, id: &str) -> Option<&Intent> {
+        self.intents.get(id).map(|(i, _)| i)
+    }
+
+    pub fn expire(&mut self, now: Instant) {
+        let ttl = self.ttl;
+        self.intents.retain(|_, (_, heard)| now.duration_since(*heard) < ttl);
+    }
+
+    /// The vehicles that `me` (a `vehicle` at `(x, y)` at time `t`, planning every `dt`) gives way
+    /// to in this cycle: each with a smaller id (the fleet's order) whose newest intent is about one
+    /// period older than `t`, so that it is planning this same cycle now, and close enough that
+    /// the two new paths could touch (each within its [`next_reach`] of where it is; the other's
+    /// limits are taken to be `me`'s, which the intent does not carry). `me` waits for their new
+    /// intents (bounded), as the fleet simulation plans its vehicles one after the other: of each
+    /// pair, the later plan is checked against the earlier one's fresh path, never two fresh paths
+    /// each against the other's old one. A vehicle out of phase by more than half a period has
+    /// announced already; one that went quiet is waited for no longer.
+    pub fn due(&self, me: &str, vehicle: &Vehicle, x: f64, y: f64, t: f64, dt: f64, speed: f64) -> Vec<String> {
+        let mine = next_reach(vehicle, speed, dt);
+        let close = |i: &Intent| {
+            let a = i.announced(t);
+            let (px, py) = a.at(0.0);
+            let theirs = next_reach(vehicle, a.speed_at(0.0), i.dt) - vehicle.radius + i.radius;
+            (px - x).hypot(py - y) <= mine + theirs
+        };
+        self.intents
+            .iter()
+            .filter(|(id, (i, _))| id.as_str() < me && i.stamp >= t - 1.5 * dt && i.stamp < t - 0.5 * dt && close(i))
+            .map(|(id, _)| id.clone())
+            .collect()
+    }
+
+    /// The path of every vehicle but `me` that comes within `reach` m of `(x, y)`: its intent, or
+    /// braking from its state (`heard`) if it has announced none.
+    pub fn others(&self, me: &str, heard: &[Heard], x: f64, y: f64, reach: f64) -> Vec<Intent> {
+        let by_intent = self.intents.iter().filter(|(id, (i, _))| *id != me && near(i, x, y, reach)).map(|(_, (i, _))| i.clone());
+        let by_state = heard.iter().filter(|h| h.id != me && !self.intents.contains_key(&h.id)).map(Heard::intent).filter(|i| near(i, x, y, reach));
+        by_intent.chain(by_state).collect()
+    }
+}
+
+/// How far (m) from where it is a vehicle's next plan can take it before it is at rest: one
+/// period at up to the speed it can reach in that period, then the longest braking from there,
+/// plus its radius.
+pub fn next_reach(vehicle: &Vehicle, speed: f64, dt: f64) -> f64 {
+    let v = speed + vehicle.ax_max.max(vehicle.ay_max) * dt;
+    let fastest = Velocity::new(v.min(vehicle.vx_max.max(-vehicle.vx_min)), v.min(vehicle.vy_max), 0.0);
+    v * dt + braking_distance_bound(vehicle, &fastest, dt) + vehicle.radius
+}
+
+/// How far (m) a vehicle can get within its planner's look-ahead: its top speed for the horizon
+/// and the longest braking after it, plus its own radius. Others farther off are left out of its
+/// plans: they are few near any one vehicle, but each one kept costs every rollout a check.
+pub fn reach(vehicle: &Vehicle, planner: &PlannerParams) -> f64 {
+    let speed = vehicle.vx_max.max(-vehicle.vx_min).hypot(vehicle.vy_max);
+    speed * (planner.horizon + braking_time_bound(vehicle, planner.dt)) + vehicle.radius
+}
+
+/// Whether the footprint along `i`'s path comes within `reach` m of `(x, y)`.
+fn near(i: &Intent, x: f64, y: f64, reach: f64) -> bool {
+    let d = |a: &[f64; 2], b: &[f64; 2]| crate::world::closest_between((x, y), (x, y), (a[0], a[1]), (b[0], b[1])).0;
+    let closest = i.path.windows(2).map(|w| d(&w[0], &w[1])).fold(d(&i.path[0], &i.path[0]), f64::min);
+    closest - i.radius <= reach
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn intent(stamp: f64, path: &[[f64; 2]]) -> Intent {
+        Intent { stamp, dt: 0.2, radius: 1.0, path: path.to_vec() }
+    }
+
+    #[test]
+    fn the_newest_intent_wins_and_quiet_ones_are_forgotten() {
+        let (mut b, t) = (Board::new(2, Duration::from_secs(60)), Instant::now());
+        assert!(b.file("a", intent(10.0, &[[0.0, 0.0]]), t));
+        assert!(!b.file("a", intent(9.0, &[[5.0, 0.0]]), t), "an older intent, reordered on the way, is ignored");
+        assert!(b.file("a", intent(11.0, &[[1.0, 0.0]]), t));
+        assert_eq!(b.get("a").unwrap().path, [[1.0, 0.0]]);
+        assert!(b.file("b", intent(10.0, &[[0.0, 0.0]]), t));
+        assert!(!b.file("c", intent(10.0, &[[0.0, 0.0]]), t), "full of live vehicles");
+        assert!(b.file("c", intent(10.0, &[[0.0, 0.0]]), t + Duration::from_secs(61)), "after the others went quiet");
+        assert_eq!(b.len(), 1);
+    }
+
+    #[test]
+    fn others_are_intents_else_braking_from_the_newest_state() {
+        let mut b = Board::new(8, Duration::from_secs(60));
+        b.file("a", intent(10.0, &[[0.0, 0.0]]), Instant::now());
+        let moving = StateSpec { position: [50.0, 0.0], heading: 0.0, velocity: Velocity::new(10.0, 0.0, 0.0) };
+        let heard = |id: &str| Heard { id: id.into(), state: moving, t: 12.0, vehicle: Vehicle::default(), planner: PlannerParams::default() };
+        let others = b.others("me", &[heard("a"), heard("b"), heard("me")], 0.0, 0.0, 100.0);
+        assert_eq!(others.len(), 2, "a by its intent, b by its state, not me: {others:?}");
+        assert_eq!(b.others("me", &[heard("b")], 0.0, 1000.0, 100.0).len(), 0, "none near");
+        let braking = others.iter().find(|i| i.stamp == 12.0).unwrap();
+        assert_eq!(braking.path[0], [50.0, 0.0]);
+        let last = braking.path.last().unwrap();
+        assert!(last[0] > 50.0 && last[1] == 0.0, "brakes straight ahead, north: {last:?}");
+    }
+
+    #[test]
+    fn a_path_is_put_on_the_plan_clock_and_far_ones_are_left_out() {
+        let mut b = Board::new(8, Duration::from_secs(60));
+        b.file("near", intent(100.0, &[[0.0, 0.0], [0.0, 2.0]]), Instant::now());
+        b.file("far", intent(100.0, &[[500.0, 0.0], [510.0, 0.0]]), Instant::now());
+        let kept = b.others("me", &[], 0.0, 50.0, 60.0);
+        assert_eq!(kept.len(), 1);
+        let on_plan_clock = kept[0].announced(101.0);
+        assert_eq!(on_plan_clock.t_start, -1.0);
+        // One second after its stamp it has reached its last point and rests there.
+        assert_eq!(on_plan_clock.at(0.0), (0.0, 2.0));
+    }
+
+    #[test]
+    fn a_vehicle_waits_for_those_before_it_planning_the_same_cycle() {
+        let (mut b, now, v) = (Board::new(8, Duration::from_secs(60)), Instant::now(), Vehicle::default());
+        let at = |stamp: f64, x: f64| intent(stamp, &[[x, 0.0]]);
+        b.file("a", at(9.8, 4.0), now); // a cycle old: due
+        b.file("b", at(9.93, 4.0), now); // more than half a period out of phase: announced already
+        b.file("c", at(9.0, 4.0), now); // quiet for five cycles
+        b.file("d", at(9.8, 100.0), now); // both at hover, 100 m apart: no next plan reaches
+        // (and the others 4 m off, footprints 1.5 m: within a step's reach at hover)
+        b.file("z", at(9.8, 4.0), now); // after `m` in the order: it waits for `m`, not `m` for it
+        assert_eq!(b.due("m", &v, 0.0, 0.0, 10.0, 0.2, 0.0), ["a"]);
+        // At 30 m/s, `d` is within reach of `m`'s next plan.
+        assert_eq!(b.due("m", &v, 0.0, 0.0, 10.0, 0.2, 30.0).len(), 2);
+        b.file("a", at(10.0, 4.0), now);
+        b.file("d", at(10.0, 100.0), now);
+        assert!(b.due("m", &v, 0.0, 0.0, 10.0, 0.2, 30.0).is_empty());
+    }
+
+    #[test]
+    fn bad_intents_are_refused_naming_the_field() {
+        let field = |i: Intent| i.checked().unwrap_err().field.unwrap();
+        assert_eq!(field(intent(f64::NAN, &[[0.0, 0.0]])), "stamp");
+        assert_eq!(field(intent(1.0, &[])), "path");
+        assert_eq!(field(intent(1.0, &[[0.0, 0.0], [f64::INFINITY, 0.0]])), "path.1.0");
+        assert_eq!(field(Intent { dt: 0.0, ..intent(1.0, &[[0.0, 0.0]]) }), "dt");
+        assert!(intent(1.0, &[[0.0, 0.0]]).checked().is_ok());
+    }
+}

@@ -1,0 +1,196 @@
+//! A fleet over the zenoh stream, as ground stations would fly one: each vehicle publishes its
+//! state, takes the command its owner instance answers and flies it for one period (with the
+//! service's own response model, standing in for the aircraft), while the test referees every pair
+//! exactly along the flown segments. The instances deconflict through the intents they announce on
+//! `<prefix>/vehicle/<id>/intent`; nothing in the states tells one vehicle about another.
+
+mod common;
+
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use common::zenoh::*;
+use hybrid_dwa::api::{StateSpec, WorldSpec};
+use hybrid_dwa::planner::PlannerParams;
+use hybrid_dwa::rollout::Goal;
+use hybrid_dwa::server::zenoh::{Settings, StateMessage, shard};
+use hybrid_dwa::vehicle::{Pose, Response, State, Vehicle, Velocity};
+use hybrid_dwa::window::Mode;
+use hybrid_dwa::world::closest_between;
+use serde_json::Value;
+use zenoh::Session;
+
+struct Aircraft {
+    id: String,
+    state: State,
+    goal: Goal,
+    vehicle: Vehicle,
+    planner: PlannerParams,
+    /// Its ground station publishes states (a quiet one sent its first and then nothing).
+    streams: bool,
+    arrived: Option<usize>,
+}
+
+impl Aircraft {
+    fn new(id: String, position: [f64; 2], heading: f64, goal: [f64; 2]) -> Self {
+        let planner = PlannerParams { mode: Mode::Hybrid, ..PlannerParams::default() };
+        let state = State { x: position[0], y: position[1], heading, velocity: Velocity::ZERO };
+        Aircraft { id, state, goal: Goal { position: goal, radius: 5.0 }, vehicle: Vehicle::default(), planner, streams: true, arrived: None }
+    }
+
+    fn message(&self, seq: u64, stamp: f64, world: &WorldSpec) -> String {
+        let first = seq == 0;
+        let m = StateMessage {
+            state: StateSpec::from(&self.state),
+            seq: Some(seq),
+            stamp: Some(stamp),
+            context: None,
+            goal: first.then_some(self.goal),
+            world: first.then(|| world.clone()),
+            vehicle: first.then(|| self.vehicle.clone()),
+            planner: first.then(|| self.planner.clone()),
+        };
+        serde_json::to_string(&m).unwrap()
+    }
+}
+
+/// Two peer instances `a` and `b` under `prefix` whose clocks take the test's simulated stamps
+/// (a stamp is when a state holds; the test flies faster or slower than the wall clock).
+async fn two_instances(prefix: &str) -> (hybrid_dwa::server::zenoh::Transport, hybrid_dwa::server::zenoh::Transport, Session) {
+    let (pa, pb) = (free_port(), free_port());
+    let settings = |id: &str| Settings { prefix: prefix.into(), instance: Some(id.into()), max_age: Duration::from_secs(3600), ..Settings::default() };
+    let (_, a) = instance_with(settings("a"), pa, &[]).await;
+    let (_, b) = instance_with(settings("b"), pb, &[pa]).await;
+    until("the instances to see each other", || a.live_instances().len() == 2 && b.live_instances().len() == 2).await;
+    // Peers do not relay for each other: the ground station talks to both.
+    let c = client(&[pa, pb]).await;
+    // Both instances subscribe to the states before the first is sent.
+    for id in ["a", "b"] {
+        querier(&c, &format!("{prefix}/instance/{id}/plan")).await;
+    }
+    (a, b, c)
+}
+
+/// The first ids of the form `{stem}N` owned by `a` and by `b`, `per` of each.
+fn ids(stem: &str, per: usize) -> (Vec<String>, Vec<String>) {
+    let all = (0..).map(|i| format!("{stem}{i}"));
+    let on = |who: &str| all.clone().filter(|v| shard::owner(["a", "b"], v) == Some(who)).take(per).collect();
+    (on("a"), on("b"))
+}
+
+fn unix_now() -> f64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_secs_f64()
+}
+
+/// Fly `fleet` for at most `steps` periods or until every streaming aircraft has arrived. Returns
+/// the smallest gap (m) between any two footprints along the flown segments, and who answered.
+async fn fly(c: &Session, prefix: &str, fleet: &mut [Aircraft], world: &WorldSpec, steps: usize) -> (f64, Vec<String>) {
+    let commands = c.declare_subscriber(format!("{prefix}/vehicle/*/command")).await.unwrap();
+    let errors = c.declare_subscriber(format!("{prefix}/vehicle/*/error")).await.unwrap();
+    let dt = fleet[0].planner.dt;
+    let (base, mut closest, mut by) = (unix_now(), f64::INFINITY, Vec::new());
+    for k in 0..steps {
+        if fleet.iter().all(|a| !a.streams || a.arrived.is_some()) {
+            break;
+        }
+        let stamp = base + k as f64 * dt;
+        let waiting: Vec<usize> = (0..fleet.len()).filter(|&i| fleet[i].streams || k == 0).collect();
+        let mut answer: Vec<Option<Velocity>> = vec![None; fleet.len()];
+        let t0 = Instant::now();
+        while waiting.iter().any(|&i| answer[i].is_none()) {
+            assert!(t0.elapsed() < Duration::from_secs(30), "step {k}: no command for some vehicle");
+            for &i in waiting.iter().filter(|&&i| answer[i].is_none()) {
+                c.put(format!("{prefix}/vehicle/{}/state", fleet[i].id), fleet[i].message(k as u64, stamp, world)).await.unwrap();
+            }
+            let resend = Instant::now() + Duration::from_secs(3);
+            while waiting.iter().any(|&i| answer[i].is_none()) {
+                if let Ok(e) = errors.try_recv()
+                    && let Some(e) = e
+                {
+                    panic!("step {k}: {}", payload(&e));
+                }
+                let Ok(Ok(s)) = tokio::time::timeout_at(resend.into(), commands.recv_async()).await else { break };
+                let v: Value = payload(&s);
+                let id = s.key_expr().as_str().rsplit('/').nth(1).unwrap().to_string();
+                let Some(i) = fleet.iter().position(|a| a.id == id) else { continue };
+                if v["seq"].as_u64() == Some(k as u64) && answer[i].is_none() {
+                    answer[i] = Some(serde_json::from_value(v["command"].clone()).unwrap());
+                    by.push(v["instance"].as_str().unwrap().to_string());
+                }
+            }
+        }
+        let from: Vec<State> = fleet.iter().map(|a| a.state).collect();
+        for (i, a) in fleet.iter_mut().enumerate() {
+            // A quiet station's aircraft flew its one command and then brakes, as it announced.
+            if let Some(command) = answer[i].or(if a.streams { None } else { Some(Velocity::ZERO) }) {
+                let response = Response::new(&a.vehicle, dt, a.planner.envelope);
+                a.state = response.step(&Pose::new(a.state), &command).state;
+            }
+            if a.arrived.is_none() && a.goal.distance(a.state.x, a.state.y) <= a.goal.radius {
+                a.arrived = Some(k);
+            }
+        }
+        for i in 0..fleet.len() {
+            for j in i + 1..fleet.len() {
+                let p = |s: &State| (s.x, s.y);
+                let (d, _) = closest_between(p(&from[i]), p(&fleet[i].state), p(&from[j]), p(&fleet[j].state));
+                closest = closest.min(d - fleet[i].vehicle.radius - fleet[j].vehicle.radius);
+            }
+        }
+    }
+    (closest, by)
+}
+
+/// The antipodal swap across two instances: four vehicles on a circle, each bound for the opposite
+/// point, two planned by each instance. Flown alone, all four would meet in the middle.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn four_vehicles_on_two_instances_swap_sides_apart() {
+    let (a, b, c) = two_instances("zf1").await;
+    let (on_a, on_b) = ids("uav", 2);
+    let radius = 40.0;
+    let mut fleet: Vec<Aircraft> = on_a
+        .into_iter()
+        .zip(on_b)
+        .flat_map(|(x, y)| [x, y])
+        .enumerate()
+        .map(|(i, id)| {
+            let angle = std::f64::consts::TAU * i as f64 / 4.0;
+            let (x, y) = (radius * angle.cos(), radius * angle.sin());
+            Aircraft::new(id, [x, y], (-y).atan2(-x), [-x, -y])
+        })
+        .collect();
+    let (closest, by) = fly(&c, "zf1", &mut fleet, &WorldSpec::default(), 400).await;
+    for v in &fleet {
+        eprintln!("{} at ({:.1}, {:.1}) v {:?} arrived {:?}", v.id, v.state.x, v.state.y, v.state.velocity, v.arrived);
+    }
+    eprintln!("closest {closest:.2} stats {:?} / {:?}", a.stream_stats(), b.stream_stats());
+    for v in &fleet {
+        assert!(v.arrived.is_some(), "{} did not arrive: at ({:.1}, {:.1})", v.id, v.state.x, v.state.y);
+    }
+    assert!(closest > 0.0, "two footprints touched: gap {closest:.2} m");
+    assert!(by.iter().any(|i| i == "a") && by.iter().any(|i| i == "b"), "both instances planned: {by:?}");
+    // Each instance planned around the other's vehicles by the intents it heard.
+    assert!(a.stream_stats().intents > 0 && b.stream_stats().intents > 0, "{:?} / {:?}", a.stream_stats(), b.stream_stats());
+    println!("antipodal swap of 4 over two instances: closest approach {closest:.3} m, arrivals {:?}", fleet.iter().map(|v| v.arrived).collect::<Vec<_>>());
+    c.close().await.unwrap();
+    a.close().await;
+    b.close().await;
+}
+
+/// A vehicle whose ground station sent one state and then fell silent, hovering on another's
+/// straight way to its goal, planned by the other instance: the flying one goes round it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_quiet_vehicle_is_still_flown_around() {
+    let (a, b, c) = two_instances("zf2").await;
+    let (on_a, on_b) = ids("v", 1);
+    let mut flyer = Aircraft::new(on_a[0].clone(), [0.0, 0.0], 0.0, [150.0, 0.0]);
+    flyer.planner.mode = Mode::Nonholonomic;
+    let mut parked = Aircraft::new(on_b[0].clone(), [75.0, 0.0], 0.0, [75.0, 0.0]);
+    parked.streams = false;
+    let mut fleet = [flyer, parked];
+    let (closest, _) = fly(&c, "zf2", &mut fleet, &WorldSpec::default(), 300).await;
+    assert!(fleet[0].arrived.is_some(), "the flyer did not arrive: at ({:.1}, {:.1})", fleet[0].state.x, fleet[0].state.y);
+    assert!(closest > 0.0, "the flyer touched the quiet vehicle: gap {closest:.2} m");
+    c.close().await.unwrap();
+    a.close().await;
+    b.close().await;
+}
