@@ -79,7 +79,7 @@ pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<
         .iter()
         .zip(&radius)
         // Before its first plan a vehicle announces straight braking from its start.
-        .map(|(m, &r)| Announced { t_start: 0.0, dt, points: braking_positions(&m.planner.response, &Pose::new(m.start), &Velocity::ZERO), radius: r })
+        .map(|(m, &r)| Announced::new(0.0, dt, braking_positions(&m.planner.response, &Pose::new(m.start), &Velocity::ZERO), r))
         .collect();
     // A vehicle whose flight ended other than by a contact (at its goal, stalled, out of time) goes
     // on along the braking path it last announced, which the others are avoiding; one ended by a
@@ -101,7 +101,7 @@ pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<
             let m = &mut members[i];
             next[i] = sorties[i].plan(&mut m.planner, &m.goal, m.field, &seen, cancel, clock);
             if next[i].is_some() {
-                announced[i] = Announced { t_start: t, dt, points: std::mem::take(&mut sorties[i].intent), radius: radius[i] };
+                announced[i] = Announced::new(t, dt, std::mem::take(&mut sorties[i].intent), radius[i]);
             } else {
                 braking[i] = true;
             }
@@ -115,7 +115,7 @@ pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<
                 sorties[i].fly(m.world, traffic, &m.goal, *p);
             }
         }
-        let stop = |i: usize, at: (f64, f64), announced: &mut [Announced]| announced[i] = Announced { t_start: t + dt, dt, points: vec![at], radius: radius[i] };
+        let stop = |i: usize, at: (f64, f64), announced: &mut [Announced]| announced[i] = Announced::new(t + dt, dt, vec![at], radius[i]);
         for i in 0..n {
             if next[i].is_some() && sorties[i].outcome.is_some() {
                 stop(i, position(&sorties[i]), &mut announced);

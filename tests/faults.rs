@@ -12,41 +12,16 @@
 mod common;
 
 use std::collections::HashMap;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use common::zenoh::{free_port, payload};
+use common::zenoh::{Killed, free_port, payload, zenohd};
 use serde_json::json;
 
 /// The lease the instances announce (zenoh's default is 10 s; shorter keeps the test short).
 const LEASE: Duration = Duration::from_secs(3);
 const PERIOD: Duration = Duration::from_millis(100);
-
-struct Killed(Child);
-
-impl Drop for Killed {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn zenohd(port: u16) -> Killed {
-    let bin = std::env::var("ZENOHD").unwrap_or_else(|_| "zenohd".into());
-    let child = Command::new(&bin)
-        .args(["--listen", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start `{bin}` ({e}): install it with `cargo install zenohd --locked --version 1.10.2`, or set ZENOHD"));
-    let t0 = Instant::now();
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(t0.elapsed() < Duration::from_secs(20), "zenohd did not listen on {port}");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    Killed(child)
-}
 
 /// A zenoh config file for the instances: `peer` (they may also link to each other directly,
 /// having met at the router) or `client` (everything goes through the router).

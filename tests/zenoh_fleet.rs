@@ -12,7 +12,9 @@ use common::zenoh::*;
 use hybrid_dwa::api::{StateSpec, WorldSpec};
 use hybrid_dwa::planner::PlannerParams;
 use hybrid_dwa::rollout::Goal;
-use hybrid_dwa::server::zenoh::{Settings, StateMessage, shard};
+use hybrid_dwa::api::Engine;
+use hybrid_dwa::server::zenoh::{self as hz, Settings, StateMessage, shard};
+use hybrid_dwa::server::{Config, Service};
 use hybrid_dwa::vehicle::{Pose, Response, State, Vehicle, Velocity};
 use hybrid_dwa::window::Mode;
 use hybrid_dwa::world::closest_between;
@@ -68,6 +70,42 @@ async fn two_instances(prefix: &str) -> (hybrid_dwa::server::zenoh::Transport, h
         querier(&c, &format!("{prefix}/instance/{id}/plan")).await;
     }
     (a, b, c)
+}
+
+/// Two instances `a` and `b` under `prefix` that are clients of a real router (zenohd), as is the
+/// ground station: nothing goes from one to another but through the router.
+async fn two_routed_instances(prefix: &str) -> (Killed, hybrid_dwa::server::zenoh::Transport, hybrid_dwa::server::zenoh::Transport, Session) {
+    let port = free_port();
+    let router = zenohd(port);
+    let settings = |id: &str| Settings { prefix: prefix.into(), instance: Some(id.into()), max_age: Duration::from_secs(3600), ..Settings::default() };
+    let start = |id: &str| {
+        let svc = Service::new(Engine::default(), Config::default());
+        hz::start(svc, client_config(port), settings(id))
+    };
+    let (a, b) = (start("a").await.expect("a starts"), start("b").await.expect("b starts"));
+    until("the instances to see each other", || a.live_instances().len() == 2 && b.live_instances().len() == 2).await;
+    let c = zenoh::open(client_config(port)).await.unwrap();
+    for id in ["a", "b"] {
+        querier(&c, &format!("{prefix}/instance/{id}/plan")).await;
+    }
+    (router, a, b, c)
+}
+
+/// `n` hybrid aircraft on a circle of `radius` m, each bound for the opposite point, taking turns
+/// between the instances (`ids`).
+fn antipodal(ids: (Vec<String>, Vec<String>), radius: f64) -> Vec<Aircraft> {
+    let (on_a, on_b) = ids;
+    let n = on_a.len() + on_b.len();
+    on_a.into_iter()
+        .zip(on_b)
+        .flat_map(|(x, y)| [x, y])
+        .enumerate()
+        .map(|(i, id)| {
+            let angle = std::f64::consts::TAU * i as f64 / n as f64;
+            let (x, y) = (radius * angle.cos(), radius * angle.sin());
+            Aircraft::new(id, [x, y], (-y).atan2(-x), [-x, -y])
+        })
+        .collect()
 }
 
 /// The first ids of the form `{stem}N` owned by `a` and by `b`, `per` of each.
@@ -133,7 +171,11 @@ async fn fly(c: &Session, prefix: &str, fleet: &mut [Aircraft], world: &WorldSpe
             for j in i + 1..fleet.len() {
                 let p = |s: &State| (s.x, s.y);
                 let (d, _) = closest_between(p(&from[i]), p(&fleet[i].state), p(&from[j]), p(&fleet[j].state));
-                closest = closest.min(d - fleet[i].vehicle.radius - fleet[j].vehicle.radius);
+                let gap = d - fleet[i].vehicle.radius - fleet[j].vehicle.radius;
+                if gap < closest {
+                    closest = gap;
+                    eprintln!("closest so far {gap:.3} m at step {k}: {} and {}", fleet[i].id, fleet[j].id);
+                }
             }
         }
     }
@@ -145,24 +187,8 @@ async fn fly(c: &Session, prefix: &str, fleet: &mut [Aircraft], world: &WorldSpe
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn four_vehicles_on_two_instances_swap_sides_apart() {
     let (a, b, c) = two_instances("zf1").await;
-    let (on_a, on_b) = ids("uav", 2);
-    let radius = 40.0;
-    let mut fleet: Vec<Aircraft> = on_a
-        .into_iter()
-        .zip(on_b)
-        .flat_map(|(x, y)| [x, y])
-        .enumerate()
-        .map(|(i, id)| {
-            let angle = std::f64::consts::TAU * i as f64 / 4.0;
-            let (x, y) = (radius * angle.cos(), radius * angle.sin());
-            Aircraft::new(id, [x, y], (-y).atan2(-x), [-x, -y])
-        })
-        .collect();
+    let mut fleet = antipodal(ids("uav", 2), 40.0);
     let (closest, by) = fly(&c, "zf1", &mut fleet, &WorldSpec::default(), 400).await;
-    for v in &fleet {
-        eprintln!("{} at ({:.1}, {:.1}) v {:?} arrived {:?}", v.id, v.state.x, v.state.y, v.state.velocity, v.arrived);
-    }
-    eprintln!("closest {closest:.2} stats {:?} / {:?}", a.stream_stats(), b.stream_stats());
     for v in &fleet {
         assert!(v.arrived.is_some(), "{} did not arrive: at ({:.1}, {:.1})", v.id, v.state.x, v.state.y);
     }
@@ -170,7 +196,12 @@ async fn four_vehicles_on_two_instances_swap_sides_apart() {
     assert!(by.iter().any(|i| i == "a") && by.iter().any(|i| i == "b"), "both instances planned: {by:?}");
     // Each instance planned around the other's vehicles by the intents it heard.
     assert!(a.stream_stats().intents > 0 && b.stream_stats().intents > 0, "{:?} / {:?}", a.stream_stats(), b.stream_stats());
-    println!("antipodal swap of 4 over two instances: closest approach {closest:.3} m, arrivals {:?}", fleet.iter().map(|v| v.arrived).collect::<Vec<_>>());
+    println!(
+        "antipodal swap of 4 over two instances: closest approach {closest:.3} m, arrivals {:?}, gave way late {} / {}",
+        fleet.iter().map(|v| v.arrived).collect::<Vec<_>>(),
+        a.stream_stats().gave_way_late,
+        b.stream_stats().gave_way_late
+    );
     c.close().await.unwrap();
     a.close().await;
     b.close().await;
@@ -190,6 +221,29 @@ async fn a_quiet_vehicle_is_still_flown_around() {
     let (closest, _) = fly(&c, "zf2", &mut fleet, &WorldSpec::default(), 300).await;
     assert!(fleet[0].arrived.is_some(), "the flyer did not arrive: at ({:.1}, {:.1})", fleet[0].state.x, fleet[0].state.y);
     assert!(closest > 0.0, "the flyer touched the quiet vehicle: gap {closest:.2} m");
+    c.close().await.unwrap();
+    a.close().await;
+    b.close().await;
+}
+
+/// The swap of eight through a real router, four vehicles planned by each instance, both clients of
+/// zenohd (so are the ground stations).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn eight_vehicles_swap_sides_through_a_router() {
+    let (_router, a, b, c) = two_routed_instances("zf3").await;
+    let mut fleet = antipodal(ids("uav", 4), 60.0);
+    let (closest, by) = fly(&c, "zf3", &mut fleet, &WorldSpec::default(), 600).await;
+    for v in &fleet {
+        assert!(v.arrived.is_some(), "{} did not arrive: at ({:.1}, {:.1})", v.id, v.state.x, v.state.y);
+    }
+    assert!(closest > 0.0, "two footprints touched: gap {closest:.3} m; {:?} / {:?}", a.stream_stats(), b.stream_stats());
+    assert!(by.iter().any(|i| i == "a") && by.iter().any(|i| i == "b"), "both instances planned: {by:?}");
+    println!(
+        "antipodal swap of 8 through a router: closest approach {closest:.3} m, arrivals {:?}, gave way late {} / {}",
+        fleet.iter().map(|v| v.arrived).collect::<Vec<_>>(),
+        a.stream_stats().gave_way_late,
+        b.stream_stats().gave_way_late
+    );
     c.close().await.unwrap();
     a.close().await;
     b.close().await;

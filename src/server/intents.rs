@@ -51,7 +51,7 @@ impl Intent {
 
     /// The path on the clock of a plan whose t = 0 is `t_ref` (Unix seconds).
     pub fn announced(&self, t_ref: f64) -> Announced {
-        Announced { t_start: self.stamp - t_ref, dt: self.dt, points: self.path.iter().map(|p| (p[0], p[1])).collect(), radius: self.radius }
+        Announced::new(self.stamp - t_ref, self.dt, self.path.iter().map(|p| (p[0], p[1])).collect(), self.radius)
     }
 }
 

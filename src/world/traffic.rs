@@ -51,9 +51,16 @@ pub struct Announced {
     pub dt: f64,
     pub points: Vec<(f64, f64)>,
     pub radius: f64,
+    /// Fastest speed along the path, m/s (every rollout asks: kept, not recounted).
+    top_speed: f64,
 }
 
 impl Announced {
+    pub fn new(t_start: f64, dt: f64, points: Vec<(f64, f64)>, radius: f64) -> Self {
+        let top_speed = points.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1) / dt).fold(0.0, f64::max);
+        Announced { t_start, dt, points, radius, top_speed }
+    }
+
     /// Index of the piece that holds time `t` (before the start: the first point, held).
     fn piece(&self, t: f64) -> Option<usize> {
         let u = (t - self.t_start) / self.dt;
@@ -127,7 +134,7 @@ impl Announced {
 
     /// Fastest speed along the path, m/s.
     pub fn speed(&self) -> f64 {
-        self.points.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1) / self.dt).fold(0.0, f64::max)
+        self.top_speed
     }
 }
 
@@ -241,7 +248,7 @@ mod tests {
     #[test]
     fn an_announced_path_is_measured_exactly_piece_by_piece() {
         // North 10 m per 1 s piece for two pieces, then at rest at (20, 0).
-        let path = Announced { t_start: 1.0, dt: 1.0, points: vec![(0.0, 0.0), (10.0, 0.0), (20.0, 0.0)], radius: 1.0 };
+        let path = Announced::new(1.0, 1.0, vec![(0.0, 0.0), (10.0, 0.0), (20.0, 0.0)], 1.0);
         assert_eq!(path.at(0.0), (0.0, 0.0));
         assert_eq!(path.at(1.5), (5.0, 0.0));
         assert_eq!(path.at(9.0), (20.0, 0.0));

@@ -124,3 +124,39 @@ pub fn payload(s: &zenoh::sample::Sample) -> Value {
     serde_json::from_slice(&s.payload().to_bytes()).unwrap()
 }
 
+
+/// A child process killed (and reaped) when dropped.
+pub struct Killed(pub std::process::Child);
+
+impl Drop for Killed {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// A real zenoh router (zenohd, on `PATH` or in `$ZENOHD`; `.ci/run` installs it) on loopback
+/// `port`, once it listens.
+pub fn zenohd(port: u16) -> Killed {
+    use std::process::{Command, Stdio};
+    let bin = std::env::var("ZENOHD").unwrap_or_else(|_| "zenohd".into());
+    let child = Command::new(&bin)
+        .args(["--listen", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start `{bin}` ({e}): install it with `cargo install zenohd --locked --version 1.10.2`, or set ZENOHD"));
+    let t0 = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(t0.elapsed() < Duration::from_secs(20), "zenohd did not listen on {port}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Killed(child)
+}
+
+/// A zenoh client of the router on `router`: everything it sends and hears goes through it.
+pub fn client_config(router: u16) -> zenoh::Config {
+    let mut c = zconfig(&[], &[router]);
+    c.insert_json5("mode", r#""client""#).unwrap();
+    c
+}

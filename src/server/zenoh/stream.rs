@@ -91,8 +91,9 @@ enum Heard {
 /// periods of the waiting vehicle (and never over a second). Waiting is the safe side: a vehicle
 /// without a new command flies the path it announced, which the others avoid, while two plans made
 /// at once are each checked against the other's old path only. But a vehicle whose planner froze
-/// holds up the others this long, once (after that its intent is too old to be waited for).
-const GIVE_WAY_PERIODS: f64 = 2.0;
+/// holds up the others this long, once (after that its intent is too old to be waited for). Two
+/// periods were too few for a chain of eight plans, each among seven others, on 2 cores.
+const GIVE_WAY_PERIODS: f64 = 5.0;
 
 /// What an instance reads of another's command.
 #[derive(serde::Deserialize)]
