@@ -1,4 +1,10 @@
 //! The objective J = sum of weight * term (paper Eq. 8): which critics, with which weights.
+//!
+//! [`COMPOSITIONS`] is the registry: every objective kind's terms, each with its wire name (its key
+//! in `weights` and in `score` and `evaluation` entries), its default weight and how to build its
+//! critic, and what the terms need measured along a rollout. Validation, the spec's weights map, the
+//! `GET /v1/objectives` reply and the page's weight fields all read it, so a new term is a file in
+//! `critics/` and one `Term` here (README, "Adding a critic").
 
 use serde::{Deserialize, Serialize};
 
@@ -33,37 +39,217 @@ pub enum ObjectiveKind {
     Navigation,
 }
 
-/// Term weights (paper Table 2; `hysteresis` is ours and only the `progress` objective uses it).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Weights {
-    pub heading: f64,
-    pub velocity: f64,
-    pub distance: f64,
-    pub hysteresis: f64,
-    /// The `navigation` objective's time-of-arrival term.
-    pub arrival: f64,
+/// What a critic is built from: the request's settings and vehicle, and the map's cost-to-go to the
+/// target for a composition that measures along it.
+pub struct Build<'a> {
+    pub params: &'a PlannerParams,
+    pub vehicle: &'a Vehicle,
+    pub navigation: Option<&'a Arc<CostToGo>>,
 }
 
-impl Default for Weights {
-    fn default() -> Self {
-        Weights { heading: 1.0, velocity: 1.0, distance: 0.5, hysteresis: 0.05, arrival: 1.0 }
+impl Build<'_> {
+    fn clearance_scale(&self) -> f64 {
+        self.params.clearance_scale(self.vehicle)
     }
+}
+
+/// One term of an objective.
+pub struct Term {
+    /// The name on the wire: the key of its weight and of its value in `score` and `evaluation`.
+    /// Critics that do the same job in different objectives share a name, and so a weight.
+    pub name: &'static str,
+    /// Its weight when the request gives none (paper Table 2 for the paper's terms).
+    pub weight: f64,
+    pub build: fn(&Build) -> Box<dyn Critic>,
+}
+
+/// One objective kind: its terms and what they read from a rollout.
+pub struct Composition {
+    pub kind: ObjectiveKind,
+    pub terms: &'static [Term],
+    /// A term measures along the map's cost-to-go (`Build::navigation`), so the map must build one;
+    /// without it the planner flies `progress` instead.
+    pub navigation: bool,
+    pub needs: fn(&PlannerParams, &Vehicle) -> RolloutNeeds,
+    /// The planner setting that bounds how far the terms look at clearance (what
+    /// `RolloutNeeds::clearance_horizon` follows), named as a request names it.
+    pub clearance_setting: &'static str,
 }
 
 /// Refining the smallest clearance only this far (m) asks just whether a rollout touches: with the
 /// refinement tolerance of 0.05 m a clear rollout still reports a positive clearance.
 const CONTACT_ONLY: f64 = 0.1;
 
-/// Most terms an objective may have; terms are kept in a fixed array to stay off the heap per candidate.
-pub const MAX_TERMS: usize = 4;
+/// The registry. A name used in several objectives keeps one default weight (checked in the tests),
+/// since a request's weights are keyed by name alone.
+pub const COMPOSITIONS: &[Composition] = &[
+    Composition {
+        kind: ObjectiveKind::Paper,
+        terms: &[
+            Term { name: "heading", weight: 1.0, build: |_| Box::new(PaperHeading) },
+            Term { name: "velocity", weight: 1.0, build: |_| Box::new(PaperVelocity) },
+            Term { name: "distance", weight: 0.5, build: |b| Box::new(PaperDistance { influence: b.params.obstacle_influence }) },
+        ],
+        navigation: false,
+        needs: |p, _| RolloutNeeds { clearance_reach: p.obstacle_influence, escape: None, stop_at_goal: false, straighten: None },
+        clearance_setting: "obstacle_influence",
+    },
+    Composition {
+        kind: ObjectiveKind::Progress,
+        terms: &[
+            Term { name: "heading", weight: 1.0, build: |_| Box::new(Heading) },
+            Term { name: "velocity", weight: 1.0, build: |_| Box::new(Progress) },
+            Term { name: "distance", weight: 0.5, build: |b| Box::new(Clearance { scale: b.clearance_scale() }) },
+            Term { name: "hysteresis", weight: 0.05, build: |_| Box::new(Hysteresis) },
+        ],
+        navigation: false,
+        needs: |p, v| RolloutNeeds { clearance_reach: p.clearance_scale(v), escape: None, stop_at_goal: true, straighten: None },
+        clearance_setting: "clearance_scale",
+    },
+    Composition {
+        kind: ObjectiveKind::Navigation,
+        terms: &[
+            Term {
+                name: "arrival",
+                weight: 1.0,
+                build: |b| {
+                    let p = b.params;
+                    let navigation = b.navigation.expect("the navigation objective is built with the map's cost-to-go").clone();
+                    Box::new(Arrival::new(navigation, Response::new(b.vehicle, p.dt, p.envelope), p.mode != Mode::Holonomic))
+                },
+            },
+            Term { name: "distance", weight: 0.5, build: |b| Box::new(EscapeClearance { scale: b.clearance_scale() }) },
+            Term { name: "hysteresis", weight: 0.05, build: |_| Box::new(Hysteresis) },
+            #[cfg(test)]
+            Term { name: "probe", weight: 0.0, build: |_| Box::new(crate::critics::Probe) },
+        ],
+        navigation: true,
+        needs: |p, v| RolloutNeeds {
+            clearance_reach: CONTACT_ONLY,
+            escape: Some(Escape { acceleration: scaling::escape_acceleration(v), after: p.dt + scaling::escape_lag(v), reach: p.clearance_scale(v) }),
+            stop_at_goal: true,
+            straighten: Some(Straighten { after: ((scaling::straighten_after(v) / p.dt).round() as usize).max(1), keep_lateral: p.mode == Mode::Holonomic }),
+        },
+        clearance_setting: "clearance_scale",
+    },
+];
+
+/// The registered composition of `kind`.
+pub fn composition(kind: ObjectiveKind) -> &'static Composition {
+    COMPOSITIONS.iter().find(|c| c.kind == kind).expect("every objective kind is registered")
+}
+
+/// The first term of each name, in registry order: the names a request may weight, with their
+/// defaults.
+pub fn weight_terms() -> impl Iterator<Item = &'static Term> {
+    let all = || COMPOSITIONS.iter().flat_map(|c| c.terms);
+    all().enumerate().filter(move |&(i, t)| !all().take(i).any(|u| u.name == t.name)).map(|(_, t)| t)
+}
+
+/// Most terms an objective has: the length of a score's fixed array, which keeps scores off the
+/// heap per candidate.
+pub const MAX_TERMS: usize = {
+    let (mut i, mut most) = (0, 0);
+    while i < COMPOSITIONS.len() {
+        if COMPOSITIONS[i].terms.len() > most {
+            most = COMPOSITIONS[i].terms.len();
+        }
+        i += 1;
+    }
+    most
+};
+
+/// Term weights by term name: every name of the registry, with the request's value or the term's
+/// default. A name no term has is refused when read, naming the field (`planner.weights.foo`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Weights(Vec<(&'static str, f64)>);
+
+impl Default for Weights {
+    fn default() -> Self {
+        Weights(weight_terms().map(|t| (t.name, t.weight)).collect())
+    }
+}
+
+impl Weights {
+    /// The weight of the term `name` (a registered name).
+    pub fn get(&self, name: &str) -> f64 {
+        self.0.iter().find(|(n, _)| *n == name).map(|&(_, w)| w).expect("weights hold every registered name")
+    }
+    pub fn iter(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        self.0.iter().copied()
+    }
+}
+
+impl Serialize for Weights {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_map(self.iter())
+    }
+}
+
+/// A registered term name, read as a map key so that a wrong one is refused at its own path.
+struct WeightName(&'static str);
+
+impl<'de> Deserialize<'de> for WeightName {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = WeightName;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a term name")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<WeightName, E> {
+                match weight_terms().find(|t| t.name == v) {
+                    Some(t) => Ok(WeightName(t.name)),
+                    None => {
+                        let known: Vec<String> = weight_terms().map(|t| format!("`{}`", t.name)).collect();
+                        Err(E::custom(format_args!("unknown term `{v}`, expected one of {}", known.join(", "))))
+                    }
+                }
+            }
+        }
+        d.deserialize_str(Visitor)
+    }
+}
+
+impl<'de> Deserialize<'de> for Weights {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Weights;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a map of term names to weights")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Weights, A::Error> {
+                let mut weights = Weights::default();
+                let mut given: Vec<&'static str> = Vec::new();
+                while let Some(WeightName(name)) = map.next_key()? {
+                    if given.contains(&name) {
+                        return Err(serde::de::Error::duplicate_field(name));
+                    }
+                    given.push(name);
+                    let w: f64 = map.next_value()?;
+                    weights.0.iter_mut().filter(|(n, _)| *n == name).for_each(|(_, v)| *v = w);
+                }
+                Ok(weights)
+            }
+        }
+        d.deserialize_map(Visitor)
+    }
+}
 
 pub struct Objective {
-    terms: Vec<(Box<dyn Critic>, f64)>,
+    terms: Vec<Weighted>,
     /// What the terms need measured along each rollout.
     pub needs: RolloutNeeds,
     /// One term's values over a cycle's rollouts, reused.
     column: Vec<f64>,
+}
+
+/// A built term with its name and weight.
+struct Weighted {
+    name: &'static str,
+    critic: Box<dyn Critic>,
+    weight: f64,
 }
 
 /// What an objective's terms read from a rollout, so that the rollout measures that and no more.
@@ -80,6 +266,15 @@ pub struct RolloutNeeds {
     pub straighten: Option<Straighten>,
 }
 
+impl RolloutNeeds {
+    /// The farthest clearance (m) any term looks at: how far the map's clearance field must reach.
+    /// With an escape clearance that is its reach (the smallest clearance then only asks whether the
+    /// rollout touches).
+    pub fn clearance_horizon(&self) -> f64 {
+        self.escape.map_or(self.clearance_reach, |e| e.reach)
+    }
+}
+
 /// Term values of one rollout, in the objective's order, and their weighted sum.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Score {
@@ -91,56 +286,24 @@ impl Objective {
     /// The objective of `p`. `navigation` is the cost-to-go the `navigation` objective measures
     /// along; without one that objective is `progress`.
     pub fn new(p: &PlannerParams, vehicle: &Vehicle, navigation: Option<Arc<CostToGo>>) -> Self {
-        let w = &p.weights;
-        let scale = p.clearance_scale(vehicle);
-        let (terms, needs): (Vec<(Box<dyn Critic>, f64)>, _) = match (p.objective, navigation) {
-            (ObjectiveKind::Navigation, Some(nav)) => (
-                vec![
-                    (Box::new(Arrival::new(nav, Response::new(vehicle, p.dt, p.envelope), p.mode != Mode::Holonomic)), w.arrival),
-                    (Box::new(EscapeClearance { scale }), w.distance),
-                    (Box::new(Hysteresis), w.hysteresis),
-                ],
-                RolloutNeeds {
-                    clearance_reach: CONTACT_ONLY,
-                    escape: Some(Escape { acceleration: scaling::escape_acceleration(vehicle), after: p.dt + scaling::escape_lag(vehicle), reach: scale }),
-                    stop_at_goal: true,
-                    straighten: Some(Straighten {
-                        after: ((scaling::straighten_after(vehicle) / p.dt).round() as usize).max(1),
-                        keep_lateral: p.mode == Mode::Holonomic,
-                    }),
-                },
-            ),
-            (ObjectiveKind::Paper, _) => (
-                vec![
-                    (Box::new(PaperHeading), w.heading),
-                    (Box::new(PaperVelocity), w.velocity),
-                    (Box::new(PaperDistance { influence: p.obstacle_influence }), w.distance),
-                ],
-                RolloutNeeds { clearance_reach: p.obstacle_influence, escape: None, stop_at_goal: false, straighten: None },
-            ),
-            (ObjectiveKind::Progress | ObjectiveKind::Navigation, _) => (
-                vec![
-                    (Box::new(Heading), w.heading),
-                    (Box::new(Progress), w.velocity),
-                    (Box::new(Clearance { scale }), w.distance),
-                    (Box::new(Hysteresis), w.hysteresis),
-                ],
-                RolloutNeeds { clearance_reach: scale, escape: None, stop_at_goal: true, straighten: None },
-            ),
-        };
-        assert!(terms.len() <= MAX_TERMS);
-        Objective { terms, needs, column: Vec::new() }
+        let mut c = composition(p.objective);
+        if c.navigation && navigation.is_none() {
+            c = composition(ObjectiveKind::Progress);
+        }
+        let build = Build { params: p, vehicle, navigation: navigation.as_ref() };
+        let terms = c.terms.iter().map(|t| Weighted { name: t.name, critic: (t.build)(&build), weight: p.weights.get(t.name) }).collect();
+        Objective { terms, needs: (c.needs)(p, vehicle), column: Vec::new() }
     }
 
     /// Term names in order, as they appear on the wire.
     pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
-        self.terms.iter().map(|(c, _)| c.name())
+        self.terms.iter().map(|t| t.name)
     }
 
     /// Let every term prepare for a new cycle.
     pub fn prepare(&mut self, cx: &CycleContext) {
-        for (critic, _) in &mut self.terms {
-            critic.prepare(cx);
+        for t in &mut self.terms {
+            t.critic.prepare(cx);
         }
     }
 
@@ -150,14 +313,47 @@ impl Objective {
         for (_, s) in rollouts.iter_mut() {
             *s = Score::default();
         }
-        for (i, (critic, weight)) in self.terms.iter().enumerate() {
+        for (i, t) in self.terms.iter().enumerate() {
             self.column.clear();
-            self.column.extend(rollouts.iter().map(|(r, _)| critic.score(cx, r)));
-            critic.normalise(&mut self.column, eligible);
+            self.column.extend(rollouts.iter().map(|(r, _)| t.critic.score(cx, r)));
+            t.critic.normalise(&mut self.column, eligible);
             for ((_, s), &v) in rollouts.iter_mut().zip(&self.column) {
                 s.terms[i] = v;
-                s.total += weight * v;
+                s.total += t.weight * v;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_name_keeps_one_default_weight() {
+        for c in COMPOSITIONS {
+            for t in c.terms {
+                let first = weight_terms().find(|u| u.name == t.name).expect("listed");
+                assert_eq!(t.weight, first.weight, "{} in {:?}", t.name, c.kind);
+            }
+        }
+    }
+
+    #[test]
+    fn every_kind_is_registered_once() {
+        for kind in [ObjectiveKind::Paper, ObjectiveKind::Progress, ObjectiveKind::Navigation] {
+            assert_eq!(COMPOSITIONS.iter().filter(|c| c.kind == kind).count(), 1, "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn weights_read_as_before() {
+        let w: Weights = serde_json::from_str(r#"{"heading": 2, "arrival": 0.5}"#).unwrap();
+        assert_eq!((w.get("heading"), w.get("arrival"), w.get("distance")), (2.0, 0.5, 0.5));
+        let json = serde_json::to_value(Weights::default()).unwrap();
+        assert_eq!(json, serde_json::json!({"heading": 1.0, "velocity": 1.0, "distance": 0.5, "hysteresis": 0.05, "arrival": 1.0, "probe": 0.0}));
+        let e = serde_json::from_str::<Weights>(r#"{"foo": 1}"#).unwrap_err().to_string();
+        assert!(e.contains("unknown term `foo`, expected one of `heading`, `velocity`, `distance`, `hysteresis`, `arrival`"), "{e}");
+        assert!(serde_json::from_str::<Weights>(r#"{"heading": 1, "heading": 2}"#).is_err());
     }
 }

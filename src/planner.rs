@@ -92,10 +92,7 @@ impl PlannerParams {
     }
     /// The farthest clearance (m) any term of the objective looks at.
     pub fn clearance_horizon(&self, v: &Vehicle) -> f64 {
-        match self.objective {
-            ObjectiveKind::Paper => self.obstacle_influence,
-            ObjectiveKind::Progress | ObjectiveKind::Navigation => self.clearance_scale(v),
-        }
+        (crate::objective::composition(self.objective).needs)(self, v).clearance_horizon()
     }
 }
 

@@ -281,7 +281,8 @@ pub const MAX_REPORTED_CLEARANCE: f64 = 1.0e6;
 
 /// A planner for one request; the `navigation` objective gets the map's cost-to-go to the goal.
 pub fn planner_for(vehicle: &crate::vehicle::Vehicle, params: &crate::planner::PlannerParams, map: &Map, goal: &crate::rollout::Goal) -> Planner {
-    let navigation = (params.objective == crate::objective::ObjectiveKind::Navigation)
+    let navigation = crate::objective::composition(params.objective)
+        .navigation
         .then(|| map.navigation(goal.position, vehicle.radius, params.clearance_scale(vehicle), crate::scaling::navigation_spacing(vehicle)));
     Planner::with_navigation(vehicle, params, navigation)
 }

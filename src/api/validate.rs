@@ -91,13 +91,7 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
         positive("planner.turn_rate_resolution", r)?;
     }
     let (speed_resolution, turn_rate_resolution) = (p.speed_resolution(v), p.turn_rate_resolution(v));
-    for (name, w) in [
-        ("heading", p.weights.heading),
-        ("velocity", p.weights.velocity),
-        ("distance", p.weights.distance),
-        ("hysteresis", p.weights.hysteresis),
-        ("arrival", p.weights.arrival),
-    ] {
+    for (name, w) in p.weights.iter() {
         non_negative(&format!("planner.weights.{name}"), w)?;
     }
     positive("planner.horizon", p.horizon)?;
@@ -116,10 +110,7 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
         positive("planner.clearance_scale", c)?;
     }
     if p.clearance_horizon(v) > limits.max_clearance_horizon {
-        let field = match p.objective {
-            crate::objective::ObjectiveKind::Paper => "planner.obstacle_influence",
-            crate::objective::ObjectiveKind::Progress | crate::objective::ObjectiveKind::Navigation => "planner.clearance_scale",
-        };
+        let field = format!("planner.{}", crate::objective::composition(p.objective).clearance_setting);
         return Err(ApiError::too_large(field, format!("must be at most {} m", limits.max_clearance_horizon)));
     }
     let steps_per_rollout = p.rollout_steps();

@@ -154,9 +154,6 @@ pub fn capped_then_free(length: f64, u: f64, a: f64, cap: f64, capped: f64, top:
 }
 
 impl Critic for Arrival {
-    fn name(&self) -> &'static str {
-        "arrival"
-    }
     fn prepare(&mut self, cx: &CycleContext) {
         self.reference = self.time_to_go(cx.state, cx.goal);
     }

@@ -10,9 +10,6 @@ pub struct PaperDistance {
 }
 
 impl Critic for PaperDistance {
-    fn name(&self) -> &'static str {
-        "distance"
-    }
     fn score(&self, _: &CycleContext, r: &Rollout) -> f64 {
         (r.min_clearance / self.influence).clamp(0.0, 1.0)
     }
@@ -26,9 +23,6 @@ pub struct Clearance {
 }
 
 impl Critic for Clearance {
-    fn name(&self) -> &'static str {
-        "distance"
-    }
     fn score(&self, cx: &CycleContext, r: &Rollout) -> f64 {
         PaperDistance { influence: self.scale }.score(cx, r)
     }
@@ -43,9 +37,6 @@ pub struct EscapeClearance {
 }
 
 impl Critic for EscapeClearance {
-    fn name(&self) -> &'static str {
-        "distance"
-    }
     fn score(&self, _: &CycleContext, r: &Rollout) -> f64 {
         (r.escape_clearance / self.scale).clamp(0.0, 1.0)
     }

@@ -9,9 +9,6 @@ use std::f64::consts::PI;
 pub struct PaperHeading;
 
 impl Critic for PaperHeading {
-    fn name(&self) -> &'static str {
-        "heading"
-    }
     fn score(&self, cx: &CycleContext, r: &Rollout) -> f64 {
         let psi_tn = bearing((r.end.x, r.end.y), cx.goal.position);
         1.0 - wrap_angle(psi_tn - r.end.heading).abs() / PI
@@ -24,9 +21,6 @@ impl Critic for PaperHeading {
 pub struct Heading;
 
 impl Critic for Heading {
-    fn name(&self) -> &'static str {
-        "heading"
-    }
     fn score(&self, cx: &CycleContext, r: &Rollout) -> f64 {
         if r.arrival.is_some() { 1.0 } else { PaperHeading.score(cx, r) }
     }

@@ -14,9 +14,6 @@ fn keeps(current: f64, candidate: f64) -> bool {
 }
 
 impl Critic for Hysteresis {
-    fn name(&self) -> &'static str {
-        "hysteresis"
-    }
     fn score(&self, cx: &CycleContext, r: &Rollout) -> f64 {
         let v = &cx.state.velocity;
         let kept = keeps(v.vy, r.command.vy) as u8 + keeps(v.omega, r.command.omega) as u8;

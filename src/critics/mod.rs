@@ -1,11 +1,14 @@
 //! Objective terms ("critics", after nav2's DWB controller). Each critic scores one rollout in [0, 1]
 //! for one reason; the planner only weights and adds them (paper Eq. 8) and knows none of them.
-//! A new term is a new file here and a line in `objective`.
+//! A new term is a new file here and a `Term` in `objective::COMPOSITIONS`, which gives it its
+//! name on the wire and its default weight (README, "Adding a critic").
 
 mod arrival;
 mod distance;
 mod heading;
 mod hysteresis;
+#[cfg(test)]
+mod probe;
 mod turn_circle;
 mod velocity;
 
@@ -13,6 +16,8 @@ pub use arrival::{Arrival, capped_then_free, least_time};
 pub use distance::{Clearance, EscapeClearance, PaperDistance};
 pub use heading::{Heading, PaperHeading};
 pub use hysteresis::Hysteresis;
+#[cfg(test)]
+pub use probe::Probe;
 pub use velocity::{PaperVelocity, Progress};
 
 use crate::rollout::{Goal, Rollout};
@@ -29,9 +34,9 @@ pub struct CycleContext<'a> {
     pub distance_to_goal: f64,
 }
 
+/// One term of the objective. Its name and weight are the registry's (`objective::Term`), not its own,
+/// so that one critic can serve under the name of the job it does.
 pub trait Critic: Send + Sync {
-    /// The term's name on the wire (`score` and `evaluation` entries) and in weights.
-    fn name(&self) -> &'static str;
     /// Called once per cycle before any rollout is scored: for what depends only on the cycle.
     fn prepare(&mut self, _cx: &CycleContext) {}
     /// The term's value for one rollout, higher is better: in [0, 1], or any finite value if

@@ -7,9 +7,6 @@ use crate::rollout::Rollout;
 pub struct PaperVelocity;
 
 impl Critic for PaperVelocity {
-    fn name(&self) -> &'static str {
-        "velocity"
-    }
     fn score(&self, cx: &CycleContext, r: &Rollout) -> f64 {
         let ratio = (r.command.speed() / cx.vehicle.vx_max).min(1.0);
         if cx.distance_to_goal > cx.goal.radius { ratio } else { 1.0 - ratio }
@@ -23,9 +20,6 @@ impl Critic for PaperVelocity {
 pub struct Progress;
 
 impl Critic for Progress {
-    fn name(&self) -> &'static str {
-        "velocity"
-    }
     fn score(&self, cx: &CycleContext, r: &Rollout) -> f64 {
         let (gained, time) = match r.arrival {
             Some(t) => (cx.distance_to_goal - cx.goal.distance(r.end.x, r.end.y), t),
