@@ -92,6 +92,18 @@ paths:
                 type: array
                 items: { $ref: "#/components/schemas/Scenario" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+  /v1/objectives:
+    get:
+      summary: The objectives and their terms, with each term's name (its key in planner.weights and in scores) and default weight.
+      responses:
+        "200":
+          description: Every objective kind, each with its terms in the order it adds them.
+          content:
+            application/json:
+              schema:
+                type: array
+                items: { $ref: "#/components/schemas/ObjectiveTerms" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
   /healthz:
     get:
       summary: Liveness and readiness; answers without touching the planning pool.
@@ -204,14 +216,8 @@ components:
         tau_omega: { type: number, exclusiveMinimum: 0, maximum: 60, default: 0.5, description: "Turn-rate response time constant, s." }
     Weights:
       type: object
-      additionalProperties: false
-      description: Term weights of J = sum weight * term (paper Table 2).
-      properties:
-        heading: { type: number, minimum: 0, default: 1.0, maximum: 1000000 }
-        velocity: { type: number, minimum: 0, default: 1.0, maximum: 1000000 }
-        distance: { type: number, minimum: 0, default: 0.5, maximum: 1000000 }
-        hysteresis: { type: number, minimum: 0, default: 0.05, description: "The progress and navigation objectives' side-keeping term.", maximum: 1000000 }
-        arrival: { type: number, minimum: 0, default: 1.0, description: "The navigation objective's estimated-time-of-arrival term.", maximum: 1000000 }
+      description: "Term weights of J = sum weight * term (paper Eq. 8, Table 2), keyed by term name. The names and their default weights are the ones GET /v1/objectives lists (a name serves every objective that has a term of that name); a term left out takes its default, and a name no objective has is refused (400, field planner.weights.<name>, the message listing the known names)."
+      additionalProperties: { type: number, minimum: 0, maximum: 1000000 }
     Planner:
       type: object
       additionalProperties: false
@@ -322,7 +328,7 @@ components:
         max_time: { type: number, exclusiveMinimum: 0, default: 300, description: "Simulated-time budget, s (at most 1200 by default, configurable).", maximum: 1200 }
     Score:
       type: object
-      description: "Term values in [0, 1] by name and their weighted `total`: distance (every objective), heading and velocity (progress and paper), arrival (navigation), hysteresis (navigation and progress)."
+      description: "Term values in [0, 1] by term name, the objective's terms as GET /v1/objectives lists them (distance is in every objective), and their weighted `total`."
       required: [distance, total]
       additionalProperties: { type: number }
     PredictedPoint:
@@ -432,6 +438,21 @@ components:
             mean_speed: { type: number }
             max_speed: { type: number }
             max_lateral_speed: { type: number }
+    ObjectiveTerms:
+      type: object
+      additionalProperties: false
+      required: [objective, terms]
+      properties:
+        objective: { enum: [navigation, progress, paper] }
+        terms:
+          type: array
+          items:
+            type: object
+            additionalProperties: false
+            required: [name, weight]
+            properties:
+              name: { type: string, description: "The term's key in planner.weights and in score and evaluation entries." }
+              weight: { type: number, minimum: 0, description: "Its weight when planner.weights leaves it out." }
     Scenario:
       type: object
       additionalProperties: false

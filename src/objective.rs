@@ -356,4 +356,30 @@ mod tests {
         assert!(e.contains("unknown term `foo`, expected one of `heading`, `velocity`, `distance`, `hysteresis`, `arrival`"), "{e}");
         assert!(serde_json::from_str::<Weights>(r#"{"heading": 1, "heading": 2}"#).is_err());
     }
+
+    /// The README's "Adding a critic", followed: `critics::Probe` is one file and one `Term` above
+    /// (both under cfg(test)), and with nothing else it is weighted, scored in every evaluation entry
+    /// of a plan reply and listed by GET /v1/objectives.
+    #[test]
+    fn a_critic_registered_in_one_place_reaches_the_wire() {
+        let listed = crate::api::objectives();
+        let navigation = listed.iter().find(|o| o.objective == ObjectiveKind::Navigation).unwrap();
+        assert!(navigation.terms.iter().any(|t| t.name == "probe" && t.weight == 0.0));
+        let request = |weights: &str| {
+            let body = format!(
+                r#"{{"world": {{"obstacles": [{{"type": "circle", "center": [40, 0], "radius": 4}}]}}, "state": {{"position": [0, 0], "velocity": [10, 0, 0]}},
+                    "goal": {{"position": [130, 0]}}, "planner": {{"weights": {weights}}}, "evaluation": true}}"#
+            );
+            let req: crate::api::PlanRequest = crate::api::parse(body.as_bytes()).unwrap();
+            serde_json::to_value(crate::api::Engine::default().plan(&req).unwrap()).unwrap()
+        };
+        let (plain, weighted) = (request("{}"), request(r#"{"probe": 2}"#));
+        let (plain, weighted) = (plain["evaluation"].as_array().unwrap(), weighted["evaluation"].as_array().unwrap());
+        assert_eq!(plain.len(), weighted.len());
+        for (a, b) in plain.iter().zip(weighted) {
+            let probe = a["probe"].as_f64().expect("every entry scores the probe");
+            assert!((probe - a["command"][0].as_f64().unwrap() / 30.0).abs() < 1e-12, "{a}");
+            assert!((b["total"].as_f64().unwrap() - a["total"].as_f64().unwrap() - 2.0 * probe).abs() < 1e-9, "{a} {b}");
+        }
+    }
 }

@@ -102,6 +102,40 @@ async fn simulate_a_scenario() {
     assert!(r["min_clearance"].is_f64(), "{}", r["min_clearance"]);
 }
 
+/// GET /v1/objectives names exactly the terms a plan of each objective scores, and weighting every
+/// listed term at its listed default is the same as leaving the weights out.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_objectives_list_the_terms_replies_score() {
+    let s = Server::default().await;
+    let c = client();
+    let list: Value = c.get(s.url("/v1/objectives")).send().await.unwrap().json().await.unwrap();
+    let kinds: Vec<&str> = list.as_array().unwrap().iter().map(|o| o["objective"].as_str().unwrap()).collect();
+    assert_eq!(kinds, ["paper", "progress", "navigation"]);
+    let scored = |m: &Value, skip: &[&str]| -> Vec<String> {
+        let mut k: Vec<String> = m.as_object().unwrap().keys().filter(|k| !skip.contains(&k.as_str())).cloned().collect();
+        k.sort_unstable();
+        k
+    };
+    for o in list.as_array().unwrap() {
+        let terms = o["terms"].as_array().unwrap();
+        let mut names: Vec<String> = terms.iter().map(|t| t["name"].as_str().unwrap().to_string()).collect();
+        names.sort_unstable();
+        let mut req = plan_request("aligned");
+        req["planner"]["objective"] = o["objective"].clone();
+        req["evaluation"] = json!(true);
+        let (status, _, plain) = post(&c, &s.url("/v1/plan"), &req).await;
+        assert_eq!(status, 200, "{plain}");
+        assert_eq!(scored(&plain["score"], &["total"]), names, "{}", o["objective"]);
+        for e in plain["evaluation"].as_array().unwrap() {
+            assert_eq!(scored(e, &["command", "admissible", "straightened", "total"]), names);
+        }
+        req["planner"]["weights"] = terms.iter().map(|t| (t["name"].as_str().unwrap().to_string(), t["weight"].clone())).collect::<serde_json::Map<_, _>>().into();
+        let (status, _, weighted) = post(&c, &s.url("/v1/plan"), &req).await;
+        assert_eq!(status, 200, "{weighted}");
+        assert_eq!((&weighted["command"], &weighted["score"]), (&plain["command"], &plain["score"]), "{}", o["objective"]);
+    }
+}
+
 /// (request mutation, expected status, expected field)
 fn bad_inputs() -> Vec<(&'static str, Value, u16, Option<&'static str>)> {
     let base = plan_request("aligned");
@@ -117,6 +151,8 @@ fn bad_inputs() -> Vec<(&'static str, Value, u16, Option<&'static str>)> {
         ("huge number", with(&|v| v["state"]["heading"] = json!(1e300)), 400, Some("state.heading")),
         ("unknown mode", with(&|v| v["planner"]["mode"] = json!("rocket")), 400, Some("planner.mode")),
         ("unknown field", with(&|v| v["planner"]["horizn"] = json!(5)), 400, Some("planner.horizn")),
+        ("unknown weight", with(&|v| v["planner"]["weights"] = json!({"heading": 1, "foo": 1})), 400, Some("planner.weights.foo")),
+        ("negative weight", with(&|v| v["planner"]["weights"] = json!({"distance": -0.5})), 400, Some("planner.weights.distance")),
         ("unknown obstacle type", with(&|v| v["world"]["obstacles"][0] = json!({"type": "hexagon"})), 400, Some("world.obstacles.0.type")),
         ("bad circle radius", with(&|v| v["world"]["obstacles"][1]["radius"] = json!(0)), 400, Some("world.obstacles.1.radius")),
         ("radius of the wrong type", with(&|v| v["world"]["obstacles"][2]["radius"] = json!("big")), 400, Some("world.obstacles.2.radius")),
@@ -157,6 +193,12 @@ async fn bad_input_gets_a_4xx_naming_the_field() {
             assert_eq!(e["field"], f, "{what}: {r}");
         }
     }
+    // An unknown weight's message names the terms there are.
+    let mut body = plan_request("aligned");
+    body["planner"]["weights"] = json!({"foo": 1});
+    let (_, _, r) = post(&c, &s.url("/v1/plan"), &body).await;
+    let message = r["error"]["message"].as_str().unwrap();
+    assert!(message.contains("`heading`, `velocity`, `distance`, `hysteresis`, `arrival`"), "{message}");
     // A number JSON can write but f64 cannot hold.
     let r = c.post(s.url("/v1/plan")).header("content-type", "application/json").body(r#"{"world":{},"state":{"position":[1e999,0]},"goal":{"position":[1,1]}}"#).send().await.unwrap();
     assert_eq!(r.status(), 400);

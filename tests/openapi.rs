@@ -34,6 +34,8 @@ fn the_schemas_do_refuse_what_they_should() {
     assert!(!errors(&spec, "PlanRequest", &unknown).is_empty());
     let wrong_mode = json!({"world": {}, "state": {"position": [0, 0]}, "goal": {"position": [1, 1]}, "planner": {"mode": "rocket"}});
     assert!(!errors(&spec, "PlanRequest", &wrong_mode).is_empty());
+    let negative_weight = json!({"world": {}, "state": {"position": [0, 0]}, "goal": {"position": [1, 1]}, "planner": {"weights": {"heading": -1}}});
+    assert!(!errors(&spec, "PlanRequest", &negative_weight).is_empty());
     let no_status = json!({"command": [0, 0, 0], "score": {"heading": 1, "velocity": 1, "distance": 1, "total": 3}, "predicted": [], "candidates": {"evaluated": 1, "admissible": 1}});
     assert!(!errors(&spec, "PlanReply", &no_status).is_empty());
 }
@@ -110,6 +112,8 @@ async fn real_replies_match_the_spec() {
 
     let r: Value = c.get(s.url("/v1/scenarios")).send().await.unwrap().json().await.unwrap();
     check_reply(&spec, "/v1/scenarios", "get", 200, &r);
+    let r: Value = c.get(s.url("/v1/objectives")).send().await.unwrap().json().await.unwrap();
+    check_reply(&spec, "/v1/objectives", "get", 200, &r);
     let r: Value = c.get(s.url("/healthz")).send().await.unwrap().json().await.unwrap();
     check_reply(&spec, "/healthz", "get", 200, &r);
 

@@ -287,6 +287,15 @@ pub fn planner_for(vehicle: &crate::vehicle::Vehicle, params: &crate::planner::P
     Planner::with_navigation(vehicle, params, navigation)
 }
 
+/// GET /v1/objectives: the registry (`objective::COMPOSITIONS`), so that a client learns the term
+/// names and default weights from the service instead of copying them.
+pub fn objectives() -> Vec<ObjectiveEntry> {
+    crate::objective::COMPOSITIONS
+        .iter()
+        .map(|c| ObjectiveEntry { objective: c.kind, terms: c.terms.iter().map(|t| TermEntry { name: t.name, weight: t.weight }).collect() })
+        .collect()
+}
+
 fn score_map(objective: &Objective, terms: &[f64], total: f64) -> ScoreMap {
     let mut m: ScoreMap = objective.names().zip(terms.iter().copied()).collect();
     m.insert("total", total);

@@ -138,6 +138,20 @@ pub struct Scenario {
 /// Term values by name (`heading`, `velocity`, `distance`, ...) and their weighted `total`.
 pub type ScoreMap = BTreeMap<&'static str, f64>;
 
+/// One objective kind as `GET /v1/objectives` lists it: its terms, in the order it adds them.
+#[derive(Clone, Debug, Serialize)]
+pub struct ObjectiveEntry {
+    pub objective: crate::objective::ObjectiveKind,
+    pub terms: Vec<TermEntry>,
+}
+
+/// A term's name (its key in `planner.weights` and in scores) and its default weight.
+#[derive(Clone, Debug, Serialize)]
+pub struct TermEntry {
+    pub name: &'static str,
+    pub weight: f64,
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct PredictedPoint {
     pub t: f64,

@@ -124,6 +124,10 @@ async fn scenarios() -> Response {
     reply::<_>(Ok(crate::scenarios::builtin()))
 }
 
+async fn objectives() -> Response {
+    reply::<_>(Ok(crate::api::objectives()))
+}
+
 async fn healthz() -> Response {
     json(StatusCode::OK, r#"{"status":"ok"}"#.into())
 }
@@ -161,7 +165,7 @@ async fn observe(State(svc): State<Arc<Service>>, req: Request, next: Next) -> R
     let method = req.method().clone();
     let path = req.uri().path().to_string();
     let route = match path.as_str() {
-        "/v1/plan" | "/v1/simulate" | "/v1/fleet" | "/v1/scenarios" | "/healthz" | "/metrics" => path.clone(),
+        "/v1/plan" | "/v1/simulate" | "/v1/fleet" | "/v1/scenarios" | "/v1/objectives" | "/healthz" | "/metrics" => path.clone(),
         p if p.starts_with("/v1/") => "/v1/other".into(),
         _ => "static".into(),
     };
@@ -204,6 +208,7 @@ pub fn router(svc: Arc<Service>) -> Router {
         .route("/v1/simulate", post(simulate).fallback(method_not_allowed))
         .route("/v1/fleet", post(fleet).fallback(method_not_allowed))
         .route("/v1/scenarios", get(scenarios))
+        .route("/v1/objectives", get(objectives))
         .route_layer(middleware::from_fn_with_state(svc.clone(), authorize));
     let mut metrics_route = Router::new().route("/metrics", get(metrics));
     if svc.config.metrics_need_token {
