@@ -174,6 +174,21 @@ describe('web page', { timeout: 600_000 }, () => {
     }
   });
 
+  it('shows a weight field for every term the service lists, and a new term with no page edit', async () => {
+    const listed = await (await fetch(`${base}/v1/objectives`)).json();
+    const want = [...new Set(listed.flatMap((o) => o.terms.map((t) => `planner.weights.${t.name}`)))];
+    const shown = () => page.$$eval('input[data-field^="planner.weights."]', (is) => is.map((i) => i.dataset.field));
+    await page.waitForFunction((n) => document.querySelectorAll('input[data-field^="planner.weights."]').length === n, want.length);
+    assert.deepEqual(await shown(), want);
+    // The same page against a service whose registry has one more term.
+    const other = await page.context().newPage();
+    await other.route('**/v1/objectives', (route) => route.fulfill({ json: [...listed, { objective: 'navigation', terms: [{ name: 'probe', weight: 0.5 }] }] }));
+    await other.goto(`${base}/`);
+    await other.waitForSelector('input[data-field="planner.weights.probe"]');
+    assert.equal(await other.inputValue('input[data-field="planner.weights.probe"]'), '0.5');
+    await other.close();
+  });
+
   it('draws a circle and a polygon, moves the start', async () => {
     const d0 = await exported();
     const n0 = d0.world.obstacles.length;

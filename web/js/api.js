@@ -47,6 +47,7 @@ async function call(method, path, body, timeoutMs) {
 }
 
 export const getScenarios = () => call('GET', 'v1/scenarios', undefined, 15000);
+export const getObjectives = () => call('GET', 'v1/objectives', undefined, 15000);
 export const simulate = (request) => call('POST', 'v1/simulate', request, 120000);
 export const plan = (request) => call('POST', 'v1/plan', request, 30000);
 export const fleet = (request) => call('POST', 'v1/fleet', request, 300000);

@@ -6,7 +6,7 @@ import { createStore } from './store.js';
 import { Camera } from './view.js';
 import { TOOLS, closePolygon, installTools, setTool } from './tools.js';
 import { render } from './render.js';
-import { Settings } from './settings.js';
+import { Settings, weightFields } from './settings.js';
 import { SelectionPanel } from './selection.js';
 import { Playback } from './playback.js';
 import { Charts } from './charts.js';
@@ -164,6 +164,13 @@ async function loadScenarios() {
   }
 }
 
+// The weight fields come from the service's list of objective terms; without it the service's
+// defaults apply and the panel shows none.
+async function loadWeights() {
+  const res = await api.getObjectives();
+  if (res.ok && Array.isArray(res.data)) settings.addWeights(weightFields(res.data));
+}
+
 // ---- Input ----
 
 installTools(canvas, {
@@ -244,4 +251,5 @@ settings.load({}, {});
 chrome(store.get(), {});
 fitView();
 heat.clear();
+loadWeights();
 loadScenarios();

@@ -28,18 +28,25 @@ export const VEHICLE_FIELDS = [
 export const PLANNER_FIELDS = [
   X('planner.speed_resolution', 'Speed resolution', 'm/s', 1, 'blank: follows the vehicle (1 m/s for the default one)'),
   { ...F('planner.turn_rate_resolution', 'Turn-rate resolution', '°/s', DEG, 1 * DEG, 1), blank: true, hint: 'blank: ω max / 20' },
-  F('planner.weights.heading', 'Weight: heading', '', 1, 1.0),
-  F('planner.weights.arrival', 'Weight: arrival', '', 1, 1.0),
-  F('planner.weights.velocity', 'Weight: velocity', '', 1, 1.0),
-  F('planner.weights.distance', 'Weight: distance', '', 1, 0.5),
   F('planner.horizon', 'Prediction horizon', 's', 1, 5),
   F('planner.dt', 'Sampling time dt', 's', 1, 0.2, 3),
   F('planner.obstacle_influence', 'Obstacle influence R max', 'm', 1, 30),
   X('planner.clearance_scale', 'Clearance scale', 'm', 4, 'blank: 8/3 of the footprint radius'),
-  X('planner.weights.hysteresis', 'Weight: hysteresis', '', 0.05),
 ];
 
 const ALL = [...VEHICLE_FIELDS, ...PLANNER_FIELDS];
+const WEIGHT = 'planner.weights.';
+const weightField = (name, weight) => F(`${WEIGHT}${name}`, `Weight: ${name}`, '', 1, weight);
+
+/**
+ * The weight fields: one per term name of GET /v1/objectives (`objectives`), at its default. The
+ * service's registry names the terms, so a new one shows here with no page edit.
+ */
+export function weightFields(objectives) {
+  const seen = new Map();
+  for (const o of objectives) for (const t of o.terms || []) if (!seen.has(t.name)) seen.set(t.name, t.weight);
+  return [...seen].map(([name, weight]) => weightField(name, weight));
+}
 
 export function getPath(obj, path) {
   return path.split('.').reduce((o, k) => (o == null ? undefined : o[k]), obj);
@@ -63,6 +70,7 @@ export function fieldLabel(path) {
   if (!path) return '';
   const f = ALL.find((x) => x.path === path);
   if (f) return f.label;
+  if (path.startsWith(WEIGHT)) return weightField(path.slice(WEIGHT.length), 0).label;
   const m = /^world\.obstacles\.(\d+)/.exec(path);
   if (m) return `obstacle #${Number(m[1]) + 1}`;
   if (path.startsWith('start')) return 'the start';
@@ -77,7 +85,16 @@ export class Settings {
     this.inputs = new Map();
     this.onChange = onChange;
     this.build(vehicleEl, VEHICLE_FIELDS);
+    this.plannerEl = plannerEl;
     this.build(plannerEl, PLANNER_FIELDS);
+  }
+
+  /** Add the weight fields (`weightFields`), filled from the request loaded last. */
+  addWeights(fields) {
+    const fresh = fields.filter((f) => !this.inputs.has(f.path));
+    this.build(this.plannerEl, fresh);
+    const src = this.extra || { vehicle: {}, planner: {} };
+    for (const f of fresh) this.fill(this.inputs.get(f.path), src);
   }
 
   build(parent, fields) {
@@ -131,19 +148,22 @@ export class Settings {
     // Fields of the loaded map that this panel does not show are kept and sent back as they were.
     this.extra = JSON.parse(JSON.stringify(src));
     delete this.extra.planner.mode;
-    for (const { f, input } of this.inputs.values()) {
-      const v = getPath(src, f.path);
-      if (typeof v !== 'number' && f.blank) {
-        input.dataset.wire = '';
-        input.value = '';
-        continue;
-      }
-      const wire = typeof v === 'number' ? v : f.wire;
-      input.dataset.wire = String(wire);
-      input.value = fmtShort(wire / f.factor, f.decimals);
-      this.updateHint(f);
-    }
+    for (const entry of this.inputs.values()) this.fill(entry, src);
     this.clearErrors();
+  }
+
+  /** One field from a request's { vehicle, planner }, or its default. */
+  fill({ f, input }, src) {
+    const v = getPath(src, f.path);
+    if (typeof v !== 'number' && f.blank) {
+      input.dataset.wire = '';
+      input.value = '';
+      return;
+    }
+    const wire = typeof v === 'number' ? v : f.wire;
+    input.dataset.wire = String(wire);
+    input.value = fmtShort(wire / f.factor, f.decimals);
+    this.updateHint(f);
   }
 
   /** { vehicle, planner } on the wire; an emptied field is left out (the service's default). */
