@@ -292,9 +292,19 @@ pub const MAX_REPORTED_CLEARANCE: f64 = 1.0e6;
 
 /// A planner for one request; the `navigation` objective gets the map's cost-to-go to the goal.
 pub fn planner_for(vehicle: &crate::vehicle::Vehicle, params: &crate::planner::PlannerParams, map: &Map, goal: &crate::rollout::Goal) -> Planner {
-    let navigation = (params.objective == crate::objective::ObjectiveKind::Navigation)
+    let navigation = crate::objective::composition(params.objective)
+        .navigation
         .then(|| map.navigation(goal.position, vehicle.radius, params.clearance_scale(vehicle), crate::scaling::navigation_spacing(vehicle)));
     Planner::with_navigation(vehicle, params, navigation)
+}
+
+/// GET /v1/objectives: the registry (`objective::COMPOSITIONS`), so that a client learns the term
+/// names and default weights from the service instead of copying them.
+pub fn objectives() -> Vec<ObjectiveEntry> {
+    crate::objective::COMPOSITIONS
+        .iter()
+        .map(|c| ObjectiveEntry { objective: c.kind, terms: c.terms.iter().map(|t| TermEntry { name: t.name, weight: t.weight }).collect() })
+        .collect()
 }
 
 fn score_map(objective: &Objective, terms: &[f64], total: f64) -> ScoreMap {
