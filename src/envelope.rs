@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::vehicle::{G, Vehicle};
+use crate::vehicle::limits::{G, Vehicle};
 
 /// How Eq. 13 is read above the transition speed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]

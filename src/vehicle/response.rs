@@ -1,141 +1,17 @@
-//! The simulated VTOL aircraft: its limits (paper Table 1 plus ours) and its response to a command.
-//!
-//! Frames and units: world frame is local NED in the plane, `x` north and `y` east in metres;
-//! `heading` is radians from north, positive clockwise. Body velocity is `[vx, vy, omega]`: forward
-//! and starboard speed in m/s and turn rate (d heading/dt) in rad/s.
-//!
-//! The response model is ours (README, How it works): each channel follows its command through a first-order lag whose
-//! rate is clipped by that channel's acceleration limit. Two couplings make it a VTOL: the turn rate is
-//! held inside the coordinated-turn envelope (Eq. 13), and there is no lateral speed above the
-//! transition speed (the autopilot stays in TRC, capping forward speed at `transition_speed`, until the
-//! lateral speed has died out; above it the lateral command is zero).
+//! How the aircraft follows a command. The response model is ours (README, How it works): each
+//! channel follows its command through a first-order lag whose rate is clipped by that channel's
+//! acceleration limit. Two couplings make it a VTOL: the turn rate is held inside the
+//! coordinated-turn envelope (Eq. 13), and there is no lateral speed above the transition speed
+//! (the autopilot stays in TRC, capping forward speed at `transition_speed`, until the lateral
+//! speed has died out; above it the lateral command is zero).
 
-use serde::{Deserialize, Serialize};
-
+use super::limits::Vehicle;
+use super::state::{Command, Pose, State, Velocity};
 use crate::envelope::{EnvelopeReading, TurnEnvelope};
-
-/// Standard gravity, m/s^2.
-pub const G: f64 = 9.80665;
-
-/// Vehicle limits and response constants. Missing fields take the paper's Table 1 (and our additions).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Vehicle {
-    /// Maximum forward speed, m/s.
-    pub vx_max: f64,
-    /// Minimum forward speed, m/s (must be <= 0: the vehicle has to be able to stop).
-    pub vx_min: f64,
-    /// Maximum lateral speed magnitude, m/s.
-    pub vy_max: f64,
-    /// Maximum forward acceleration, m/s^2.
-    pub ax_max: f64,
-    /// Maximum lateral acceleration, m/s^2.
-    pub ay_max: f64,
-    /// Maximum turn rate, rad/s.
-    pub omega_max: f64,
-    /// Maximum turn acceleration, rad/s^2.
-    pub omega_dot_max: f64,
-    /// Maximum bank angle used by the lateral controller, rad.
-    pub bank_max: f64,
-    /// Speed (m/s) above which the vehicle flies like an aircraft: coordinated turns, no lateral speed.
-    pub transition_speed: f64,
-    /// Footprint radius, m: clearance is measured from this circle.
-    pub radius: f64,
-    /// Time constants of the response lags, s (ours, not the paper's).
-    pub tau_x: f64,
-    pub tau_y: f64,
-    pub tau_omega: f64,
-}
-
-impl Default for Vehicle {
-    fn default() -> Self {
-        Vehicle {
-            vx_max: 30.0,
-            vx_min: 0.0,
-            vy_max: 5.0,
-            ax_max: 4.0,
-            ay_max: 4.0,
-            omega_max: 20f64.to_radians(),
-            omega_dot_max: 60f64.to_radians(),
-            bank_max: 20f64.to_radians(),
-            transition_speed: 15.0,
-            radius: 1.5,
-            tau_x: 1.0,
-            tau_y: 2.0,
-            tau_omega: 0.5,
-        }
-    }
-}
-
-/// Body-frame velocity or velocity command `[vx, vy, omega]`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(from = "[f64; 3]", into = "[f64; 3]")]
-pub struct Velocity {
-    pub vx: f64,
-    pub vy: f64,
-    pub omega: f64,
-}
-
-impl Velocity {
-    pub const ZERO: Velocity = Velocity { vx: 0.0, vy: 0.0, omega: 0.0 };
-    pub fn new(vx: f64, vy: f64, omega: f64) -> Self {
-        Velocity { vx, vy, omega }
-    }
-    /// Translational speed, m/s.
-    pub fn speed(&self) -> f64 {
-        self.vx.hypot(self.vy)
-    }
-}
-
-impl From<[f64; 3]> for Velocity {
-    fn from(v: [f64; 3]) -> Self {
-        Velocity::new(v[0], v[1], v[2])
-    }
-}
-impl From<Velocity> for [f64; 3] {
-    fn from(v: Velocity) -> Self {
-        [v.vx, v.vy, v.omega]
-    }
-}
-
-/// A command is a velocity the autopilot is asked to hold.
-pub type Command = Velocity;
-
-/// Where the vehicle is and how it moves.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct State {
-    pub x: f64,
-    pub y: f64,
-    pub heading: f64,
-    pub velocity: Velocity,
-}
-
-/// A state with the cosine and sine of its heading carried along, so that rollouts rotate the heading
-/// with a cheap small-angle update instead of calling `sin_cos` every step.
-#[derive(Clone, Copy, Debug)]
-pub struct Pose {
-    pub state: State,
-    cos: f64,
-    sin: f64,
-}
-
-impl Pose {
-    pub fn new(state: State) -> Self {
-        let (sin, cos) = state.heading.sin_cos();
-        Pose { state, cos, sin }
-    }
-    /// A pose whose heading's cosine and sine are already known.
-    pub fn with_cos_sin(state: State, cos: f64, sin: f64) -> Self {
-        Pose { state, cos, sin }
-    }
-    pub fn cos_sin(&self) -> (f64, f64) {
-        (self.cos, self.sin)
-    }
-}
 
 /// Speeds closer than this to their command are snapped onto it, so that braking ends in a finite
 /// number of steps (a pure lag only approaches zero).
-const SNAP_SPEED: f64 = 0.01;
+pub(super) const SNAP_SPEED: f64 = 0.01;
 const SNAP_RATE: f64 = 0.0005;
 
 /// The response model discretised at one step `dt`; built once per (vehicle, dt).
@@ -179,9 +55,10 @@ impl Response {
         let s = &pose.state;
         let (vx, vy) = self.translation_step(s.velocity.vx, s.velocity.vy, command.vx, command.vy);
         let omega = self.turn_step(s.velocity.omega, command.omega, vx);
-        let (cos, sin, heading) = self.heading_step(pose.cos, pose.sin, s.heading, omega);
+        let (cos, sin) = pose.cos_sin();
+        let (cos, sin, heading) = self.heading_step(cos, sin, s.heading, omega);
         let (x, y) = self.advance(s.x, s.y, cos, sin, vx, vy);
-        Pose { state: State { x, y, heading, velocity: Velocity { vx, vy, omega } }, cos, sin }
+        Pose::with_cos_sin(State { x, y, heading, velocity: Velocity { vx, vy, omega } }, cos, sin)
     }
 
     /// Forward and lateral speed after one step toward `(vx_cmd, vy_cmd)`, with the TRC coupling.
@@ -270,38 +147,6 @@ fn small_angle_sin_cos(a: f64) -> (f64, f64) {
     (sin, cos)
 }
 
-/// Wrap an angle into (-pi, pi].
-pub fn wrap_angle(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    let mut w = a % TAU;
-    if w <= -PI {
-        w += TAU;
-    } else if w > PI {
-        w -= TAU;
-    }
-    w
-}
-
-/// Upper bound on the distance (m) flown while braking from body speed `velocity` to rest with the
-/// stop command: per channel, v*tau + v^2/(2a) (lag then rate limit) plus one step of discretisation.
-/// An upper bound (s) on the time the response model needs to bring `vehicle` from any speed it
-/// can fly to rest: per channel, the rate-limited part (top speed over acceleration) plus the lag
-/// part (tau times the e-foldings from top speed down to the snap speed), plus one period. The
-/// braking check never steps longer than this (nor longer than its own 60 s cap), so the request
-/// caps count it before any work starts.
-pub fn braking_time_bound(vehicle: &Vehicle, dt: f64) -> f64 {
-    let channel = |v: f64, a: f64, tau: f64| v / a + tau * (v.max(SNAP_SPEED) / SNAP_SPEED).ln();
-    channel(vehicle.vx_max.max(-vehicle.vx_min), vehicle.ax_max, vehicle.tau_x).max(channel(vehicle.vy_max, vehicle.ay_max, vehicle.tau_y)) + dt
-}
-
-pub fn braking_distance_bound(vehicle: &Vehicle, velocity: &Velocity, dt: f64) -> f64 {
-    let channel = |v: f64, tau: f64, a: f64| {
-        let v = v.abs();
-        v * tau + v * v / (2.0 * a) + v * dt
-    };
-    channel(velocity.vx, vehicle.tau_x, vehicle.ax_max) + channel(velocity.vy, vehicle.tau_y, vehicle.ay_max)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -356,28 +201,6 @@ mod tests {
     }
 
     #[test]
-    fn braking_reaches_exact_rest_within_the_bound() {
-        let v = Vehicle::default();
-        let r = Response::new(&v, 0.2, EnvelopeReading::Coordinated);
-        let start = State { x: 0.0, y: 0.0, heading: 0.3, velocity: Velocity::new(30.0, 0.0, 0.1) };
-        let bound = braking_distance_bound(&v, &start.velocity, 0.2);
-        let mut p = Pose::new(start);
-        let mut path = 0.0;
-        let mut steps = 0;
-        while p.state.velocity != Velocity::ZERO {
-            let q = r.step(&p, &Velocity::ZERO);
-            path += (q.state.x - p.state.x).hypot(q.state.y - p.state.y);
-            p = q;
-            steps += 1;
-            assert!(steps < 1000);
-        }
-        assert!(path <= bound, "path {path} bound {bound}");
-        // 30 m/s at 4 m/s^2 is 112.5 m of continuous deceleration; stepping with the end-of-step speed
-        // flies one step's worth (30 * 0.2 / 2 = 3 m) less, and the lag's tail adds a little back.
-        assert!(path > 112.5 - 3.0, "path {path}");
-    }
-
-    #[test]
     fn lateral_settling_time_matches_stepping() {
         let r = Response::new(&Vehicle::default(), 0.2, EnvelopeReading::Coordinated);
         for vy in [0.005, 0.3, 1.5, 5.0] {
@@ -390,14 +213,5 @@ mod tests {
             let estimate = r.lateral_settling_time(vy);
             assert!((estimate - t).abs() <= 0.2 + 1e-9, "vy {vy}: stepped {t} s, estimated {estimate} s");
         }
-    }
-
-    #[test]
-    fn wrap_angle_range() {
-        use std::f64::consts::PI;
-        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(0.5) - 0.5).abs() < 1e-15);
-        assert!((wrap_angle(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-12);
     }
 }

@@ -1,0 +1,55 @@
+//! How long and how far the aircraft takes to stop with the stop command: upper bounds that the
+//! request caps count before any work starts and the braking check relies on.
+
+use super::limits::Vehicle;
+use super::response::SNAP_SPEED;
+use super::state::Velocity;
+
+/// An upper bound (s) on the time the response model needs to bring `vehicle` from any speed it
+/// can fly to rest: per channel, the rate-limited part (top speed over acceleration) plus the lag
+/// part (tau times the e-foldings from top speed down to the snap speed), plus one period. The
+/// braking check never steps longer than this (nor longer than its own 60 s cap), so the request
+/// caps count it before any work starts.
+pub fn braking_time_bound(vehicle: &Vehicle, dt: f64) -> f64 {
+    let channel = |v: f64, a: f64, tau: f64| v / a + tau * (v.max(SNAP_SPEED) / SNAP_SPEED).ln();
+    channel(vehicle.vx_max.max(-vehicle.vx_min), vehicle.ax_max, vehicle.tau_x).max(channel(vehicle.vy_max, vehicle.ay_max, vehicle.tau_y)) + dt
+}
+
+/// Upper bound on the distance (m) flown while braking from body speed `velocity` to rest with the
+/// stop command: per channel, v*tau + v^2/(2a) (lag then rate limit) plus one step of discretisation.
+pub fn braking_distance_bound(vehicle: &Vehicle, velocity: &Velocity, dt: f64) -> f64 {
+    let channel = |v: f64, tau: f64, a: f64| {
+        let v = v.abs();
+        v * tau + v * v / (2.0 * a) + v * dt
+    };
+    channel(velocity.vx, vehicle.tau_x, vehicle.ax_max) + channel(velocity.vy, vehicle.tau_y, vehicle.ay_max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::envelope::EnvelopeReading;
+    use crate::vehicle::{Pose, Response, State};
+
+    #[test]
+    fn braking_reaches_exact_rest_within_the_bound() {
+        let v = Vehicle::default();
+        let r = Response::new(&v, 0.2, EnvelopeReading::Coordinated);
+        let start = State { x: 0.0, y: 0.0, heading: 0.3, velocity: Velocity::new(30.0, 0.0, 0.1) };
+        let bound = braking_distance_bound(&v, &start.velocity, 0.2);
+        let mut p = Pose::new(start);
+        let mut path = 0.0;
+        let mut steps = 0;
+        while p.state.velocity != Velocity::ZERO {
+            let q = r.step(&p, &Velocity::ZERO);
+            path += (q.state.x - p.state.x).hypot(q.state.y - p.state.y);
+            p = q;
+            steps += 1;
+            assert!(steps < 1000);
+        }
+        assert!(path <= bound, "path {path} bound {bound}");
+        // 30 m/s at 4 m/s^2 is 112.5 m of continuous deceleration; stepping with the end-of-step speed
+        // flies one step's worth (30 * 0.2 / 2 = 3 m) less, and the lag's tail adds a little back.
+        assert!(path > 112.5 - 3.0, "path {path}");
+    }
+}

@@ -1,0 +1,57 @@
+//! What the aircraft can do: its speed, acceleration and turn limits (paper Table 1) and the
+//! constants of our response model, as a request gives them.
+
+use serde::{Deserialize, Serialize};
+
+/// Standard gravity, m/s^2.
+pub const G: f64 = 9.80665;
+
+/// Vehicle limits and response constants. Missing fields take the paper's Table 1 (and our additions).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Vehicle {
+    /// Maximum forward speed, m/s.
+    pub vx_max: f64,
+    /// Minimum forward speed, m/s (must be <= 0: the vehicle has to be able to stop).
+    pub vx_min: f64,
+    /// Maximum lateral speed magnitude, m/s.
+    pub vy_max: f64,
+    /// Maximum forward acceleration, m/s^2.
+    pub ax_max: f64,
+    /// Maximum lateral acceleration, m/s^2.
+    pub ay_max: f64,
+    /// Maximum turn rate, rad/s.
+    pub omega_max: f64,
+    /// Maximum turn acceleration, rad/s^2.
+    pub omega_dot_max: f64,
+    /// Maximum bank angle used by the lateral controller, rad.
+    pub bank_max: f64,
+    /// Speed (m/s) above which the vehicle flies like an aircraft: coordinated turns, no lateral speed.
+    pub transition_speed: f64,
+    /// Footprint radius, m: clearance is measured from this circle.
+    pub radius: f64,
+    /// Time constants of the response lags, s (ours, not the paper's).
+    pub tau_x: f64,
+    pub tau_y: f64,
+    pub tau_omega: f64,
+}
+
+impl Default for Vehicle {
+    fn default() -> Self {
+        Vehicle {
+            vx_max: 30.0,
+            vx_min: 0.0,
+            vy_max: 5.0,
+            ax_max: 4.0,
+            ay_max: 4.0,
+            omega_max: 20f64.to_radians(),
+            omega_dot_max: 60f64.to_radians(),
+            bank_max: 20f64.to_radians(),
+            transition_speed: 15.0,
+            radius: 1.5,
+            tau_x: 1.0,
+            tau_y: 2.0,
+            tau_omega: 0.5,
+        }
+    }
+}
