@@ -72,11 +72,9 @@ async fn two_instances(prefix: &str) -> (hybrid_dwa::server::zenoh::Transport, h
     (a, b, c)
 }
 
-/// Two instances `a` and `b` under `prefix` that are clients of a real router (zenohd), as is the
+/// Two instances `a` and `b` under `prefix`, clients of the router on `port` (zenohd), as is the
 /// ground station: nothing goes from one to another but through the router.
-async fn two_routed_instances(prefix: &str) -> (Killed, hybrid_dwa::server::zenoh::Transport, hybrid_dwa::server::zenoh::Transport, Session) {
-    let port = free_port();
-    let router = zenohd(port);
+async fn two_routed_instances(prefix: &str, port: u16) -> (hybrid_dwa::server::zenoh::Transport, hybrid_dwa::server::zenoh::Transport, Session) {
     let settings = |id: &str| Settings { prefix: prefix.into(), instance: Some(id.into()), max_age: Duration::from_secs(3600), ..Settings::default() };
     let start = |id: &str| {
         let svc = Service::new(Engine::default(), Config::default());
@@ -88,7 +86,7 @@ async fn two_routed_instances(prefix: &str) -> (Killed, hybrid_dwa::server::zeno
     for id in ["a", "b"] {
         querier(&c, &format!("{prefix}/instance/{id}/plan")).await;
     }
-    (router, a, b, c)
+    (a, b, c)
 }
 
 /// `n` hybrid aircraft on a circle of `radius` m, each bound for the opposite point, taking turns
@@ -226,25 +224,30 @@ async fn a_quiet_vehicle_is_still_flown_around() {
     b.close().await;
 }
 
-/// The swap of eight through a real router, four vehicles planned by each instance, both clients of
-/// zenohd (so are the ground stations).
+/// The swap of two (head-on) and of eight through a real router, half of the vehicles planned by
+/// each instance, both clients of zenohd (so is the ground station).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn eight_vehicles_swap_sides_through_a_router() {
-    let (_router, a, b, c) = two_routed_instances("zf3").await;
-    let mut fleet = antipodal(ids("uav", 4), 60.0);
-    let (closest, by) = fly(&c, "zf3", &mut fleet, &WorldSpec::default(), 600).await;
-    for v in &fleet {
-        assert!(v.arrived.is_some(), "{} did not arrive: at ({:.1}, {:.1})", v.id, v.state.x, v.state.y);
+async fn two_and_eight_vehicles_swap_sides_through_a_router() {
+    let port = free_port();
+    let _router = zenohd(port);
+    for (n, radius) in [(2, 60.0), (8, 60.0)] {
+        let prefix = format!("zf3-{n}");
+        let (a, b, c) = two_routed_instances(&prefix, port).await;
+        let mut fleet = antipodal(ids("uav", n / 2), radius);
+        let (closest, by) = fly(&c, &prefix, &mut fleet, &WorldSpec::default(), 600).await;
+        for v in &fleet {
+            assert!(v.arrived.is_some(), "{n}: {} did not arrive: at ({:.1}, {:.1})", v.id, v.state.x, v.state.y);
+        }
+        assert!(closest > 0.0, "{n}: two footprints touched: gap {closest:.3} m; {:?} / {:?}", a.stream_stats(), b.stream_stats());
+        assert!(by.iter().any(|i| i == "a") && by.iter().any(|i| i == "b"), "{n}: both instances planned: {by:?}");
+        println!(
+            "antipodal swap of {n} through a router: closest approach {closest:.3} m, arrivals {:?}, gave way late {} / {}",
+            fleet.iter().map(|v| v.arrived).collect::<Vec<_>>(),
+            a.stream_stats().gave_way_late,
+            b.stream_stats().gave_way_late
+        );
+        c.close().await.unwrap();
+        a.close().await;
+        b.close().await;
     }
-    assert!(closest > 0.0, "two footprints touched: gap {closest:.3} m; {:?} / {:?}", a.stream_stats(), b.stream_stats());
-    assert!(by.iter().any(|i| i == "a") && by.iter().any(|i| i == "b"), "both instances planned: {by:?}");
-    println!(
-        "antipodal swap of 8 through a router: closest approach {closest:.3} m, arrivals {:?}, gave way late {} / {}",
-        fleet.iter().map(|v| v.arrived).collect::<Vec<_>>(),
-        a.stream_stats().gave_way_late,
-        b.stream_stats().gave_way_late
-    );
-    c.close().await.unwrap();
-    a.close().await;
-    b.close().await;
 }
