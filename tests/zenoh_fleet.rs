@@ -13,7 +13,7 @@ use hybrid_dwa::api::{StateSpec, WorldSpec};
 use hybrid_dwa::planner::PlannerParams;
 use hybrid_dwa::rollout::Goal;
 use hybrid_dwa::api::Engine;
-use hybrid_dwa::server::zenoh::{self as hz, Settings, StateMessage, shard};
+use hybrid_dwa::server::zenoh::{self as hz, Settings, StateMessage, Transport, shard};
 use hybrid_dwa::server::{Config, Service};
 use hybrid_dwa::vehicle::{Pose, Response, State, Vehicle, Velocity};
 use hybrid_dwa::window::Mode;
@@ -57,7 +57,7 @@ impl Aircraft {
 
 /// Two peer instances `a` and `b` under `prefix` whose clocks take the test's simulated stamps
 /// (a stamp is when a state holds; the test flies faster or slower than the wall clock).
-async fn two_instances(prefix: &str) -> (hybrid_dwa::server::zenoh::Transport, hybrid_dwa::server::zenoh::Transport, Session) {
+async fn two_instances(prefix: &str) -> (Transport, Transport, Session) {
     let (pa, pb) = (free_port(), free_port());
     let settings = |id: &str| Settings { prefix: prefix.into(), instance: Some(id.into()), max_age: Duration::from_secs(3600), ..Settings::default() };
     let (_, a) = instance_with(settings("a"), pa, &[]).await;
@@ -74,7 +74,7 @@ async fn two_instances(prefix: &str) -> (hybrid_dwa::server::zenoh::Transport, h
 
 /// Two instances `a` and `b` under `prefix`, clients of the router on `port` (zenohd), as is the
 /// ground station: nothing goes from one to another but through the router.
-async fn two_routed_instances(prefix: &str, port: u16) -> (hybrid_dwa::server::zenoh::Transport, hybrid_dwa::server::zenoh::Transport, Session) {
+async fn two_routed_instances(prefix: &str, port: u16) -> (Transport, Transport, Session) {
     let settings = |id: &str| Settings { prefix: prefix.into(), instance: Some(id.into()), max_age: Duration::from_secs(3600), ..Settings::default() };
     let start = |id: &str| {
         let svc = Service::new(Engine::default(), Config::default());
@@ -187,19 +187,29 @@ async fn four_vehicles_on_two_instances_swap_sides_apart() {
     let (a, b, c) = two_instances("zf1").await;
     let mut fleet = antipodal(ids("uav", 2), 40.0);
     let (closest, by) = fly(&c, "zf1", &mut fleet, &WorldSpec::default(), 400).await;
-    for v in &fleet {
-        assert!(v.arrived.is_some(), "{} did not arrive: at ({:.1}, {:.1})", v.id, v.state.x, v.state.y);
-    }
-    assert!(closest > 0.0, "two footprints touched: gap {closest:.2} m");
-    assert!(by.iter().any(|i| i == "a") && by.iter().any(|i| i == "b"), "both instances planned: {by:?}");
+    all_swapped("antipodal swap of 4 over two instances", &fleet, closest, &by, &a, &b);
     // Each instance planned around the other's vehicles by the intents it heard.
     assert!(a.stream_stats().intents > 0 && b.stream_stats().intents > 0, "{:?} / {:?}", a.stream_stats(), b.stream_stats());
+    close(c, a, b).await;
+}
+
+/// Every aircraft of a swap arrived, no two footprints touched, both instances planned; printed
+/// with the closest approach and how often a plan stopped waiting for one it gave way to.
+fn all_swapped(what: &str, fleet: &[Aircraft], closest: f64, by: &[String], a: &Transport, b: &Transport) {
+    for v in fleet {
+        assert!(v.arrived.is_some(), "{what}: {} did not arrive: at ({:.1}, {:.1})", v.id, v.state.x, v.state.y);
+    }
+    assert!(closest > 0.0, "{what}: two footprints touched: gap {closest:.3} m; {:?} / {:?}", a.stream_stats(), b.stream_stats());
+    assert!(by.iter().any(|i| i == "a") && by.iter().any(|i| i == "b"), "{what}: both instances planned: {by:?}");
     println!(
-        "antipodal swap of 4 over two instances: closest approach {closest:.3} m, arrivals {:?}, gave way late {} / {}",
+        "{what}: closest approach {closest:.3} m, arrivals {:?}, gave way late {} / {}",
         fleet.iter().map(|v| v.arrived).collect::<Vec<_>>(),
         a.stream_stats().gave_way_late,
         b.stream_stats().gave_way_late
     );
+}
+
+async fn close(c: Session, a: Transport, b: Transport) {
     c.close().await.unwrap();
     a.close().await;
     b.close().await;
@@ -219,9 +229,7 @@ async fn a_quiet_vehicle_is_still_flown_around() {
     let (closest, _) = fly(&c, "zf2", &mut fleet, &WorldSpec::default(), 300).await;
     assert!(fleet[0].arrived.is_some(), "the flyer did not arrive: at ({:.1}, {:.1})", fleet[0].state.x, fleet[0].state.y);
     assert!(closest > 0.0, "the flyer touched the quiet vehicle: gap {closest:.2} m");
-    c.close().await.unwrap();
-    a.close().await;
-    b.close().await;
+    close(c, a, b).await;
 }
 
 /// The swap of two (head-on) and of eight through a real router, half of the vehicles planned by
@@ -235,19 +243,7 @@ async fn two_and_eight_vehicles_swap_sides_through_a_router() {
         let (a, b, c) = two_routed_instances(&prefix, port).await;
         let mut fleet = antipodal(ids("uav", n / 2), radius);
         let (closest, by) = fly(&c, &prefix, &mut fleet, &WorldSpec::default(), 600).await;
-        for v in &fleet {
-            assert!(v.arrived.is_some(), "{n}: {} did not arrive: at ({:.1}, {:.1})", v.id, v.state.x, v.state.y);
-        }
-        assert!(closest > 0.0, "{n}: two footprints touched: gap {closest:.3} m; {:?} / {:?}", a.stream_stats(), b.stream_stats());
-        assert!(by.iter().any(|i| i == "a") && by.iter().any(|i| i == "b"), "{n}: both instances planned: {by:?}");
-        println!(
-            "antipodal swap of {n} through a router: closest approach {closest:.3} m, arrivals {:?}, gave way late {} / {}",
-            fleet.iter().map(|v| v.arrived).collect::<Vec<_>>(),
-            a.stream_stats().gave_way_late,
-            b.stream_stats().gave_way_late
-        );
-        c.close().await.unwrap();
-        a.close().await;
-        b.close().await;
+        all_swapped(&format!("antipodal swap of {n} through a router"), &fleet, closest, &by, &a, &b);
+        close(c, a, b).await;
     }
 }
