@@ -22,37 +22,23 @@ use crate::world::Announced;
 /// Most points an intent may carry (a braking path from 1000 m/s at dt = 0.2 s has fewer).
 pub const MAX_PATH: usize = 4096;
 
-/// One vehicle's announced path: its footprint (a circle of `radius`, m) at `path[k]` at wall-clock
-/// time `stamp + k dt` (Unix seconds), straight and uniform between points, at rest after the last.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Intent {
-    pub stamp: f64,
-    pub dt: f64,
-    pub radius: f64,
-    pub path: Vec<[f64; 2]>,
-}
-
-impl Intent {
-    /// Checked as it came off the wire, fields named as in the message.
-    pub fn checked(self) -> Result<Self, ApiError> {
-        if !self.stamp.is_finite() {
-            return Err(ApiError::invalid("stamp", "must be a finite number of Unix seconds"));
-        }
-        positive("dt", self.dt)?;
-        positive("radius", self.radius)?;
-        if self.path.is_empty() || self.path.len() > MAX_PATH {
-            return Err(ApiError::invalid("path", format!("must hold 1 to {MAX_PATH} points, got {}", self.path.len())));
-        }
-        for (i, p) in self.path.iter().enumerate() {
-            point(&format!("path.{i}"), p)?;
-        }
-        Ok(self)
+/// An intent as it came off the wire, checked, fields named as in the message: the footprint (a
+/// circle of `radius`, m) at `path[k]` at wall-clock time `stamp + k dt` (Unix seconds). Kept as an
+/// announced path on the Unix clock (`t_start` is the stamp), put on a plan's clock by
+/// [`Announced::on_clock`].
+pub fn checked(stamp: f64, dt: f64, radius: f64, path: &[[f64; 2]]) -> Result<Announced, ApiError> {
+    if !stamp.is_finite() {
+        return Err(ApiError::invalid("stamp", "must be a finite number of Unix seconds"));
     }
-
-    /// The path on the clock of a plan whose t = 0 is `t_ref` (Unix seconds).
-    pub fn announced(&self, t_ref: f64) -> Announced {
-        Announced::new(self.stamp - t_ref, self.dt, self.path.iter().map(|p| (p[0], p[1])).collect(), self.radius)
+    positive("dt", dt)?;
+    positive("radius", radius)?;
+    if path.is_empty() || path.len() > MAX_PATH {
+        return Err(ApiError::invalid("path", format!("must hold 1 to {MAX_PATH} points, got {}", path.len())));
     }
+    for (i, p) in path.iter().enumerate() {
+        point(&format!("path.{i}"), p)?;
+    }
+    Ok(Announced::new(stamp, dt, path.iter().map(|p| (p[0], p[1])).collect(), radius))
 }
 
 /// A vehicle's newest state as heard, for one that has announced no intent.
@@ -67,17 +53,18 @@ pub struct Heard {
 }
 
 impl Heard {
-    /// Braking straight from the state, as its own planner would step it.
-    pub fn intent(&self) -> Intent {
+    /// Braking straight from the state, as its own planner would step it (on the Unix clock).
+    pub fn intent(&self) -> Announced {
         let response = Response::new(&self.vehicle, self.planner.dt, self.planner.envelope);
         let path = braking_positions(&response, &Pose::new(State::from(&self.state)), &Velocity::ZERO);
-        Intent { stamp: self.t, dt: self.planner.dt, radius: self.vehicle.radius, path: path.into_iter().map(|(x, y)| [x, y]).collect() }
+        Announced::new(self.t, self.planner.dt, path, self.vehicle.radius)
     }
 }
 
-/// The newest intent of every vehicle heard, forgotten after `ttl` without a new one.
+/// The newest intent of every vehicle heard (on the Unix clock), forgotten after `ttl` without a
+/// new one.
 pub struct Board {
-    intents: HashMap<String, (Intent, Instant)>,
+    intents: HashMap<String, (Announced, Instant)>,
     max: usize,
     ttl: Duration,
 }
@@ -97,9 +84,9 @@ impl Board {
 
     /// File `intent` for vehicle `id` if it is newer than the one held. `false`: not taken (older,
     /// or the board is full of live vehicles).
-    pub fn file(&mut self, id: &str, intent: Intent, now: Instant) -> bool {
+    pub fn file(&mut self, id: &str, intent: Announced, now: Instant) -> bool {
         if let Some((held, heard)) = self.intents.get_mut(id) {
-            if intent.stamp <= held.stamp {
+            if intent.t_start <= held.t_start {
                 return false;
             }
             (*held, *heard) = (intent, now);
@@ -115,7 +102,7 @@ impl Board {
         true
     }
 
-    pub fn get(&self, id: &str) -> Option<&Intent> {
+    pub fn get(&self, id: &str) -> Option<&Announced> {
         self.intents.get(id).map(|(i, _)| i)
     }
 
@@ -135,22 +122,21 @@ impl Board {
     /// announced already; one that went quiet is waited for no longer.
     pub fn due(&self, me: &str, vehicle: &Vehicle, x: f64, y: f64, t: f64, dt: f64, speed: f64) -> Vec<String> {
         let mine = next_reach(vehicle, speed, dt);
-        let close = |i: &Intent| {
-            let a = i.announced(t);
-            let (px, py) = a.at(0.0);
-            let theirs = next_reach(vehicle, a.speed_at(0.0), i.dt) - vehicle.radius + i.radius;
+        let close = |i: &Announced| {
+            let (px, py) = i.at(t);
+            let theirs = next_reach(vehicle, i.speed_at(t), i.dt) - vehicle.radius + i.radius;
             (px - x).hypot(py - y) <= mine + theirs
         };
         self.intents
             .iter()
-            .filter(|(id, (i, _))| id.as_str() < me && i.stamp >= t - 1.5 * dt && i.stamp < t - 0.5 * dt && close(i))
+            .filter(|(id, (i, _))| id.as_str() < me && i.t_start >= t - 1.5 * dt && i.t_start < t - 0.5 * dt && close(i))
             .map(|(id, _)| id.clone())
             .collect()
     }
 
     /// The path of every vehicle but `me` that comes within `reach` m of `(x, y)`: its intent, or
     /// braking from its state (`heard`) if it has announced none.
-    pub fn others(&self, me: &str, heard: &[Heard], x: f64, y: f64, reach: f64) -> Vec<Intent> {
+    pub fn others(&self, me: &str, heard: &[Heard], x: f64, y: f64, reach: f64) -> Vec<Announced> {
         let by_intent = self.intents.iter().filter(|(id, (i, _))| *id != me && near(i, x, y, reach)).map(|(_, (i, _))| i.clone());
         let by_state = heard.iter().filter(|h| h.id != me && !self.intents.contains_key(&h.id)).map(Heard::intent).filter(|i| near(i, x, y, reach));
         by_intent.chain(by_state).collect()
@@ -174,19 +160,17 @@ pub fn reach(vehicle: &Vehicle, planner: &PlannerParams) -> f64 {
     speed * (planner.horizon + braking_time_bound(vehicle, planner.dt)) + vehicle.radius
 }
 
-/// Whether the footprint along `i`'s path comes within `reach` m of `(x, y)`.
-fn near(i: &Intent, x: f64, y: f64, reach: f64) -> bool {
-    let d = |a: &[f64; 2], b: &[f64; 2]| crate::world::closest_between((x, y), (x, y), (a[0], a[1]), (b[0], b[1])).0;
-    let closest = i.path.windows(2).map(|w| d(&w[0], &w[1])).fold(d(&i.path[0], &i.path[0]), f64::min);
-    closest - i.radius <= reach
+/// Whether the footprint anywhere along `i`'s path comes within `reach` m of `(x, y)`.
+fn near(i: &Announced, x: f64, y: f64, reach: f64) -> bool {
+    i.rest_clearance(x, y, f64::NEG_INFINITY) <= reach
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn intent(stamp: f64, path: &[[f64; 2]]) -> Intent {
-        Intent { stamp, dt: 0.2, radius: 1.0, path: path.to_vec() }
+    fn intent(stamp: f64, path: &[[f64; 2]]) -> Announced {
+        checked(stamp, 0.2, 1.0, path).unwrap()
     }
 
     #[test]
@@ -195,7 +179,7 @@ mod tests {
         assert!(b.file("a", intent(10.0, &[[0.0, 0.0]]), t));
         assert!(!b.file("a", intent(9.0, &[[5.0, 0.0]]), t), "an older intent, reordered on the way, is ignored");
         assert!(b.file("a", intent(11.0, &[[1.0, 0.0]]), t));
-        assert_eq!(b.get("a").unwrap().path, [[1.0, 0.0]]);
+        assert_eq!(b.get("a").unwrap().points, [(1.0, 0.0)]);
         assert!(b.file("b", intent(10.0, &[[0.0, 0.0]]), t));
         assert!(!b.file("c", intent(10.0, &[[0.0, 0.0]]), t), "full of live vehicles");
         assert!(b.file("c", intent(10.0, &[[0.0, 0.0]]), t + Duration::from_secs(61)), "after the others went quiet");
@@ -211,10 +195,10 @@ mod tests {
         let others = b.others("me", &[heard("a"), heard("b"), heard("me")], 0.0, 0.0, 100.0);
         assert_eq!(others.len(), 2, "a by its intent, b by its state, not me: {others:?}");
         assert_eq!(b.others("me", &[heard("b")], 0.0, 1000.0, 100.0).len(), 0, "none near");
-        let braking = others.iter().find(|i| i.stamp == 12.0).unwrap();
-        assert_eq!(braking.path[0], [50.0, 0.0]);
-        let last = braking.path.last().unwrap();
-        assert!(last[0] > 50.0 && last[1] == 0.0, "brakes straight ahead, north: {last:?}");
+        let braking = others.iter().find(|i| i.t_start == 12.0).unwrap();
+        assert_eq!(braking.points[0], (50.0, 0.0));
+        let last = braking.points.last().unwrap();
+        assert!(last.0 > 50.0 && last.1 == 0.0, "brakes straight ahead, north: {last:?}");
     }
 
     #[test]
@@ -224,7 +208,7 @@ mod tests {
         b.file("far", intent(100.0, &[[500.0, 0.0], [510.0, 0.0]]), Instant::now());
         let kept = b.others("me", &[], 0.0, 50.0, 60.0);
         assert_eq!(kept.len(), 1);
-        let on_plan_clock = kept[0].announced(101.0);
+        let on_plan_clock = kept[0].on_clock(101.0);
         assert_eq!(on_plan_clock.t_start, -1.0);
         // One second after its stamp it has reached its last point and rests there.
         assert_eq!(on_plan_clock.at(0.0), (0.0, 2.0));
@@ -250,11 +234,11 @@ mod tests {
 
     #[test]
     fn bad_intents_are_refused_naming_the_field() {
-        let field = |i: Intent| i.checked().unwrap_err().field.unwrap();
-        assert_eq!(field(intent(f64::NAN, &[[0.0, 0.0]])), "stamp");
-        assert_eq!(field(intent(1.0, &[])), "path");
-        assert_eq!(field(intent(1.0, &[[0.0, 0.0], [f64::INFINITY, 0.0]])), "path.1.0");
-        assert_eq!(field(Intent { dt: 0.0, ..intent(1.0, &[[0.0, 0.0]]) }), "dt");
-        assert!(intent(1.0, &[[0.0, 0.0]]).checked().is_ok());
+        let field = |stamp: f64, dt: f64, path: &[[f64; 2]]| checked(stamp, dt, 1.0, path).unwrap_err().field.unwrap();
+        assert_eq!(field(f64::NAN, 0.2, &[[0.0, 0.0]]), "stamp");
+        assert_eq!(field(1.0, 0.2, &[]), "path");
+        assert_eq!(field(1.0, 0.2, &[[0.0, 0.0], [f64::INFINITY, 0.0]]), "path.1.0");
+        assert_eq!(field(1.0, 0.0, &[[0.0, 0.0]]), "dt");
+        assert!(checked(1.0, 0.2, 1.0, &[[0.0, 0.0]]).is_ok());
     }
 }

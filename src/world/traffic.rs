@@ -61,6 +61,11 @@ impl Announced {
         Announced { t_start, dt, points, radius, top_speed }
     }
 
+    /// The same path on a clock whose t = 0 is `t_ref` on this one's.
+    pub fn on_clock(&self, t_ref: f64) -> Announced {
+        Announced { t_start: self.t_start - t_ref, ..self.clone() }
+    }
+
     /// Index of the piece that holds time `t` (before the start: the first point, held).
     fn piece(&self, t: f64) -> Option<usize> {
         let u = (t - self.t_start) / self.dt;

@@ -5,7 +5,8 @@ use serde::{Deserialize, Serialize};
 use crate::api::{ApiError, PlanReply, StateSpec, WorldSpec};
 use crate::planner::PlannerParams;
 use crate::rollout::Goal;
-use crate::server::intents::Intent;
+use crate::server::intents;
+use crate::world::Announced;
 use crate::vehicle::Vehicle;
 
 /// The payload of `<prefix>/vehicle/<id>/state`.
@@ -66,7 +67,7 @@ pub struct ErrorMessage<'a> {
 }
 
 /// The payload of `<prefix>/vehicle/<id>/intent`: where the vehicle will be if it flies its newest
-/// command for one control period and then brakes (`server::intents::Intent`). The owner of a
+/// command for one control period and then brakes (`server::intents`). The owner of a
 /// vehicle publishes one with each command; anyone else may publish them for aircraft the service
 /// does not plan (a manned aircraft's track), and every instance plans its vehicles around them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -89,8 +90,9 @@ pub struct IntentMessage {
 }
 
 impl IntentMessage {
-    pub fn intent(self) -> Intent {
-        Intent { stamp: self.stamp, dt: self.dt, radius: self.radius, path: self.path }
+    /// The path it announces, checked (`server::intents::checked`), on the Unix clock.
+    pub fn checked(&self) -> Result<Announced, ApiError> {
+        intents::checked(self.stamp, self.dt, self.radius, &self.path)
     }
 }
 

@@ -25,7 +25,8 @@ use super::messages::{CommandMessage, ErrorMessage, IntentMessage, StateMessage}
 use super::{Membership, Settings};
 use crate::api::{ApiError, PlanReply, PlanRequest, StateSpec, parse};
 use crate::server::Service;
-use crate::server::intents::{self, Board, Intent};
+use crate::server::intents::{self, Board};
+use crate::world::Announced;
 use crate::server::pool::Source;
 use crate::server::vehicles::{self, Bounds, Filed, Job, Store};
 
@@ -311,20 +312,28 @@ impl Streams {
         if msg.instance.as_deref() == Some(self.members.me()) {
             return;
         }
-        match msg.intent().checked() {
+        match msg.checked() {
             Ok(intent) => {
-                if self.board().file(id, intent, Instant::now()) {
+                if self.file_intent(id, intent) {
                     self.intents.fetch_add(1, Ordering::Relaxed);
-                    self.filed.notify_waiters();
                 }
             }
             Err(e) => refused(&e.to_string()),
         }
     }
 
+    /// File an intent on the board (newer than the one held) and wake the plans giving way.
+    fn file_intent(&self, id: &str, intent: Announced) -> bool {
+        let taken = self.board().file(id, intent, Instant::now());
+        if taken {
+            self.filed.notify_waiters();
+        }
+        taken
+    }
+
     /// The paths of every other vehicle, for a plan of vehicle `id` from `state` at time `t`, once
     /// the vehicles it gives way to this cycle have announced (or a period has passed).
-    async fn others(&self, id: &str, state: &StateSpec, t: f64, cx: &vehicles::Context) -> Vec<Intent> {
+    async fn others(&self, id: &str, state: &StateSpec, t: f64, cx: &vehicles::Context) -> Vec<Announced> {
         let ([x, y], dt) = (state.position, cx.planner.dt);
         let reach = intents::reach(&cx.vehicle, &cx.planner);
         let speed = state.velocity.vx.hypot(state.velocity.vy);
@@ -358,7 +367,7 @@ impl Streams {
                     self.svc
                         .run(Source::Zenoh, "zenoh/stream", move |engine, _| {
                             // The world is copied here, on the worker, not on the runtime.
-                            let near = others.iter().map(|i| i.announced(t)).collect();
+                            let near = others.iter().map(|i| i.on_clock(t)).collect();
                             let req = PlanRequest { vehicle: cx.vehicle, planner: cx.planner, world: (*cx.world).clone(), state, goal: cx.goal, evaluation: false };
                             engine.plan_among(&req, near)
                         })
@@ -382,11 +391,10 @@ impl Streams {
             if first && fresh && self.members.owns(&id) {
                 match result {
                     Ok((reply, path)) => {
-                        let intent = Intent { stamp: t, dt, radius, path: path.into_iter().map(|(x, y)| [x, y]).collect() };
+                        let intent = Announced::new(t, dt, path, radius);
                         // Filed and sent before the command, so that the others have it by the
                         // time the vehicle flies it.
-                        self.board().file(&id, intent.clone(), Instant::now());
-                        self.filed.notify_waiters();
+                        self.file_intent(&id, intent.clone());
                         self.publish_intent(&id, intent, seq).await;
                         self.publish_command(&id, &reply, seq, cx.version).await;
                     }
@@ -410,9 +418,9 @@ impl Streams {
         }
     }
 
-    async fn publish_intent(&self, id: &str, intent: Intent, seq: Option<u64>) {
-        let Intent { stamp, dt, radius, path } = intent;
-        let msg = IntentMessage { stamp, dt, radius, path, seq, instance: Some(self.members.me().to_string()) };
+    async fn publish_intent(&self, id: &str, intent: Announced, seq: Option<u64>) {
+        let path = intent.points.iter().map(|&(x, y)| [x, y]).collect();
+        let msg = IntentMessage { stamp: intent.t_start, dt: intent.dt, radius: intent.radius, path, seq, instance: Some(self.members.me().to_string()) };
         let key = format!("{}/vehicle/{id}/intent", self.prefix);
         if let Err(e) = self.session.put(&key, serde_json::to_string(&msg).expect("intent serialises")).encoding(Encoding::APPLICATION_JSON).await {
             tracing::warn!(%key, "zenoh: cannot publish: {e}");
