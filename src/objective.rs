@@ -118,7 +118,7 @@ pub const COMPOSITIONS: &[Composition] = &[
                     Box::new(Arrival::new(navigation, Response::new(b.vehicle, p.dt, p.envelope), p.mode != Mode::Holonomic, p.horizon))
                 },
             },
-            Term { name: "distance", weight: 0.5, build: |b| Box::new(EscapeClearance { scale: b.clearance_scale() }) },
+            Term { name: "distance", weight: 0.5, build: |b| Box::new(EscapeClearance::new(b.clearance_scale(), b.navigation.cloned())) },
             Term { name: "hysteresis", weight: 0.05, build: |_| Box::new(Hysteresis) },
             #[cfg(test)]
             Term { name: "probe", weight: 0.0, build: |_| Box::new(crate::critics::Probe) },

@@ -23,7 +23,8 @@ pub fn turn_rate_resolution(v: &Vehicle) -> f64 {
 /// Clearance scale of the default objective, m: 8/3 footprint radii (4 m for the paper's vehicle).
 /// A prototype on corridors 14-22 m wide found 3-5 m best for the 1.5 m footprint (larger scales
 /// stopped every mode short of walls); gaps are sized by what flies through them, so the rule keeps
-/// the same ratio to the footprint.
+/// the same ratio to the footprint. It is the most the default objective asks for: where the
+/// shortest path ahead leaves less room, it asks for that much (`critics::EscapeClearance`).
 pub fn clearance_scale(v: &Vehicle) -> f64 {
     v.radius * 8.0 / 3.0
 }

@@ -131,8 +131,9 @@ impl MapCache {
         let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
         g.building.remove(&key);
         let Ok(map) = &result else { return result };
-        // Counted at its most: the navigation functions a map may come to hold are built later.
-        let navigation = GOALS_PER_MAP * NAVIGATION_NODES * std::mem::size_of::<f32>();
+        // Counted at its most: the navigation functions a map may come to hold are built later,
+        // each with three values per node (cost, way back, room).
+        let navigation = GOALS_PER_MAP * NAVIGATION_NODES * 3 * std::mem::size_of::<f32>();
         let bytes = map.field.bytes() + navigation + key.len() + map.world.obstacles.len() * 256;
         if bytes > self.max_bytes {
             return result;

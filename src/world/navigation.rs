@@ -20,6 +20,8 @@ pub struct CostToGo {
     /// way back to free space, that way counted `WAY_BACK` times (read only where a cell has no
     /// reached free corner).
     back: Vec<f32>,
+    /// Footprint clearance at each node, m: the field's value there less the footprint radius.
+    room: Vec<f32>,
     /// Distance (m) from the goal to the nearest obstacle or bound: the room a vehicle has to come
     /// to rest in once it is there (infinite unless given, see `with_goal_clearance`).
     pub goal_clearance: f64,
@@ -88,6 +90,8 @@ impl CostToGo {
             (field.lower_bound(x, y) - clear) as f32
         }).collect();
         let free: Vec<bool> = room.iter().map(|&c| c > 0.0).collect();
+        // At a node the field is exact (its slack covers what lies between nodes).
+        let exact_room: Vec<f32> = room.iter().map(|&c| c + field.slack() as f32).collect();
         let weight = |k: usize| {
             let inside = if margin > 0.0 { (1.0 - room[k] / margin as f32).max(0.0) } else { 0.0 };
             1.0 + inside * inside
@@ -120,7 +124,7 @@ impl CostToGo {
         // The seeds keep their own values in `back`: `at` reads `back` only in a cell with no
         // reached free corner, so they are never read there.
         spread(&mut back, open, &near, (nx, ny), h, |_, _| WAY_BACK);
-        CostToGo { origin: domain.min, h, nx, ny, values, back, goal_clearance: f64::INFINITY }
+        CostToGo { origin: domain.min, h, nx, ny, values, back, room: exact_room, goal_clearance: f64::INFINITY }
     }
 
     /// The same, knowing how far the goal is from the nearest obstacle or bound (m).
@@ -162,6 +166,34 @@ impl CostToGo {
             }
         }
         (weight > 1e-9).then(|| sum / weight)
+    }
+
+    /// The smallest footprint clearance (m, a lower bound) along the shortest path from `(x, y)` over
+    /// its next `length` metres: how much room the way ahead leaves. Follows the grid's steepest
+    /// descent from the reached corner of the point's cell with the least cost; `None` where the
+    /// point's cell has no corner on a path to the goal.
+    pub fn room_ahead(&self, x: f64, y: f64, length: f64) -> Option<f64> {
+        let (gx, gy) = ((x - self.origin[0]) / self.h, (y - self.origin[1]) / self.h);
+        if gx < 0.0 || gy < 0.0 || gx as usize + 1 >= self.nx || gy as usize + 1 >= self.ny {
+            return None;
+        }
+        let k = gx as usize * self.ny + gy as usize;
+        let mut at = [k, k + 1, k + self.ny, k + self.ny + 1].into_iter().filter(|&n| self.values[n].is_finite()).min_by(|&a, &b| self.values[a].total_cmp(&self.values[b]))?;
+        let (mut room, mut flown) = (self.room[at] as f64, 0.0);
+        while flown < length {
+            let (i, j) = ((at / self.ny) as i64, (at % self.ny) as i64);
+            let step = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
+                .into_iter()
+                .filter(|&(di, dj)| (0..self.nx as i64).contains(&(i + di)) && (0..self.ny as i64).contains(&(j + dj)))
+                .map(|(di, dj)| ((i + di) as usize * self.ny + (j + dj) as usize, if di != 0 && dj != 0 { std::f64::consts::SQRT_2 } else { 1.0 }))
+                .filter(|&(n, _)| self.values[n] < self.values[at])
+                .min_by(|a, b| self.values[a.0].total_cmp(&self.values[b.0]));
+            let Some((next, stride)) = step else { break };
+            at = next;
+            flown += stride * self.h;
+            room = room.min(self.room[at] as f64);
+        }
+        Some(room)
     }
 
     /// Direction (rad, from north, clockwise) in which the cost-to-go falls fastest at `(x, y)`:
@@ -225,5 +257,23 @@ mod tests {
         // Deeper in is dearer, and the way leads out of the V (toward -x), not on toward the goal.
         assert!(nav.at(55.0, 0.0) > c && c > nav.at(48.0, 0.0), "{} {} {}", nav.at(55.0, 0.0), c, nav.at(48.0, 0.0));
         assert!(way.unwrap().cos() < -0.7, "descent {way:?}");
+    }
+
+    #[test]
+    fn the_room_ahead_is_the_narrowest_gap_within_the_length_looked_at() {
+        // Two posts of radius 1 at (50, +-3) leave a gap of 4 m across the straight way to (90, 0):
+        // a footprint of radius 0.5 on its centre line keeps 1.5 m.
+        let bounds = Bounds { min: [0.0, -20.0], max: [100.0, 20.0] };
+        let post = |y: f64| Obstacle::new(ObstacleShape::Circle { center: [50.0, y], radius: 1.0 }).unwrap();
+        let world = World::new(vec![post(3.0), post(-3.0)], Some(bounds));
+        let field = ClearanceField::build(&world, 10.0, 0.25, 1_000_000);
+        let nav = CostToGo::build(&field, &bounds, [90.0, 0.0], 0.5, 0.0, 0.25, 1_000_000);
+        // 20 m ahead of (10, 0) the nearest things are 20 m off: the field's cap less the footprint.
+        let open = nav.room_ahead(10.0, 0.0, 20.0).unwrap();
+        assert!((open - 9.5).abs() < 1e-3, "{open}");
+        // 60 m ahead the way runs through the gap.
+        let gap = nav.room_ahead(10.0, 0.0, 60.0).unwrap();
+        assert!(gap > 1.2 && gap <= 1.5 + 1e-3, "{gap}");
+        assert_eq!(nav.room_ahead(-5.0, 0.0, 60.0), None, "off the grid");
     }
 }
