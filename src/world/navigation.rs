@@ -168,10 +168,11 @@ impl CostToGo {
         (weight > 1e-9).then(|| sum / weight)
     }
 
-    /// The smallest footprint clearance (m, a lower bound) along the shortest path from `(x, y)` over
-    /// its next `length` metres: how much room the way ahead leaves. Follows the grid's steepest
-    /// descent from the reached corner of the point's cell with the least cost; `None` where the
-    /// point's cell has no corner on a path to the goal.
+    /// The smallest footprint clearance (m, at the grid's nodes) along the shortest path from
+    /// `(x, y)` over its next `length` metres: how much room the way ahead leaves. Walks from the
+    /// reached corner of the point's cell with the least cost to the cheapest neighbour each step (the
+    /// grid's steepest descent, close to the Dijkstra path); `None` where the point's cell has no
+    /// corner on a path to the goal.
     pub fn room_ahead(&self, x: f64, y: f64, length: f64) -> Option<f64> {
         let (gx, gy) = ((x - self.origin[0]) / self.h, (y - self.origin[1]) / self.h);
         if gx < 0.0 || gy < 0.0 || gx as usize + 1 >= self.nx || gy as usize + 1 >= self.ny {
