@@ -45,6 +45,9 @@ impl Ord for Open {
 /// fit at (`CostToGo::build`).
 const WAY_BACK: f32 = 3.0;
 
+/// The 8-connected grid's steps, (di, dj), axis-aligned first.
+const NEIGHBOURS: [(i64, i64); 8] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)];
+
 /// Dijkstra from the nodes in `open` over the 8-connected `passable` nodes of an `nx` x `ny` grid of
 /// spacing `h`; a step between nodes k and n costs its length times `weight(k, n)`.
 fn spread(values: &mut [f32], mut open: BinaryHeap<Open>, passable: &[bool], (nx, ny): (usize, usize), h: f64, weight: impl Fn(usize, usize) -> f32) {
@@ -54,7 +57,7 @@ fn spread(values: &mut [f32], mut open: BinaryHeap<Open>, passable: &[bool], (nx
             continue;
         }
         let (i, j) = ((k / ny) as i64, (k % ny) as i64);
-        for (di, dj) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
+        for (di, dj) in NEIGHBOURS {
             let (ni, nj) = (i + di, j + dj);
             if ni < 0 || nj < 0 || ni >= nx as i64 || nj >= ny as i64 {
                 continue;
@@ -147,16 +150,7 @@ impl CostToGo {
 
     /// Bilinear over the corners of `(x, y)`'s cell where `values` is finite.
     fn blend(&self, values: &[f32], x: f64, y: f64) -> Option<f64> {
-        let (gx, gy) = ((x - self.origin[0]) / self.h, (y - self.origin[1]) / self.h);
-        if gx < 0.0 || gy < 0.0 {
-            return None;
-        }
-        let (i, j) = (gx as usize, gy as usize);
-        if i + 1 >= self.nx || j + 1 >= self.ny {
-            return None;
-        }
-        let (fx, fy) = (gx - i as f64, gy - j as f64);
-        let k = i * self.ny + j;
+        let (k, fx, fy) = self.cell(x, y)?;
         let corners = [(k, (1.0 - fx) * (1.0 - fy)), (k + 1, (1.0 - fx) * fy), (k + self.ny, fx * (1.0 - fy)), (k + self.ny + 1, fx * fy)];
         let (mut sum, mut weight) = (0.0, 0.0);
         for (n, w) in corners {
@@ -168,22 +162,32 @@ impl CostToGo {
         (weight > 1e-9).then(|| sum / weight)
     }
 
+    /// The node at the lower corner of `(x, y)`'s cell and the point's fractions across the cell;
+    /// `None` off the grid (a point must have all four corners on it).
+    fn cell(&self, x: f64, y: f64) -> Option<(usize, f64, f64)> {
+        let (gx, gy) = ((x - self.origin[0]) / self.h, (y - self.origin[1]) / self.h);
+        if gx < 0.0 || gy < 0.0 {
+            return None;
+        }
+        let (i, j) = (gx as usize, gy as usize);
+        if i + 1 >= self.nx || j + 1 >= self.ny {
+            return None;
+        }
+        Some((i * self.ny + j, gx - i as f64, gy - j as f64))
+    }
+
     /// The smallest footprint clearance (m, at the grid's nodes) along the shortest path from
     /// `(x, y)` over its next `length` metres: how much room the way ahead leaves. Walks from the
     /// reached corner of the point's cell with the least cost to the cheapest neighbour each step (the
     /// grid's steepest descent, close to the Dijkstra path); `None` where the point's cell has no
     /// corner on a path to the goal.
     pub fn room_ahead(&self, x: f64, y: f64, length: f64) -> Option<f64> {
-        let (gx, gy) = ((x - self.origin[0]) / self.h, (y - self.origin[1]) / self.h);
-        if gx < 0.0 || gy < 0.0 || gx as usize + 1 >= self.nx || gy as usize + 1 >= self.ny {
-            return None;
-        }
-        let k = gx as usize * self.ny + gy as usize;
+        let (k, _, _) = self.cell(x, y)?;
         let mut at = [k, k + 1, k + self.ny, k + self.ny + 1].into_iter().filter(|&n| self.values[n].is_finite()).min_by(|&a, &b| self.values[a].total_cmp(&self.values[b]))?;
         let (mut room, mut flown) = (self.room[at] as f64, 0.0);
         while flown < length {
             let (i, j) = ((at / self.ny) as i64, (at % self.ny) as i64);
-            let step = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
+            let step = NEIGHBOURS
                 .into_iter()
                 .filter(|&(di, dj)| (0..self.nx as i64).contains(&(i + di)) && (0..self.ny as i64).contains(&(j + dj)))
                 .map(|(di, dj)| ((i + di) as usize * self.ny + (j + dj) as usize, if di != 0 && dj != 0 { std::f64::consts::SQRT_2 } else { 1.0 }))
