@@ -16,7 +16,8 @@ pub struct CostToGo {
     ny: usize,
     /// Metres to the goal; infinite where the goal cannot be reached.
     values: Vec<f32>,
-    /// At nodes too close to an obstacle for the footprint: the metres to the goal by the cheapest
+    /// At nodes outside every obstacle that no free path reaches (too close to an obstacle for the
+    /// footprint, or in a pocket whose mouths the grid shows shut): the metres to the goal by the
     /// way back to free space, that way counted `WAY_BACK` times (read only where a cell has no
     /// reached free corner).
     back: Vec<f32>,
@@ -80,6 +81,78 @@ fn spread(values: &mut [f32], mut open: BinaryHeap<Open>, passable: &[bool], (nx
     }
 }
 
+/// The way back (`back`, metres counted `WAY_BACK` times) for the nodes outside every obstacle that
+/// neither a free path nor the widening way back reaches: out through the widest mouth, the nearest
+/// among mouths equally wide. Widths are compared in steps of `step` m (the field's slack, below
+/// which they cannot be told apart): level by level from the footprint fitting (room 0) down to
+/// touching (room -`clear`), the spread admits the stranded nodes with at least that much room, seeded
+/// only from nodes whose own way out is at least that wide. A node narrower than the level that borders
+/// what the level reached takes its way out from there (its own squeeze is where it already is).
+fn ways_out_of_pockets(back: &mut [f32], values: &[f32], room: &[f32], clear: f32, step: f32, (nx, ny): (usize, usize), h: f64) {
+    let outside = |k: usize| room[k] + clear > 0.0;
+    // The narrowest room on each node's way out: free space is as wide as can be, the widening
+    // way back is as wide as where it starts, the rest is not known yet.
+    let mut width: Vec<f32> = (0..nx * ny)
+        .map(|k| if values[k].is_finite() { f32::INFINITY } else if back[k].is_finite() { room[k] } else { f32::NEG_INFINITY })
+        .collect();
+    let neighbours = |k: usize| {
+        let (i, j) = ((k / ny) as i64, (k % ny) as i64);
+        NEIGHBOURS.into_iter().filter_map(move |(di, dj)| {
+            let (ni, nj) = (i + di, j + dj);
+            if ni < 0 || nj < 0 || ni >= nx as i64 || nj >= ny as i64 {
+                return None;
+            }
+            // A diagonal step must not cut the corner between two nodes inside obstacles.
+            if di != 0 && dj != 0 && !(outside(i as usize * ny + nj as usize) || outside(ni as usize * ny + j as usize)) {
+                return None;
+            }
+            Some((ni as usize * ny + nj as usize, if di != 0 && dj != 0 { std::f64::consts::SQRT_2 } else { 1.0 }))
+        })
+    };
+    let mut stranded: Vec<usize> = (0..nx * ny).filter(|&k| outside(k) && width[k] == f32::NEG_INFINITY).collect();
+    let mut passable = vec![false; nx * ny];
+    let mut level = 0.0_f32;
+    while level + clear > 0.0 && !stranded.is_empty() {
+        for &k in &stranded {
+            passable[k] = room[k] >= level;
+        }
+        let mut open = BinaryHeap::new();
+        for &k in stranded.iter().filter(|&&k| passable[k]) {
+            for (n, _) in neighbours(k) {
+                if width[n] >= level {
+                    back[n] = values[n].min(back[n]);
+                    open.push(Open(back[n], n));
+                }
+            }
+        }
+        spread(back, open, &passable, (nx, ny), h, |_, _| WAY_BACK);
+        for &k in &stranded {
+            if passable[k] && back[k].is_finite() {
+                width[k] = level;
+            }
+            passable[k] = false;
+        }
+        // The fringe: one step onto what is now known, no further this level.
+        let fringe: Vec<(usize, f32)> = stranded
+            .iter()
+            .filter(|&&k| back[k].is_infinite())
+            .filter_map(|&k| {
+                neighbours(k)
+                    .filter(|&(n, _)| width[n] >= level)
+                    .map(|(n, stride)| values[n].min(back[n]) + (stride * h) as f32 * WAY_BACK)
+                    .min_by(f32::total_cmp)
+                    .map(|d| (k, d))
+            })
+            .collect();
+        for (k, d) in fringe {
+            back[k] = d;
+            width[k] = room[k];
+        }
+        stranded.retain(|&k| back[k].is_infinite());
+        level -= step.max(1e-3);
+    }
+}
+
 impl CostToGo {
     /// Over `domain` at spacing `h` (widened to keep under `max_nodes`), nodes whose clearance lower
     /// bound exceeds `clear` are free. The goal's own node is the source even if it is not free.
@@ -135,6 +208,13 @@ impl CostToGo {
         // than where the vehicle stands (a holonomic vehicle wedged between two trees was pointed
         // deeper in and stalled, seed 11 forest map 7).
         spread(&mut back, open, &near, (nx, ny), h, |k, n| if room[n] > room[k] + WIDENING_TOL { f32::INFINITY } else { WAY_BACK });
+        // What that leaves out, outside every obstacle: pockets whose only mouths the grid rounds
+        // shut (free nodes no free path reaches) and the squeezes beyond a mouth's narrowest point.
+        // A vehicle can still drift in (the medium vehicle on seed 21's S-passage map 3 slid in
+        // through a 1.96 m gap its grid shows closed, then knew no way out and pressed on toward
+        // the target through a gap narrower than its footprint). From there the way out is through
+        // the widest mouth, the nearest among equals.
+        ways_out_of_pockets(&mut back, &values, &room, clear as f32, field.slack() as f32, (nx, ny), h);
         CostToGo { origin: domain.min, h, nx, ny, values, back, room: exact_room, goal_clearance: f64::INFINITY }
     }
 
@@ -292,6 +372,37 @@ mod tests {
         assert!(a.is_finite() && a > b, "deeper in {a}, farther out {b}");
         // Out round the end of the wall: more than twice its half-length.
         assert!(b > 60.0, "{b}");
+    }
+
+    #[test]
+    fn from_a_pocket_the_grid_shows_shut_the_way_leads_out_through_its_widest_mouth() {
+        // A 10 m x 10 m room (x 40-50, y -5-5) with a 2.1 m mouth in its -x wall and a 1.2 m slot
+        // in its +x wall, toward the goal. A 2 m footprint passes the mouth with 5 cm to spare, which
+        // the grid cannot see (its nodes' lower bounds show it shut), so no free path reaches the
+        // room's free inside; the slot it does not pass at all.
+        let bounds = Bounds { min: [0.0, -30.0], max: [100.0, 30.0] };
+        let rect = |x: [f64; 2], y: [f64; 2]| Obstacle::new(ObstacleShape::Rectangle { center: [(x[0] + x[1]) / 2.0, (y[0] + y[1]) / 2.0], size: [x[1] - x[0], y[1] - y[0]], rotation: 0.0 }).unwrap();
+        let world = World::new(
+            vec![
+                rect([39.0, 40.0], [-6.0, -1.05]),
+                rect([39.0, 40.0], [1.05, 6.0]),
+                rect([50.0, 51.0], [-6.0, -0.6]),
+                rect([50.0, 51.0], [0.6, 6.0]),
+                rect([39.0, 51.0], [5.0, 6.0]),
+                rect([39.0, 51.0], [-6.0, -5.0]),
+            ],
+            Some(bounds),
+        );
+        let field = ClearanceField::build(&world, 10.0, 0.25, 1_000_000);
+        let nav = CostToGo::build(&field, &bounds, [90.0, 0.0], 1.0, 0.0, 0.5, 1_000_000);
+        assert!(nav.on_path(45.0, 0.0).is_none(), "the grid shows the room shut");
+        let (inside, by_the_slot) = ((45.0, 0.0), (48.5, 0.0));
+        let (c, way) = nav.at_and_descent(inside.0, inside.1);
+        assert!(c.is_finite(), "a vehicle that drifted in still has a way out");
+        // Out through the mouth (-x), even from beside the slot, which is nearer the goal.
+        assert!(way.unwrap().cos() < -0.7, "descent {way:?}");
+        let (slot, slot_way) = nav.at_and_descent(by_the_slot.0, by_the_slot.1);
+        assert!(slot > c && slot_way.unwrap().cos() < -0.7, "beside the slot {slot} ({slot_way:?}), inside {c}");
     }
 
     #[test]
