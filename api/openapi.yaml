@@ -355,7 +355,7 @@ components:
       required: [command, status, score, predicted, candidates]
       properties:
         command: { $ref: "#/components/schemas/Velocity" }
-        status: { enum: [ok, no_admissible_command, evading], description: "no_admissible_command: nothing could still stop safely (an unsafe state); the command is the stop command. evading: every way to rest the planner could choose is one a moving obstacle, as predicted, runs into; the command flees it and can still come to rest clear of every still obstacle." }
+        status: { enum: [ok, no_admissible_command], description: "no_admissible_command: nothing could still stop safely (an unsafe state); the command is the stop command." }
         score: { $ref: "#/components/schemas/Score" }
         predicted: { type: array, items: { $ref: "#/components/schemas/PredictedPoint" }, description: "The chosen rollout, one point per dt." }
         candidates:

@@ -102,10 +102,6 @@ pub enum PlanStatus {
     Ok,
     /// Nothing was admissible (only possible from an unsafe state): the command is the stop command.
     NoAdmissibleCommand,
-    /// No command could come to rest clear of the moving obstacles as predicted, so the command
-    /// flees them: of those that can still come to rest clear of every still obstacle, the one
-    /// whose rollout keeps clear of everything longest (see `Planner::evade`).
-    Evading,
 }
 
 /// One candidate as the evaluation map shows it.
@@ -164,39 +160,7 @@ fn rank(a: &(Rollout, Score), b: &(Rollout, Score)) -> Ordering {
         .then(ca.omega.total_cmp(&cb.omega))
 }
 
-/// Which rollout keeps clear of the moving obstacles longer: the later contact (none is latest),
-/// then the farther from them, up to `enough` metres (beyond that the objective decides: ranked by
-/// distance alone, a holonomic vehicle fled at top speed past its target, which its held heading
-/// then left behind it for good; ranked by the objective alone, vehicles swerved to one side and
-/// the other in turn, and were run down).
-fn outlasts(a: &Rollout, b: &Rollout, enough: f64) -> Ordering {
-    let contact = |r: &Rollout| r.run_into.unwrap_or(f64::INFINITY);
-    contact(a).total_cmp(&contact(b)).then(a.traffic_clearance.min(enough).total_cmp(&b.traffic_clearance.min(enough)))
-}
-
 impl Planner {
-    /// The evasive choice, when the way to rest the planner would choose (or none at all) is one that
-    /// a moving obstacle runs into: stopping is not the safe manoeuvre when something comes at the
-    /// vehicle (holonomic vehicles braked to rest in an aircraft's way and were run down). Among the
-    /// candidates whose first period is clear of the still obstacles and which can still come to rest
-    /// clear of them (the braking check with the moving obstacles left out, a fleet's announced paths
-    /// kept in, so their induction holds: the chosen command's braking path is again a candidate next
-    /// cycle), the one whose rollout a moving obstacle meets latest, or not at all, and that keeps
-    /// farthest from them. `None` without moving obstacles (a fleet's own vehicles do not count),
-    /// or when nothing can come to rest clear of the still obstacles (an unsafe state).
-    fn evade(&self, setup: &RolloutSetup, start: &Pose, start_lb: f64) -> Option<usize> {
-        if setup.traffic.movers.is_empty() {
-            return None;
-        }
-        // A fleet's announced paths stay in: its induction needs each vehicle's rest off them.
-        let cooperative = Traffic { movers: Vec::new(), announced: setup.traffic.announced.clone() };
-        let still = RolloutSetup { traffic: &cooperative, traffic_speed: cooperative.top_speed(), ..*setup };
-        let enough = self.params.clearance_scale(&self.response.vehicle);
-        (0..self.rollouts.len())
-            .filter(|&i| still.first_period_clear(start, start_lb, &self.rollouts[i].0) && still.can_stop(&self.rollouts[i].0.first))
-            .max_by(|&a, &b| outlasts(&self.rollouts[a].0, &self.rollouts[b].0, enough).then_with(|| rank(&self.rollouts[b], &self.rollouts[a])))
-    }
-
     pub fn new(vehicle: &Vehicle, params: &PlannerParams) -> Self {
         Self::with_navigation(vehicle, params, None)
     }
@@ -332,21 +296,9 @@ impl Planner {
         }
         let admissible_count = if evaluation { admissible.iter().filter(|a| **a).count() } else { clear_count };
 
-        // A way to rest that something will run into (the braking check admits coming to rest in a
-        // moving obstacle's way: what hits a vehicle at rest is beyond any braking) is no choice
-        // when a command that flees keeps clear longer. Only a way to rest: overruling any chosen
-        // command whose held rollout something meets (encounter seeds 11, 12, 61, 71) brought
-        // contacts to the non-holonomic and hybrid planners, which had none.
-        let doomed = chosen.is_none_or(|i| rollouts[i].0.run_into.is_some() && self.fallbacks.contains(&rollouts[i].0.command));
-        let evasion = if doomed { self.evade(&setup, &start, start_lb) } else { None };
-        let evasion = evasion.filter(|&e| chosen.is_none_or(|i| outlasts(&rollouts[e].0, &rollouts[i].0, self.params.clearance_scale(&self.response.vehicle)).is_gt()));
-        let (chosen, status) = match (evasion, chosen) {
-            (Some(e), _) => (Some(e), PlanStatus::Evading),
-            (None, c) => (c, PlanStatus::Ok),
-        };
         let straightened = chosen.is_some_and(|i| rollouts[i].0.straightened);
         let (command, status, score) = match chosen {
-            Some(i) => (rollouts[i].0.command, status, rollouts[i].1),
+            Some(i) => (rollouts[i].0.command, PlanStatus::Ok, rollouts[i].1),
             None => {
                 let stop = rollouts.iter().find(|r| r.0.command == Velocity::ZERO).map(|r| r.1).unwrap_or_default();
                 (Velocity::ZERO, PlanStatus::NoAdmissibleCommand, stop)

@@ -97,12 +97,6 @@ pub struct Rollout {
     pub proximity: f64,
     /// The rollout straightens out after its hold (see [`Straighten`]).
     pub straightened: bool,
-    /// Time (s) at which a moving obstacle, as predicted, would touch the footprint along the
-    /// rollout, if one would (the rollout ends there or before).
-    pub run_into: Option<f64>,
-    /// Smallest footprint clearance (m) from the moving obstacles at the rollout's steps, sampled, not
-    /// refined (infinite without moving obstacles): how far it keeps from them, for the evasion.
-    pub traffic_clearance: f64,
 }
 
 /// Everything a rollout needs that does not change between candidates of one cycle.
@@ -263,8 +257,6 @@ impl RolloutSetup<'_> {
         let mut proximity = 0.0;
         let mut duration = 0.0;
         let mut first_clear = false;
-        let mut run_into = None;
-        let mut traffic_clearance = f64::INFINITY;
         let escape_cap = self.escape.map_or(f64::NEG_INFINITY, |e| e.reach + radius);
         // The same skipping for the moving obstacles: the distance to one shrinks per step by at
         // most the vehicle's path plus the fastest obstacle's.
@@ -298,10 +290,6 @@ impl RolloutSetup<'_> {
                     (here, moving_anchor)
                 }
             };
-            traffic_clearance = traffic_clearance.min(moving - radius);
-            if moving <= radius && run_into.is_none() {
-                run_into = Some(k as f64 * self.response.dt);
-            }
             let here = still.min(moving);
             if here <= radius && k >= 2 && self.escape.is_some() {
                 // A held command that meets an obstacle after the first control period is never
@@ -395,7 +383,7 @@ impl RolloutSetup<'_> {
             low = best;
         }
         let escape_clearance = if self.escape.is_some() { escape_best.min(escape_cap) - radius } else { low - radius };
-        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, arrival, proximity, straightened: false, run_into, traffic_clearance }
+        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, arrival, proximity, straightened: false }
     }
 
     /// Centre distance (m) the vehicle would have at `s`'s position had it escaped sideways by `by`
@@ -430,14 +418,6 @@ impl RolloutSetup<'_> {
             && db > radius
             && segment_clearance(&lb, a, b, da, db, radius + 1e-6, tolerance(da.min(db), radius)) > radius
             && (self.traffic.is_empty() || self.traffic.segment_clearance(a, ta, b, ta + self.response.dt, radius + 1e-6, CLEARANCE_TOL) > radius)
-    }
-
-    /// Is the first control period of `rollout`, flown from `start` (static lower bound `start_lb`),
-    /// clear? The test behind [`Rollout::first_clear`], for a setup other than the one that rolled it
-    /// out (the planner's evasion asks it of the still obstacles alone).
-    pub fn first_period_clear(&self, start: &Pose, start_lb: f64, rollout: &Rollout) -> bool {
-        let (a, b) = ((start.state.x, start.state.y), (rollout.first.state.x, rollout.first.state.y));
-        self.segment_clear(a, b, self.t0, start_lb, self.field.lower_bound(b.0, b.1))
     }
 
     /// Can the vehicle, from `from` (where it is one control period into the cycle), come to rest by
