@@ -53,6 +53,23 @@ const WIDENING_TOL: f32 = 1e-3;
 /// The 8-connected grid's steps, (di, dj), axis-aligned first.
 const NEIGHBOURS: [(i64, i64); 8] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)];
 
+/// The 8-connected steps from node `k` of an `nx` x `ny` grid: each neighbour and whether the step
+/// is diagonal. A diagonal step must not cut the corner between two nodes that `open` refuses.
+fn steps(k: usize, (nx, ny): (usize, usize), open: impl Fn(usize) -> bool) -> impl Iterator<Item = (usize, bool)> {
+    let (i, j) = ((k / ny) as i64, (k % ny) as i64);
+    NEIGHBOURS.into_iter().filter_map(move |(di, dj)| {
+        let (ni, nj) = (i + di, j + dj);
+        if ni < 0 || nj < 0 || ni >= nx as i64 || nj >= ny as i64 {
+            return None;
+        }
+        let diagonal = di != 0 && dj != 0;
+        if diagonal && !(open(i as usize * ny + nj as usize) || open(ni as usize * ny + j as usize)) {
+            return None;
+        }
+        Some((ni as usize * ny + nj as usize, diagonal))
+    })
+}
+
 /// Dijkstra from the nodes in `open` over the 8-connected `passable` nodes of an `nx` x `ny` grid of
 /// spacing `h`; a step between nodes k and n costs its length times `weight(k, n)`.
 fn spread(values: &mut [f32], mut open: BinaryHeap<Open>, passable: &[bool], (nx, ny): (usize, usize), h: f64, weight: impl Fn(usize, usize) -> f32) {
@@ -61,18 +78,11 @@ fn spread(values: &mut [f32], mut open: BinaryHeap<Open>, passable: &[bool], (nx
         if d > values[k] {
             continue;
         }
-        let (i, j) = ((k / ny) as i64, (k % ny) as i64);
-        for (di, dj) in NEIGHBOURS {
-            let (ni, nj) = (i + di, j + dj);
-            if ni < 0 || nj < 0 || ni >= nx as i64 || nj >= ny as i64 {
+        for (n, slanted) in steps(k, (nx, ny), |m| passable[m]) {
+            if !passable[n] {
                 continue;
             }
-            let n = ni as usize * ny + nj as usize;
-            // A diagonal step must not cut the corner between two blocked nodes.
-            if !passable[n] || (di != 0 && dj != 0 && !(passable[i as usize * ny + nj as usize] || passable[ni as usize * ny + j as usize])) {
-                continue;
-            }
-            let nd = d + if di != 0 && dj != 0 { diagonal } else { h as f32 } * weight(k, n);
+            let nd = d + if slanted { diagonal } else { h as f32 } * weight(k, n);
             if nd < values[n] {
                 values[n] = nd;
                 open.push(Open(nd, n));
@@ -95,20 +105,8 @@ fn ways_out_of_pockets(back: &mut [f32], values: &[f32], room: &[f32], clear: f3
     let mut width: Vec<f32> = (0..nx * ny)
         .map(|k| if values[k].is_finite() { f32::INFINITY } else if back[k].is_finite() { room[k] } else { f32::NEG_INFINITY })
         .collect();
-    let neighbours = |k: usize| {
-        let (i, j) = ((k / ny) as i64, (k % ny) as i64);
-        NEIGHBOURS.into_iter().filter_map(move |(di, dj)| {
-            let (ni, nj) = (i + di, j + dj);
-            if ni < 0 || nj < 0 || ni >= nx as i64 || nj >= ny as i64 {
-                return None;
-            }
-            // A diagonal step must not cut the corner between two nodes inside obstacles.
-            if di != 0 && dj != 0 && !(outside(i as usize * ny + nj as usize) || outside(ni as usize * ny + j as usize)) {
-                return None;
-            }
-            Some((ni as usize * ny + nj as usize, if di != 0 && dj != 0 { std::f64::consts::SQRT_2 } else { 1.0 }))
-        })
-    };
+    // A diagonal step must not cut the corner between two nodes inside obstacles.
+    let neighbours = |k: usize| steps(k, (nx, ny), outside).map(move |(n, slanted)| (n, if slanted { std::f64::consts::SQRT_2 } else { 1.0 }));
     let mut stranded: Vec<usize> = (0..nx * ny).filter(|&k| outside(k) && width[k] == f32::NEG_INFINITY).collect();
     let mut passable = vec![false; nx * ny];
     let mut level = 0.0_f32;
