@@ -222,7 +222,12 @@ pub fn capped_then_free(length: f64, u: f64, a: f64, cap: f64, capped: f64, top:
 
 impl Critic for Arrival {
     fn prepare(&mut self, cx: &CycleContext) {
-        self.reference = self.time_to_go(cx.state, cx.goal);
+        // Only differences between rollouts count (`normalise`), so the reference is a shift. A
+        // heading-held vehicle whose path at first points backward has none: subtracted, it made
+        // every rollout's loss infinite, and the vehicle hovered at a corridor's mouth for good
+        // though a sidestep led onto a path it could fly (large vehicle, corridor maps).
+        let reference = self.time_to_go(cx.state, cx.goal);
+        self.reference = if reference.is_finite() { reference } else { 0.0 };
     }
     /// Minus the horizons this rollout loses against the estimate from the cycle's own state;
     /// `normalise` places it against the cycle's soonest arrival.
@@ -373,5 +378,33 @@ mod tests {
         let at = |vx: f64| arrival.time_to_go(&State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(vx, 0.0, 0.0) }, &goal);
         // Backing off at 2 m/s costs at least the 0.5 s it takes to stop (at 4 m/s^2).
         assert!(at(-2.0) >= at(0.0) + 2.0 / v.ax_max - 1e-9, "{} s backing off, {} s at rest", at(-2.0), at(0.0));
+    }
+
+    #[test]
+    fn where_the_vehicle_itself_has_no_estimate_its_rollouts_are_still_ranked() {
+        use crate::critics::tests::{context, rollout_ending_at};
+        use crate::envelope::EnvelopeReading;
+        use crate::world::{Bounds, ClearanceField, World};
+        // Heading held north with its target 60 m behind it: from where it is, the path needs a
+        // direction it cannot fly, so its own time to go is infinite. Two rollouts that end in
+        // the target's disc, one sooner, must still be told apart.
+        let (state, mut goal, vehicle) = context();
+        goal.position = [-60.0, 0.0];
+        let bounds = Bounds { min: [-80.0, -20.0], max: [20.0, 20.0] };
+        let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
+        let nav = CostToGo::build(&field, &bounds, goal.position, vehicle.radius, 0.0, 1.0, 1_000_000);
+        let mut arrival = Arrival::new(Arc::new(nav), Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated), false, 5.0);
+        assert!(arrival.time_to_go(&state, &goal).is_infinite());
+        let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 60.0 };
+        arrival.prepare(&cx);
+        let arriving = |t: f64| {
+            let mut r = rollout_ending_at(-57.0, 0.0, 0.0);
+            r.arrival = Some(t);
+            arrival.score(&cx, &r)
+        };
+        let mut values = [arriving(3.0), arriving(4.0)];
+        arrival.normalise(&mut values, &[true, true]);
+        assert_eq!(values[0], 1.0);
+        assert!(values[1] > 0.0 && values[1] < 1.0, "{values:?}");
     }
 }
