@@ -410,13 +410,11 @@ fn run(cli: Cli) -> Result<(), ApiError> {
             };
             let generate = |f: Family, i: usize| suite::generate_for(f, seed, i, vehicle.as_ref().unwrap_or(&f.vehicle())).map_err(|e| ApiError::invalid("--vehicle", e));
             if let Some(dir) = &dump {
-                std::fs::create_dir_all(dir).map_err(|e| ApiError::new(Code::Io, e.to_string()))?;
+                std::fs::create_dir_all(dir).map_err(|e| ApiError::new(Code::Io, format!("cannot create {}: {e}", dir.display())))?;
                 for &f in &families {
                     for i in 0..maps {
                         let s = generate(f, i)?;
-                        let path = dir.join(format!("{}.json", s.name));
-                        std::fs::write(&path, serde_json::to_string_pretty(&s).expect("scenario serialises"))
-                            .map_err(|e| ApiError::new(Code::Io, e.to_string()))?;
+                        write_file(&dir.join(format!("{}.json", s.name)), serde_json::to_string_pretty(&s).expect("scenario serialises"))?;
                     }
                 }
             }

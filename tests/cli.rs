@@ -39,3 +39,21 @@ fn the_suite_writes_every_flight_as_csv_matching_its_table() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_dump_folder_that_cannot_be_written_is_named_in_the_error() {
+    // A folder under a plain file cannot be made: the error says which path, and nothing is flown.
+    let file = std::env::temp_dir().join(format!("hdwa-cli-file-{}", std::process::id()));
+    std::fs::write(&file, "not a folder").unwrap();
+    let dump = file.join("maps");
+    let out = Command::new(env!("CARGO_BIN_EXE_hdwa"))
+        .args(["suite", "--seed", "3", "--maps", "1", "--family", "wall", "--dump"])
+        .arg(&dump)
+        .output()
+        .expect("hdwa runs");
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains(&dump.display().to_string()), "{stderr}");
+    assert!(out.stdout.is_empty(), "{}", String::from_utf8_lossy(&out.stdout));
+    std::fs::remove_file(&file).ok();
+}
