@@ -1,5 +1,5 @@
 //! The command line as a user runs it: `hdwa suite --flights` writes one CSV line per flight that
-//! agrees with the table it prints.
+//! agrees with the table it prints, and an output path it cannot write is named in the error.
 
 use std::process::Command;
 

@@ -103,7 +103,7 @@ async fn real_replies_match_the_spec() {
     // A fleet: two vehicles swapping places.
     let fleet = json!({"world": {"obstacles": []}, "max_time": 60, "vehicles": [
         {"start": {"position": [0, 0]}, "goal": {"position": [120, 0]}},
-        {"start": {"position": [120, 0], "heading": 3.14159}, "goal": {"position": [0, 0]}},
+        {"start": {"position": [120, 0], "heading": std::f64::consts::PI}, "goal": {"position": [0, 0]}},
     ]});
     check(&spec, "FleetRequest", &fleet);
     let (status, _, r) = post(&c, &s.url("/v1/fleet"), &fleet).await;
