@@ -81,7 +81,7 @@ impl Arrival {
             };
             let (c, l) = (off.cos(), off.sin().abs());
             let accel = (car.ax_max / c.abs().max(1e-9)).min(car.ay_max / l.max(1e-9));
-            let Some(top) = self.walk(s, way, remaining, speed, nav) else { return f64::INFINITY };
+            let Some(top) = self.walk(s, way, remaining, speed) else { return f64::INFINITY };
             let time = least_time(remaining, along.min(top), accel, top).max(least_time_ending(remaining, along.min(top), accel, top, self.arrival_speed(goal)));
             // Beyond that, the path bends in ways the next cycles will see: the rest at the speed
             // straight ahead.
@@ -104,7 +104,8 @@ impl Arrival {
     /// held a tiny vehicle at the end of a wall across its heading: its path ran sideways there
     /// (fast) for 2 m and then straight ahead, and staying put kept the sideways speed for all
     /// 15 m of the horizon's path.
-    fn walk(&self, s: &State, way: f64, remaining: f64, speed: impl Fn(f64) -> f64, nav: &CostToGo) -> Option<f64> {
+    fn walk(&self, s: &State, way: f64, remaining: f64, speed: impl Fn(f64) -> f64) -> Option<f64> {
+        let nav = &self.navigation;
         let floor = 1e-3 * self.response.vehicle.vx_max;
         let first = speed(way);
         if first < floor {
