@@ -21,10 +21,8 @@ use hybrid_dwa::world::closest_between;
 use serde_json::Value;
 use zenoh::Session;
 
-/// One flight at a time: each test runs two instances and a ground station in lock step, and the
-/// 8-vehicle swap beside the 4-vehicle one starved both of the 2 cores (in a `.ci/run` on a fresh
-/// clone, the 4-vehicle swap then touched: -1.44 m). That failure under load is written in
-/// `api/zenoh.md` as seen and not yet understood; these tests measure the deconfliction itself.
+/// One flight at a time: each test runs two instances and a ground station in lock step, and two
+/// swaps flown at once on 2 cores measure the machine as much as the deconfliction.
 static ONE_AT_A_TIME: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
 
 struct Aircraft {

@@ -17,6 +17,7 @@ use crate::api::{ApiError, StateSpec};
 use crate::planner::PlannerParams;
 use crate::rollout::braking_positions;
 use crate::vehicle::{Response, State, Vehicle, Velocity, braking_distance_bound, braking_time_bound};
+use crate::window::fallbacks;
 use crate::world::Announced;
 
 /// Most points an intent may carry (a braking path from 1000 m/s at dt = 0.2 s has fewer).
@@ -55,10 +56,40 @@ pub struct Heard {
 impl Heard {
     /// Braking straight from the state, as its own planner would step it (on the Unix clock).
     pub fn intent(&self) -> Announced {
+        self.braking(&Velocity::ZERO)
+    }
+
+    /// Every way its planner may have it brake from the state (each fallback of its mode): where
+    /// it goes if its last command ran out at this state and the path it announced with that
+    /// command has not been heard.
+    pub fn fallbacks(&self) -> Vec<Announced> {
+        fallbacks(self.planner.mode, &self.vehicle).iter().map(|f| self.braking(f)).collect()
+    }
+
+    fn braking(&self, fallback: &Velocity) -> Announced {
         let response = Response::new(&self.vehicle, self.planner.dt, self.planner.envelope);
-        let path = braking_positions(&response, &response.pose(&State::from(&self.state)), &Velocity::ZERO);
+        let path = braking_positions(&response, &response.pose(&State::from(&self.state)), fallback);
         Announced::new(self.t, self.planner.dt, path, self.vehicle.radius)
     }
+
+    /// Whether `intent` is older than the one made a period before this state, the one whose
+    /// command ran up to it.
+    fn outruns(&self, intent: &Announced) -> bool {
+        intent.t_start < self.t - 1.5 * self.planner.dt
+    }
+}
+
+/// A plan about to be made: vehicle `me` (a `vehicle` at `(x, y)`, m, moving at `speed`, m/s) from
+/// its state at `t` (Unix seconds), planning every `dt` s.
+#[derive(Clone, Copy, Debug)]
+pub struct Cycle<'a> {
+    pub me: &'a str,
+    pub vehicle: &'a Vehicle,
+    pub x: f64,
+    pub y: f64,
+    pub t: f64,
+    pub dt: f64,
+    pub speed: f64,
 }
 
 /// The newest intent of every vehicle heard (on the Unix clock), forgotten after `ttl` without a
@@ -111,35 +142,67 @@ impl Board {
         self.intents.retain(|_, (_, heard)| now.duration_since(*heard) < ttl);
     }
 
-    /// The vehicles that `me` (a `vehicle` at `(x, y)` at time `t`, planning every `dt`) gives way
-    /// to in this cycle: each with a smaller id (the fleet's order) whose newest intent is about one
-    /// period older than `t`, so that it is planning this same cycle now, and close enough that
-    /// the two new paths could touch (each within its [`next_reach`] of where it is; the other's
-    /// limits are taken to be `me`'s, which the intent does not carry). `me` waits for their new
-    /// intents (bounded), as the fleet simulation plans its vehicles one after the other: of each
-    /// pair, the later plan is checked against the earlier one's fresh path, never two fresh paths
-    /// each against the other's old one. A vehicle out of phase by more than half a period has
-    /// announced already; one that went quiet is waited for no longer.
-    pub fn due(&self, me: &str, vehicle: &Vehicle, x: f64, y: f64, t: f64, dt: f64, speed: f64) -> Vec<String> {
+    /// The vehicles that `me` gives way to in this cycle (`cycle`), as the fleet simulation plans
+    /// its vehicles one after the other: of each pair, the later plan is checked against the
+    /// earlier one's fresh path, never two fresh paths each against the other's old one. So `me`
+    /// waits (bounded) until it holds, of every vehicle close enough that the two next paths could
+    /// touch (each within its [`next_reach`]; the other's limits taken to be `me`'s, which an
+    /// intent does not carry):
+    /// - for one before it in the fleet's order (a smaller id), the intent of this cycle;
+    /// - for one after it, the intent of the cycle before (the path it flies if its own new plan,
+    ///   made after this one and checked against it, does not come), or else its state of this
+    ///   cycle: [`Board::others`] then takes every way it may brake from there.
+    ///
+    /// A vehicle is taken to plan this cycle if its newest intent is about one period old, or if
+    /// its state of this cycle has been heard (`heard`: the intent may come later than the state
+    /// that follows it, by another link or another instance). One out of phase by more than half a
+    /// period has announced already; one whose newest intent is over two and a half periods older
+    /// than the one wanted has stopped answering and is waited for no longer. Nothing waits on a
+    /// plan that waits on it: a vehicle after `me` whose owner skipped a state (a newer one came
+    /// while it was busy) has no intent of the cycle before, and its next plan gives way to `me`,
+    /// so `me` stops waiting once that vehicle's state of this cycle is heard.
+    pub fn due(&self, cycle: &Cycle, heard: &[Heard]) -> Vec<String> {
+        let Cycle { me, vehicle, x, y, t, dt, speed } = *cycle;
         let mine = next_reach(vehicle, speed, dt);
         let close = |i: &Announced| {
             let (px, py) = i.at(t);
             let theirs = next_reach(vehicle, i.speed_at(t), i.dt) - vehicle.radius + i.radius;
             (px - x).hypot(py - y) <= mine + theirs
         };
+        let wanted = |id: &str, have: f64| {
+            let before = id < me;
+            let in_step = (before && have >= t - 1.5 * dt && have < t - 0.5 * dt).then_some(t);
+            // A state from a later cycle than this one asks for no more than this cycle's intent.
+            let by_state = heard
+                .iter()
+                .find(|h| h.id == id)
+                .filter(|h| before || h.t < t - 0.5 * dt)
+                .map(|h| h.t.min(if before { t } else { t - dt }));
+            in_step.into_iter().chain(by_state).reduce(f64::max)
+        };
         self.intents
             .iter()
-            .filter(|(id, (i, _))| id.as_str() < me && i.t_start >= t - 1.5 * dt && i.t_start < t - 0.5 * dt && close(i))
+            .filter(|(id, (i, _))| {
+                let have = i.t_start;
+                id.as_str() != me && wanted(id, have).is_some_and(|want| have < want - 0.5 * dt && have >= want - 2.5 * dt) && close(i)
+            })
             .map(|(id, _)| id.clone())
             .collect()
     }
 
-    /// The path of every vehicle but `me` that comes within `reach` m of `(x, y)`: its intent, or
-    /// braking from its state (`heard`) if it has announced none.
+    /// The paths of every vehicle but `me` that come within `reach` m of `(x, y)`: its intent;
+    /// braking from its state (`heard`) if it has announced none; every way it may brake from its
+    /// state if its newest intent is older than the one whose command ran up to that state (late,
+    /// or never made).
     pub fn others(&self, me: &str, heard: &[Heard], x: f64, y: f64, reach: f64) -> Vec<Announced> {
-        let by_intent = self.intents.iter().filter(|(id, (i, _))| *id != me && near(i, x, y, reach)).map(|(_, (i, _))| i.clone());
-        let by_state = heard.iter().filter(|h| h.id != me && !self.intents.contains_key(&h.id)).map(Heard::intent).filter(|i| near(i, x, y, reach));
-        by_intent.chain(by_state).collect()
+        let outrun = |id: &str, i: &Announced| heard.iter().any(|h| h.id == id && h.outruns(i));
+        let by_intent = self.intents.iter().filter(|(id, (i, _))| *id != me && !outrun(id, i) && near(i, x, y, reach)).map(|(_, (i, _))| i.clone());
+        let by_state = heard.iter().filter(|h| h.id != me).flat_map(|h| match self.intents.get(&h.id) {
+            None => vec![h.intent()],
+            Some((i, _)) if h.outruns(i) => h.fallbacks(),
+            Some(_) => vec![],
+        });
+        by_intent.chain(by_state.filter(|i| near(i, x, y, reach))).collect()
     }
 }
 
@@ -189,7 +252,8 @@ mod tests {
     #[test]
     fn others_are_intents_else_braking_from_the_newest_state() {
         let mut b = Board::new(8, Duration::from_secs(60));
-        b.file("a", intent(10.0, &[[0.0, 0.0]]), Instant::now());
+        // `a`'s intent of the period before its newest state
+        b.file("a", intent(11.8, &[[0.0, 0.0]]), Instant::now());
         let moving = StateSpec { position: [50.0, 0.0], heading: 0.0, velocity: Velocity::new(10.0, 0.0, 0.0) };
         let heard = |id: &str| Heard { id: id.into(), state: moving, t: 12.0, vehicle: Vehicle::default(), planner: PlannerParams::default() };
         let others = b.others("me", &[heard("a"), heard("b"), heard("me")], 0.0, 0.0, 100.0);
@@ -224,12 +288,54 @@ mod tests {
         b.file("d", at(9.8, 100.0), now); // both at hover, 100 m apart: no next plan reaches
         // (and the others 4 m off, footprints 1.5 m: within a step's reach at hover)
         b.file("z", at(9.8, 4.0), now); // after `m` in the order: it waits for `m`, not `m` for it
-        assert_eq!(b.due("m", &v, 0.0, 0.0, 10.0, 0.2, 0.0), ["a"]);
+        let cycle = |speed: f64| Cycle { me: "m", vehicle: &v, x: 0.0, y: 0.0, t: 10.0, dt: 0.2, speed };
+        assert_eq!(b.due(&cycle(0.0), &[]), ["a"]);
         // At 30 m/s, `d` is within reach of `m`'s next plan.
-        assert_eq!(b.due("m", &v, 0.0, 0.0, 10.0, 0.2, 30.0).len(), 2);
+        assert_eq!(b.due(&cycle(30.0), &[]).len(), 2);
         b.file("a", at(10.0, 4.0), now);
         b.file("d", at(10.0, 100.0), now);
-        assert!(b.due("m", &v, 0.0, 0.0, 10.0, 0.2, 30.0).is_empty());
+        assert!(b.due(&cycle(30.0), &[]).is_empty());
+    }
+
+    /// The intent a vehicle sent before its command can reach another instance after the state
+    /// the ground station sent on that command (another link, or read in another order): the
+    /// vehicle's state of this cycle says it is planning, and the plans wait for what is missing.
+    #[test]
+    fn a_late_intent_is_waited_for_when_the_state_after_it_was_heard() {
+        let (mut b, now, v) = (Board::new(8, Duration::from_secs(60)), Instant::now(), Vehicle::default());
+        let at = |stamp: f64| intent(stamp, &[[4.0, 0.0]]);
+        let state = |id: &str, t: f64| Heard { id: id.into(), state: StateSpec { position: [4.0, 0.0], heading: 0.0, velocity: Velocity::ZERO }, t, vehicle: v.clone(), planner: PlannerParams::default() };
+        let cycle = Cycle { me: "m", vehicle: &v, x: 0.0, y: 0.0, t: 10.0, dt: 0.2, speed: 0.0 };
+        // Both others' newest intents are two cycles old: the one of 9.8 is on its way.
+        b.file("a", at(9.6), now);
+        b.file("z", at(9.6), now);
+        let heard = [state("a", 10.0), state("z", 10.0)];
+        let mut due = b.due(&cycle, &heard);
+        due.sort();
+        assert_eq!(due, ["a"], "`a` for this cycle's intent; `z`'s state of this cycle stands in for its last intent");
+        // Both intents are older than the ones whose commands ran up to the states heard: each
+        // vehicle is taken by its three ways to brake from its state.
+        let others = b.others("m", &heard, 0.0, 0.0, 100.0);
+        assert_eq!(others.len(), 6, "{others:?}");
+        assert!(others.iter().all(|i| i.t_start == 10.0));
+        // Before `z`'s state of this cycle is heard, `m` waits for `z`'s intent of the last cycle.
+        let earlier = [state("a", 10.0), state("z", 9.8)];
+        let mut due = b.due(&cycle, &earlier);
+        due.sort();
+        assert_eq!(due, ["a", "z"]);
+        assert!(b.due(&cycle, &[]).is_empty(), "without the states, neither looks like planning now");
+        b.file("z", at(9.8), now);
+        assert_eq!(b.due(&cycle, &heard), ["a"], "the one `m` gives way to after, not before");
+        assert_eq!(b.others("m", &heard, 0.0, 0.0, 100.0).len(), 3 + 1, "`z` by its intent now");
+        b.file("a", at(9.8), now);
+        assert_eq!(b.due(&cycle, &heard), ["a"], "its intent of this cycle is still to come");
+        b.file("a", at(10.0), now);
+        assert!(b.due(&cycle, &heard).is_empty());
+        assert_eq!(b.others("m", &heard, 0.0, 0.0, 100.0).len(), 2, "each by its intent");
+        // A vehicle whose owner stopped answering (its newest intent 3 cycles older than the one
+        // wanted) holds nobody up.
+        b.file("q", at(9.2), now);
+        assert!(b.due(&cycle, &[state("q", 10.0)]).is_empty());
     }
 
     #[test]

@@ -78,7 +78,7 @@ pub struct Streams {
     intents: AtomicU64,
     intents_refused: AtomicU64,
     gave_way_late: AtomicU64,
-    /// Woken whenever an intent is filed (for plans giving way, `Board::due`).
+    /// Woken whenever an intent or a state is filed (for plans giving way, `Board::due`).
     filed: tokio::sync::Notify,
 }
 
@@ -278,6 +278,8 @@ impl Streams {
                 tokio::spawn(self.clone().drain(id.to_string(), job));
             }
         }
+        // A plan may be waiting for this vehicle's state (`Board::due`).
+        self.filed.notify_waiters();
     }
 
     /// Another instance's command: remember the newest seq answered for the vehicle.
@@ -338,9 +340,11 @@ impl Streams {
         let reach = intents::reach(&cx.vehicle, &cx.planner);
         let speed = state.velocity.vx.hypot(state.velocity.vy);
         let until = tokio::time::Instant::now() + Duration::from_secs_f64((GIVE_WAY_PERIODS * dt).min(1.0));
+        let cycle = intents::Cycle { me: id, vehicle: &cx.vehicle, x, y, t, dt, speed };
         loop {
             let filed = self.filed.notified();
-            if self.board().due(id, &cx.vehicle, x, y, t, dt, speed).is_empty() {
+            let heard = self.store().heard(x, y, reach);
+            if self.board().due(&cycle, &heard).is_empty() {
                 break;
             }
             if tokio::time::timeout_at(until, filed).await.is_err() {
