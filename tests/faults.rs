@@ -212,13 +212,16 @@ async fn a_frozen_instance_is_replaced_within_the_lease_and_answers_nothing_stal
     let _alone = ONE_AT_A_TIME.lock().await;
     let dir = std::env::temp_dir().join(format!("hdwa-faults-stop-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let config = zenoh_config(&dir, "peer");
+    // Clients of the router, the layout api/zenoh.md advises: as peers, which also link to each
+    // other directly, the thawed instance stopped hearing states in about 1 run in 15 (zenoh's
+    // lease ran out on one side of a peer-to-peer link only; api/zenoh.md, "Seen failing").
+    let config = zenoh_config(&dir, "client");
     let router = free_port();
     let _zenohd = zenohd(router);
     let _a = planner("k3", "a", &config, router);
     let b = planner("k3", "b", &config, router);
     let fleet = fleet();
-    let st = Station::start("k3", router, "peer", &fleet).await;
+    let st = Station::start("k3", router, "client", &fleet).await;
     warm_up(&st, &fleet).await;
 
     let frozen = Instant::now();
