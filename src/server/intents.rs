@@ -195,14 +195,12 @@ impl Board {
     /// state if its newest intent is older than the one whose command ran up to that state (late,
     /// or never made).
     pub fn others(&self, me: &str, heard: &[Heard], x: f64, y: f64, reach: f64) -> Vec<Announced> {
-        let outrun = |id: &str, i: &Announced| heard.iter().any(|h| h.id == id && h.outruns(i));
-        let by_intent = self.intents.iter().filter(|(id, (i, _))| *id != me && !outrun(id, i) && near(i, x, y, reach)).map(|(_, (i, _))| i.clone());
-        let by_state = heard.iter().filter(|h| h.id != me).flat_map(|h| match self.intents.get(&h.id) {
-            None => vec![h.intent()],
-            Some((i, _)) if h.outruns(i) => h.fallbacks(),
-            Some(_) => vec![],
+        let announced = self.intents.iter().filter(|(id, _)| *id != me).flat_map(|(id, (i, _))| match heard.iter().find(|h| h.id == *id) {
+            Some(h) if h.outruns(i) => h.fallbacks(),
+            _ => vec![i.clone()],
         });
-        by_intent.chain(by_state.filter(|i| near(i, x, y, reach))).collect()
+        let unannounced = heard.iter().filter(|h| h.id != me && !self.intents.contains_key(&h.id)).map(Heard::intent);
+        announced.chain(unannounced).filter(|i| near(i, x, y, reach)).collect()
     }
 }
 

@@ -341,18 +341,17 @@ impl Streams {
         let speed = state.velocity.vx.hypot(state.velocity.vy);
         let until = tokio::time::Instant::now() + Duration::from_secs_f64((GIVE_WAY_PERIODS * dt).min(1.0));
         let cycle = intents::Cycle { me: id, vehicle: &cx.vehicle, x, y, t, dt, speed };
-        loop {
+        let heard = loop {
             let filed = self.filed.notified();
             let heard = self.store().heard(x, y, reach);
             if self.board().due(&cycle, &heard).is_empty() {
-                break;
+                break heard;
             }
             if tokio::time::timeout_at(until, filed).await.is_err() {
                 self.gave_way_late.fetch_add(1, Ordering::Relaxed);
-                break;
+                break self.store().heard(x, y, reach);
             }
-        }
-        let heard = self.store().heard(x, y, reach);
+        };
         self.board().others(id, &heard, x, y, reach)
     }
 
