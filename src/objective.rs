@@ -80,8 +80,8 @@ pub struct Composition {
 /// refinement tolerance of 0.05 m a clear rollout still reports a positive clearance.
 const CONTACT_ONLY: f64 = 0.1;
 
-/// The registry. A name used in several objectives keeps one default weight (checked in the tests),
-/// since a request's weights are keyed by name alone.
+/// The registry. A request's weight for a name serves every objective that has a term of that
+/// name; a term the request leaves out takes its own default here.
 pub const COMPOSITIONS: &[Composition] = &[
     Composition {
         kind: ObjectiveKind::Paper,
@@ -118,7 +118,11 @@ pub const COMPOSITIONS: &[Composition] = &[
                     Box::new(Arrival::new(navigation, Response::new(b.vehicle, p.dt, p.envelope), p.mode != Mode::Holonomic, p.horizon))
                 },
             },
-            Term { name: "distance", weight: 0.5, build: |b| Box::new(EscapeClearance::new(b.clearance_scale(), b.navigation.cloned())) },
+            // Twice the paper's weight: with `turn_loss` pricing turns at what they cost, 0.5 let
+            // every mode trade its comfort for time (suite seed 91, median smallest clearance of
+            // the hybrid 0.57 m, non-holonomic 0.19 m); at 1.0 they keep 1.06 and 0.77 m and the
+            // hybrid is still 10 % faster than before the turn model (README, "Turns priced").
+            Term { name: "distance", weight: 1.0, build: |b| Box::new(EscapeClearance::new(b.clearance_scale(), b.navigation.cloned())) },
             Term { name: "hysteresis", weight: 0.05, build: |_| Box::new(Hysteresis) },
             #[cfg(test)]
             Term { name: "probe", weight: 0.0, build: |_| Box::new(crate::critics::Probe) },
@@ -159,22 +163,22 @@ pub const MAX_TERMS: usize = {
     most
 };
 
-/// Term weights by term name: every name of the registry, with the request's value or the term's
-/// default. A name no term has is refused when read, naming the field (`planner.weights.foo`).
-#[derive(Clone, Debug, PartialEq)]
+/// The term weights a request gives, by term name; a term it leaves out keeps its own default
+/// (`Term::weight`), which may differ between objectives (the clearance terms: see `COMPOSITIONS`).
+/// A name no term has is refused when read, naming the field (`planner.weights.foo`).
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Weights(Vec<(&'static str, f64)>);
 
-impl Default for Weights {
-    fn default() -> Self {
-        Weights(weight_terms().map(|t| (t.name, t.weight)).collect())
-    }
-}
-
 impl Weights {
-    /// The weight of the term `name` (a registered name).
-    pub fn get(&self, name: &str) -> f64 {
-        self.0.iter().find(|(n, _)| *n == name).map(|&(_, w)| w).expect("weights hold every registered name")
+    /// The weight the request gives the term `name`, if it gives one.
+    pub fn given(&self, name: &str) -> Option<f64> {
+        self.0.iter().find(|(n, _)| *n == name).map(|&(_, w)| w)
     }
+    /// The weight of `term`: the request's, or else the term's default.
+    pub fn of(&self, term: &Term) -> f64 {
+        self.given(term.name).unwrap_or(term.weight)
+    }
+    /// The weights the request gives.
     pub fn iter(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
         self.0.iter().copied()
     }
@@ -228,7 +232,7 @@ impl<'de> Deserialize<'de> for Weights {
                     }
                     given.push(name);
                     let w: f64 = map.next_value()?;
-                    weights.0.iter_mut().filter(|(n, _)| *n == name).for_each(|(_, v)| *v = w);
+                    weights.0.push((name, w));
                 }
                 Ok(weights)
             }
@@ -294,7 +298,7 @@ impl Objective {
             c = composition(ObjectiveKind::Progress);
         }
         let build = Build { params: p, vehicle, navigation: navigation.as_ref() };
-        let terms = c.terms.iter().map(|t| Weighted { name: t.name, critic: (t.build)(&build), weight: p.weights.get(t.name) }).collect();
+        let terms = c.terms.iter().map(|t| Weighted { name: t.name, critic: (t.build)(&build), weight: p.weights.of(t) }).collect();
         Objective { terms, needs: (c.needs)(p, vehicle), raw: Vec::new(), column: Vec::new() }
     }
 
@@ -348,13 +352,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_name_keeps_one_default_weight() {
-        for c in COMPOSITIONS {
-            for t in c.terms {
-                let first = weight_terms().find(|u| u.name == t.name).expect("listed");
-                assert_eq!(t.weight, first.weight, "{} in {:?}", t.name, c.kind);
-            }
-        }
+    fn a_given_weight_serves_every_objective_and_the_rest_keep_their_own() {
+        let term = |kind, name| composition(kind).terms.iter().find(|t| t.name == name).unwrap();
+        let (paper, navigation) = (term(ObjectiveKind::Paper, "distance"), term(ObjectiveKind::Navigation, "distance"));
+        // Table 2's weight for the paper's Eq. 11; the navigation objective's escape clearance its own.
+        assert_eq!((paper.weight, navigation.weight), (0.5, 1.0));
+        let none = Weights::default();
+        assert_eq!((none.of(paper), none.of(navigation)), (0.5, 1.0));
+        let given: Weights = serde_json::from_str(r#"{"distance": 0.3}"#).unwrap();
+        assert_eq!((given.of(paper), given.of(navigation)), (0.3, 0.3));
     }
 
     #[test]
@@ -367,9 +373,10 @@ mod tests {
     #[test]
     fn weights_read_as_before() {
         let w: Weights = serde_json::from_str(r#"{"heading": 2, "arrival": 0.5}"#).unwrap();
-        assert_eq!((w.get("heading"), w.get("arrival"), w.get("distance")), (2.0, 0.5, 0.5));
-        let json = serde_json::to_value(Weights::default()).unwrap();
-        assert_eq!(json, serde_json::json!({"heading": 1.0, "velocity": 1.0, "distance": 0.5, "hysteresis": 0.05, "arrival": 1.0, "probe": 0.0}));
+        assert_eq!((w.given("heading"), w.given("arrival"), w.given("distance")), (Some(2.0), Some(0.5), None));
+        // What is written back is what was given.
+        assert_eq!(serde_json::to_value(&w).unwrap(), serde_json::json!({"heading": 2.0, "arrival": 0.5}));
+        assert_eq!(serde_json::to_value(Weights::default()).unwrap(), serde_json::json!({}));
         let e = serde_json::from_str::<Weights>(r#"{"foo": 1}"#).unwrap_err().to_string();
         assert!(e.contains("unknown term `foo`, expected one of `heading`, `velocity`, `distance`, `hysteresis`, `arrival`"), "{e}");
         assert!(serde_json::from_str::<Weights>(r#"{"heading": 1, "heading": 2}"#).is_err());
