@@ -45,12 +45,15 @@ const WEIGHT = 'planner.weights.';
 const weightField = (name, weight) => F(`${WEIGHT}${name}`, `Weight: ${name}`, '', 1, weight);
 
 /**
- * The weight fields: one per term name of GET /v1/objectives (`objectives`), at its default. The
- * service's registry names the terms, so a new one shows here with no page edit.
+ * The weight fields: one per term name of GET /v1/objectives (`objectives`), at its default in the
+ * default objective (navigation) where it has that term: a name's default may differ between
+ * objectives (distance: 1 there, 0.5 in paper and progress), and a blank field keeps each one's own.
+ * The service's registry names the terms, so a new one shows here with no page edit.
  */
 export function weightFields(objectives) {
   const seen = new Map();
-  for (const o of objectives) for (const t of o.terms || []) if (!seen.has(t.name)) seen.set(t.name, t.weight);
+  const first = [...objectives].sort((a, b) => (b.objective === 'navigation') - (a.objective === 'navigation'));
+  for (const o of first) for (const t of o.terms || []) if (!seen.has(t.name)) seen.set(t.name, t.weight);
   return [...seen].map(([name, weight]) => weightField(name, weight));
 }
 
