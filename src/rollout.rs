@@ -97,6 +97,8 @@ pub struct Rollout {
     pub proximity: f64,
     /// The rollout straightens out after its hold (see [`Straighten`]).
     pub straightened: bool,
+    /// It ended before the horizon, where it would have touched an obstacle.
+    pub cut: bool,
 }
 
 /// Everything a rollout needs that does not change between candidates of one cycle.
@@ -261,6 +263,7 @@ impl RolloutSetup<'_> {
         let mut proximity = 0.0;
         let mut duration = 0.0;
         let mut first_clear = false;
+        let mut cut = false;
         let escape_cap = self.escape.map_or(f64::NEG_INFINITY, |e| e.reach + radius);
         // The same skipping for the moving obstacles: the distance to one shrinks per step by at
         // most the vehicle's path plus the fastest obstacle's.
@@ -307,6 +310,7 @@ impl RolloutSetup<'_> {
                 // still one (a vehicle at rest, counting on it, was run down).
                 let escape = if moving <= radius { radius } else { self.sidestep(&next.state, bonus).min(radius + bonus) };
                 escape_best = escape_best.min(escape);
+                cut = true;
                 break;
             }
             duration = k as f64 * self.response.dt;
@@ -327,6 +331,7 @@ impl RolloutSetup<'_> {
             }
             pose = next;
             if here <= radius {
+                cut = true;
                 break;
             }
             if self.goal.distance_squared(next.state.x, next.state.y) <= self.goal.radius * self.goal.radius {
@@ -387,7 +392,7 @@ impl RolloutSetup<'_> {
             low = best;
         }
         let escape_clearance = if self.escape.is_some() { escape_best.min(escape_cap) - radius } else { low - radius };
-        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, arrival, proximity, straightened: false }
+        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, arrival, proximity, straightened: false, cut }
     }
 
     /// Centre distance (m) the vehicle would have at `s`'s position had it escaped sideways by `by`

@@ -255,7 +255,18 @@ impl Critic for Arrival {
         };
         // Seconds flown close to obstacles count on top (`Rollout::proximity`), as the navigation
         // function charges the metres after them.
-        let lost = elapsed + r.proximity + to_go - self.reference;
+        let mut lost = elapsed + r.proximity + to_go - self.reference;
+        // A rollout cut short before a contact shows what it loses over its own length only: set
+        // beside rollouts flown for the whole horizon, one that loses time is counted as losing it
+        // at the same rate for the horizon (one that gains keeps what it showed). Counted as it
+        // was, a vehicle pressed against the map's bound past its target chose, cycle after
+        // cycle, the commands that nose into the bound and end after 0.2-0.6 s having lost 0.5-
+        // 1.3 s over the turns away from it, which lose 4-10 s over 5 s by the same estimate (its
+        // reference from the present state is optimistic), and crept along the bound for good
+        // (non-holonomic, suite seed 91's corridor map 6 and wall maps 6, 8 and 11).
+        if r.cut && lost > 0.0 && r.duration > 0.0 {
+            lost *= (cx.horizon / r.duration).max(1.0);
+        }
         if !lost.is_finite() {
             return f64::NEG_INFINITY;
         }
@@ -376,6 +387,38 @@ mod tests {
         let (here, round_the_end) = (at(9.5, -2.0), at(9.5, 0.6));
         // Flying 2.6 m sideways to get there takes at least 2.6 / 3 s more.
         assert!(here > round_the_end + 2.6 / 3.0, "{here} s at the wall's end, {round_the_end} s round it");
+    }
+
+    #[test]
+    fn a_rollout_cut_short_is_charged_its_rate_of_loss_over_the_horizon() {
+        use crate::critics::tests::{context, rollout_ending_at};
+        use crate::envelope::EnvelopeReading;
+        use crate::world::{Bounds, ClearanceField, World};
+        // At rest heading north, target 100 m north over open ground. Two rollouts end where they
+        // began, so each loses what it flew: one cut short after 0.4 s (it would have touched),
+        // one flown for the whole 5 s. Uncut, the short one loses 0.4 s and outranks the long
+        // one; counted at its rate over the horizon, it loses the same 5 s.
+        let (state, goal, vehicle) = context();
+        let bounds = Bounds { min: [-20.0, -20.0], max: [120.0, 20.0] };
+        let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
+        let nav = CostToGo::build(&field, &bounds, goal.position, vehicle.radius, 0.0, 1.0, 1_000_000);
+        let mut arrival = Arrival::new(Arc::new(nav), Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated), true, 5.0);
+        let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 100.0 };
+        arrival.prepare(&cx);
+        let full = rollout_ending_at(0.0, 0.0, 0.0);
+        let mut short = full;
+        short.duration = 0.4;
+        let uncut = arrival.score(&cx, &short);
+        short.cut = true;
+        let (cut, whole) = (arrival.score(&cx, &short), arrival.score(&cx, &full));
+        assert!(uncut > whole, "{uncut} {whole}");
+        assert!((cut - whole).abs() < 1e-9, "cut {cut}, whole {whole}");
+        // A cut rollout that gained on the estimate keeps what it showed, no more.
+        let mut ahead = rollout_ending_at(20.0, 0.0, 0.0);
+        ahead.duration = 0.4;
+        let plain = arrival.score(&cx, &ahead);
+        ahead.cut = true;
+        assert_eq!(arrival.score(&cx, &ahead), plain);
     }
 
     #[test]
