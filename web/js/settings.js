@@ -52,8 +52,9 @@ const weightField = (name, weight) => F(`${WEIGHT}${name}`, `Weight: ${name}`, '
  */
 export function weightFields(objectives) {
   const seen = new Map();
-  const first = [...objectives].sort((a, b) => (b.objective === 'navigation') - (a.objective === 'navigation'));
-  for (const o of first) for (const t of o.terms || []) if (!seen.has(t.name)) seen.set(t.name, t.weight);
+  for (const o of objectives) for (const t of o.terms || []) if (!seen.has(t.name)) seen.set(t.name, t.weight);
+  // In the registry's order, at the default objective's weight where it has the term.
+  for (const t of objectives.find((o) => o.objective === 'navigation')?.terms || []) seen.set(t.name, t.weight);
   return [...seen].map(([name, weight]) => weightField(name, weight));
 }
 
