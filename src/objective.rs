@@ -120,7 +120,7 @@ pub const COMPOSITIONS: &[Composition] = &[
             },
             // Twice the paper's weight: with `turn_loss` pricing turns at what they cost, 0.5 let
             // every mode trade its comfort for time (suite seed 91, median smallest clearance of
-            // the hybrid 0.57 m, non-holonomic 0.19 m); at 1.0 they keep 1.06 and 0.77 m and the
+            // the hybrid 0.59 m, non-holonomic 0.18 m); at 1.0 they keep 1.06 and 0.77 m and the
             // hybrid is still 10 % faster than before the turn model (README, "Turns priced").
             Term { name: "distance", weight: 1.0, build: |b| Box::new(EscapeClearance::new(b.clearance_scale(), b.navigation.cloned())) },
             Term { name: "hysteresis", weight: 0.05, build: |_| Box::new(Hysteresis) },

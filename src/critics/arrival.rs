@@ -190,7 +190,8 @@ impl Arrival {
 /// itself) charged a 0.3 rad correction at 20 m/s 1.7 s where it costs under 0.1 s: the planner
 /// then held the hybrid at the transition speed, where it turns fastest, and its flights were no
 /// faster than its non-holonomic subset's (suite seed 91: hybrid time / t_lb 1.58, 117 of 140 maps
-/// within 1.05 x the best other mode). Pointing backward (off = pi) still costs the whole turn.
+/// within 1.05 x the best other mode). Pointing backward (off = pi) it costs more than the turn
+/// itself (pi + 2 (pi/2 - 1), about 4.3 rad against pi).
 pub fn turn_loss(off: f64) -> f64 {
     let half = 0.5 * off;
     (off - off.sin()) + 2.0 * (half - half.sin())
