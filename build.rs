@@ -21,6 +21,13 @@ fn walk(dir: &Path, root: &Path, out: &mut Vec<String>) {
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("web");
     println!("cargo:rerun-if-changed=web");
+    // A binary without its page would answer 404 at `/` and look fine otherwise, so a build
+    // that cannot read the page fails here instead (seen once: a target/ shared with a deleted
+    // worktree kept a build script output that embedded nothing).
+    let index = root.join("index.html");
+    if !index.is_file() {
+        panic!("web/index.html not found at {}: the page is embedded at build time, build from a checkout that has web/", index.display());
+    }
     let mut files = Vec::new();
     walk(&root, &root, &mut files);
     let mut code = String::from("pub static FILES: &[(&str, &[u8])] = &[\n");
