@@ -143,8 +143,8 @@ pub fn composition(kind: ObjectiveKind) -> &'static Composition {
     COMPOSITIONS.iter().find(|c| c.kind == kind).expect("every objective kind is registered")
 }
 
-/// The first term of each name, in registry order: the names a request may weight, with their
-/// defaults.
+/// The first term of each name, in registry order: the names a request may weight. Its weight is
+/// that first objective's default only; a name's default may differ between objectives.
 pub fn weight_terms() -> impl Iterator<Item = &'static Term> {
     let all = || COMPOSITIONS.iter().flat_map(|c| c.terms);
     all().enumerate().filter(move |&(i, t)| !all().take(i).any(|u| u.name == t.name)).map(|(_, t)| t)
@@ -225,12 +225,10 @@ impl<'de> Deserialize<'de> for Weights {
             }
             fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Weights, A::Error> {
                 let mut weights = Weights::default();
-                let mut given: Vec<&'static str> = Vec::new();
                 while let Some(WeightName(name)) = map.next_key()? {
-                    if given.contains(&name) {
+                    if weights.given(name).is_some() {
                         return Err(serde::de::Error::duplicate_field(name));
                     }
-                    given.push(name);
                     let w: f64 = map.next_value()?;
                     weights.0.push((name, w));
                 }
