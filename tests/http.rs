@@ -129,6 +129,33 @@ async fn from_an_unsafe_state_the_planner_curves_away_instead_of_braking_into_a_
     }
 }
 
+/// A heading-held vehicle that sidesteps slowly (2 m/s lateral, 10 m/s forward) toward a target
+/// 150 m ahead and 60 m to its side, in an empty fenced field: it needs 30 s of lateral flight, so it
+/// must hold its forward speed down or drift past the target, which it can never come back to
+/// without flying backward. It flew on at 10 m/s and ended against the fence 45 m past the target;
+/// now it keeps the target reachable and arrives. The other modes, which turn, arrive sooner.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_slow_sidestepper_holds_its_forward_speed_down_for_a_target_far_to_its_side() {
+    let s = Server::default().await;
+    let vehicle = json!({"vx_max": 20, "vy_max": 2, "ax_max": 1, "ay_max": 0.8, "omega_max": 0.15, "omega_dot_max": 0.2,
+                         "transition_speed": 10, "radius": 1.5, "tau_x": 1.5, "tau_y": 1.5, "tau_omega": 1.0});
+    let world = json!({"obstacles": [], "bounds": {"min": [-20, -80], "max": [200, 20]}});
+    let start = json!({"position": [0, 0], "heading": 0, "velocity": [0, 0, 0]});
+    let goal = json!({"position": [150, -60], "radius": 5});
+    let mut times = std::collections::HashMap::new();
+    for mode in ["holonomic", "nonholonomic", "hybrid"] {
+        let body = json!({"vehicle": vehicle, "planner": {"mode": mode}, "world": world, "start": start, "goal": goal, "max_time": 200});
+        let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &body).await;
+        assert_eq!(status, 200, "{r}");
+        assert_eq!(r["outcome"], "reached", "{mode}: {} after {} s", r["outcome"], r["time"]);
+        let last = r["trajectory"].as_array().unwrap().last().unwrap()["position"].clone();
+        let miss = (last[0].as_f64().unwrap() - 150.0).hypot(last[1].as_f64().unwrap() + 60.0);
+        assert!(miss <= 5.0, "{mode}: ends {miss} m from the target");
+        times.insert(mode, r["time"].as_f64().unwrap());
+    }
+    assert!(times["hybrid"] < times["holonomic"], "{times:?}");
+}
+
 /// GET /v1/objectives names exactly the terms a plan of each objective scores, and weighting every
 /// listed term at its listed default is the same as leaving the weights out.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -7,6 +7,7 @@
 
 use std::sync::Arc;
 
+use super::body_axes::{Axis, earliest_together};
 use super::turn_circle::arc_then_line;
 use super::{Critic, CycleContext, bearing};
 use crate::rollout::{Goal, Rollout};
@@ -89,6 +90,55 @@ impl Arrival {
             let beyond = (remaining - top * self.horizon).max(0.0);
             time + beyond * (1.0 / vc - 1.0 / top)
         }
+    }
+
+    /// Has a heading-held vehicle that flies `r` passed the point of no return: over open ground,
+    /// can its body axes, each on its own (`body_axes`), no longer get it to the target together?
+    /// The path's speed alone let it keep a forward speed it could not shed before drifting past a
+    /// target far to its side, and without flying backward it never came back (a vehicle with
+    /// 2 m/s of lateral speed ended 15 m past 5 of 24 targets, pressed against the map's bound).
+    ///
+    /// The forward axis is taken from the rollout's end, the lateral one from its first control
+    /// period on (the one part surely flown), as if free since then: the rollout's held lateral
+    /// command is never flown for 5 s either. Both from the end, it slowed every approach round a
+    /// wall's end, where the lateral speed could only come once past it (paper vehicle, suite seed
+    /// 11, median time 1 % longer, one flight 10 %). As a time rather than a yes or no, the lateral
+    /// axis's alone held a vehicle at rest in a bent corridor, where no forward speed reached sooner.
+    fn past_return(&self, r: &Rollout, goal: &Goal) -> bool {
+        if self.can_turn {
+            return false;
+        }
+        let (s, first) = (&r.end, &r.first.state);
+        let length = self.navigation.at(s.x, s.y);
+        let in_sight = length.is_finite() && length <= 1.05 * goal.distance(s.x, s.y) + goal.radius;
+        if !in_sight || goal.distance(s.x, s.y) <= goal.radius {
+            return false;
+        }
+        let car = &self.response.vehicle;
+        // Body axes of the held heading.
+        let (sin, cos) = s.heading.sin_cos();
+        let ahead = (goal.position[0] - s.x) * cos + (goal.position[1] - s.y) * sin;
+        let side = -(goal.position[0] - first.x) * sin + (goal.position[1] - first.y) * cos;
+        // The square round the target's disc stands in for it: optimistic only at its corners.
+        let forward = Axis {
+            offset: ahead,
+            tolerance: goal.radius,
+            speed: s.velocity.vx,
+            acceleration: car.ax_max,
+            lowest: car.vx_min,
+            highest: car.transition_speed.min(car.vx_max),
+            head_start: 0.0,
+        };
+        let lateral = Axis {
+            offset: side,
+            tolerance: goal.radius,
+            speed: first.velocity.vy,
+            acceleration: car.ay_max,
+            lowest: -car.vy_max,
+            highest: car.vy_max,
+            head_start: (r.duration - self.response.dt).max(0.0),
+        };
+        earliest_together(&[forward, lateral], 0.01 * self.response.dt).is_infinite()
     }
 
     /// The speed (m/s) a heading-held vehicle makes over the next horizon's flight of its path from
@@ -252,6 +302,7 @@ impl Critic for Arrival {
             // Entering the disc faster than the target's room allows is not arriving: the excess
             // speed must be shed past it and the way back flown (twice the time to shed it).
             Some(t) => (t, 2.0 * (r.end.velocity.vx - self.arrival_speed(cx.goal)).max(0.0) / self.response.vehicle.ax_max),
+            None if self.past_return(r, cx.goal) => return f64::NEG_INFINITY,
             None => (r.duration, self.time_to_go(&r.end, cx.goal)),
         };
         // Seconds flown close to obstacles count on top (`Rollout::proximity`), as the navigation

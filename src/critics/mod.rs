@@ -4,6 +4,7 @@
 //! name on the wire and its default weight (README, "Adding a critic").
 
 mod arrival;
+mod body_axes;
 mod distance;
 mod heading;
 mod hysteresis;
