@@ -50,15 +50,19 @@ pub fn stall_progress(v: &Vehicle) -> f64 {
 
 /// Seconds of the stall window: 10 s, or longer for a vehicle that needs longer to come back from
 /// an overshoot (a fast aircraft that misses the target gains nothing while it turns round, and
-/// shorter windows called such flights stalled seconds before they arrived): the quicker of a half
-/// turn at top speed in the coordinated envelope, and braking from top speed to rest, a half turn
-/// at the hover rate and the flight back over the braking distance (24 s for the paper's vehicle).
+/// shorter windows called such flights stalled seconds before they arrived): the quicker of a whole
+/// turn at top speed in the coordinated envelope (turning at speed, it first gets closer again
+/// where it passed, one circle on), and braking from top speed to rest, a half turn at the hover
+/// rate and the flight back over the braking distance (24 s for the paper's vehicle). A half turn
+/// at top speed, counted before, ends a turn circle's diameter away: a vehicle turning at 0.15
+/// rad/s, 20 m/s, came round a wall's end too fast, looped back from 27 m past its target and was
+/// called stalled at 41 s, heading back to it (`hdwa suite --seed 21 --vehicle`, README).
 pub fn stall_window(v: &Vehicle) -> f64 {
-    use std::f64::consts::PI;
+    use std::f64::consts::{PI, TAU};
     let envelope = crate::envelope::turn_limit(v, v.vx_max, crate::envelope::EnvelopeReading::Coordinated);
     // Braking from vx_max and flying the braking distance back from rest take vx_max / ax each.
     let brake_and_return = 2.0 * v.vx_max / v.ax_max + PI / v.omega_max;
-    (PI / envelope).min(brake_and_return).max(10.0)
+    (TAU / envelope).min(brake_and_return).max(10.0)
 }
 
 /// The lateral acceleration (m/s^2) the vehicle can use to get away from an obstacle at any speed:
@@ -97,6 +101,14 @@ mod tests {
         assert_eq!(stall_progress(&v), 1.0);
         assert!((stall_window(&v) - (2.0 * 30.0 / 4.0 + 9.0)).abs() < 1e-9);
         assert_eq!(straighten_after(&v), 1.0);
+    }
+
+    #[test]
+    fn a_slow_turner_is_given_a_whole_turn_to_come_back() {
+        // 0.15 rad/s at 20 m/s (the envelope allows more): a whole turn is 42 s, braking from 20 m/s
+        // at 1 m/s^2, a half turn and the way back 61 s.
+        let v = Vehicle { vx_max: 20.0, ax_max: 1.0, omega_max: 0.15, ..Vehicle::default() };
+        assert!((stall_window(&v) - std::f64::consts::TAU / 0.15).abs() < 1e-9, "{}", stall_window(&v));
     }
 
     #[test]

@@ -156,6 +156,38 @@ async fn a_slow_sidestepper_holds_its_forward_speed_down_for_a_target_far_to_its
     assert!(times["hybrid"] < times["holonomic"], "{times:?}");
 }
 
+/// A slow turner (0.15 rad/s, 1 m/s^2) at 20 m/s with its target 72 m off to the right, inside its
+/// turn circle (133 m at that speed): it cannot get there but by going round, gaining nothing for
+/// longer than half a turn at top speed (21 s), which the stall rule used to allow before calling
+/// such a flight stalled. The window now spans a whole turn, and both turning modes arrive.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_slow_turner_that_must_go_round_is_not_called_stalled_on_the_way() {
+    let s = Server::default().await;
+    let vehicle = json!({"vx_max": 20, "vy_max": 2, "ax_max": 1, "ay_max": 0.8, "omega_max": 0.15, "omega_dot_max": 0.2,
+                         "transition_speed": 10, "radius": 1.5, "tau_x": 1.5, "tau_y": 1.5, "tau_omega": 1.0});
+    let world = json!({"obstacles": [], "bounds": {"min": [-300, -300], "max": [400, 400]}});
+    let start = json!({"position": [0, 0], "heading": 0, "velocity": [20, 0, 0]});
+    let goal = json!({"position": [60, 40], "radius": 5});
+    for mode in ["nonholonomic", "hybrid"] {
+        let body = json!({"vehicle": vehicle, "planner": {"mode": mode}, "world": world, "start": start, "goal": goal, "max_time": 300});
+        let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &body).await;
+        assert_eq!(status, 200, "{r}");
+        assert_eq!(r["outcome"], "reached", "{mode}: {} after {} s", r["outcome"], r["time"]);
+        // The longest stretch without getting a metre (the stall rule's progress, two thirds of
+        // the radius) closer than ever before.
+        let (mut best, mut since, mut longest) = (f64::INFINITY, 0.0, 0.0f64);
+        for p in r["trajectory"].as_array().unwrap() {
+            let (t, x, y) = (p["t"].as_f64().unwrap(), p["position"][0].as_f64().unwrap(), p["position"][1].as_f64().unwrap());
+            let d = (x - 60.0).hypot(y - 40.0);
+            if d < best - 1.0 {
+                (best, since) = (d, t);
+            }
+            longest = longest.max(t - since);
+        }
+        assert!(longest > 21.0, "{mode}: went round in {longest} s, not a test of the window");
+    }
+}
+
 /// GET /v1/objectives names exactly the terms a plan of each objective scores, and weighting every
 /// listed term at its listed default is the same as leaving the weights out.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
