@@ -101,8 +101,16 @@ async function pause() {
   if (await page.$eval('#btn-play', (b) => b.getAttribute('aria-pressed') === 'true')) await page.click('#btn-play');
 }
 
-/** Scrub the playback to t, as dragging the slider does. */
-const scrub = (t) => page.$eval('#time-range', (r, v) => { r.value = String(v); r.dispatchEvent(new Event('input')); }, t);
+/** Scrub the playback to t, as dragging the slider does, and wait for the frame that shows it: the
+ * page draws the map in an animation frame, so pixels read at once may still be the last frame's
+ * (a CI run read the circle where the playback had been before the scrub). */
+const scrub = async (t) => {
+  await page.$eval('#time-range', (r, v) => { r.value = String(v); r.dispatchEvent(new Event('input')); }, t);
+  await nextFrame();
+};
+
+/** Resolves after the page's next two animation frames: any redraw already asked for has run. */
+const nextFrame = () => page.evaluate(() => new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done))));
 
 async function drag(from, to, steps = 10) {
   await page.mouse.move(from[0], from[1]);
@@ -453,6 +461,7 @@ describe('web page', { timeout: 600_000 }, () => {
 
     // Both trajectories are drawn, each in its vehicle's colour.
     await pause();
+    await nextFrame();
     const after = [await pixelsOf(colours[0]), await pixelsOf(colours[1])];
     assert.ok(after[0] > before[0] + 100 && after[1] > before[1] + 100, `vehicle pixels ${before} -> ${after}`);
 
