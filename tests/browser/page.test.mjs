@@ -73,26 +73,38 @@ const selection = () => page.$eval('#selection-body', (el) => ({
   values: Object.fromEntries([...el.querySelectorAll('input')].map((i) => [i.dataset.sel, Number(i.value)])),
 }));
 
+/** Resolves after the page's next two animation frames: any redraw already asked for has run. The
+ * page draws the map in an animation frame, so a canvas read right after a change may still see the
+ * frame before it (a CI run read a moving circle where the playback had been before a scrub); the
+ * canvas readers below wait for it. */
+const nextFrame = () => page.evaluate(() => new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done))));
+
 /** How many pixels of the map canvas are within `tol` (per channel) of colour `hex`. */
-const pixelsOf = (hex, tol = 8) => page.evaluate(([h, t]) => {
-  const want = [1, 3, 5].map((k) => parseInt(h.slice(k, k + 2), 16));
-  const c = document.querySelector('#map');
-  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-  let n = 0;
-  for (let i = 0; i < d.length; i += 4) {
-    if (Math.abs(d[i] - want[0]) <= t && Math.abs(d[i + 1] - want[1]) <= t && Math.abs(d[i + 2] - want[2]) <= t) n += 1;
-  }
-  return n;
-}, [hex, tol]);
+const pixelsOf = async (hex, tol = 8) => {
+  await nextFrame();
+  return page.evaluate(([h, t]) => {
+    const want = [1, 3, 5].map((k) => parseInt(h.slice(k, k + 2), 16));
+    const c = document.querySelector('#map');
+    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (Math.abs(d[i] - want[0]) <= t && Math.abs(d[i + 1] - want[1]) <= t && Math.abs(d[i + 2] - want[2]) <= t) n += 1;
+    }
+    return n;
+  }, [hex, tol]);
+};
 
 /** The brightness (r + g + b) of the map canvas at client point p. */
-const pixel = (p) => page.evaluate(([x, y]) => {
-  const canvas = document.querySelector('#map');
-  const r = canvas.getBoundingClientRect();
-  const k = canvas.width / r.width;
-  const d = canvas.getContext('2d').getImageData(Math.round((x - r.left) * k), Math.round((y - r.top) * k), 1, 1).data;
-  return d[0] + d[1] + d[2];
-}, p);
+const pixel = async (p) => {
+  await nextFrame();
+  return page.evaluate(([x, y]) => {
+    const canvas = document.querySelector('#map');
+    const r = canvas.getBoundingClientRect();
+    const k = canvas.width / r.width;
+    const d = canvas.getContext('2d').getImageData(Math.round((x - r.left) * k), Math.round((y - r.top) * k), 1, 1).data;
+    return d[0] + d[1] + d[2];
+  }, p);
+};
 
 /** The playback time the page shows, s ("12.3 / 40.0 s"). */
 const shownTime = async () => Number((await page.textContent('#time-label')).split('/')[0]);
@@ -101,16 +113,8 @@ async function pause() {
   if (await page.$eval('#btn-play', (b) => b.getAttribute('aria-pressed') === 'true')) await page.click('#btn-play');
 }
 
-/** Scrub the playback to t, as dragging the slider does, and wait for the frame that shows it: the
- * page draws the map in an animation frame, so pixels read at once may still be the last frame's
- * (a CI run read the circle where the playback had been before the scrub). */
-const scrub = async (t) => {
-  await page.$eval('#time-range', (r, v) => { r.value = String(v); r.dispatchEvent(new Event('input')); }, t);
-  await nextFrame();
-};
-
-/** Resolves after the page's next two animation frames: any redraw already asked for has run. */
-const nextFrame = () => page.evaluate(() => new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done))));
+/** Scrub the playback to t, as dragging the slider does. */
+const scrub = (t) => page.$eval('#time-range', (r, v) => { r.value = String(v); r.dispatchEvent(new Event('input')); }, t);
 
 async function drag(from, to, steps = 10) {
   await page.mouse.move(from[0], from[1]);
@@ -461,7 +465,6 @@ describe('web page', { timeout: 600_000 }, () => {
 
     // Both trajectories are drawn, each in its vehicle's colour.
     await pause();
-    await nextFrame();
     const after = [await pixelsOf(colours[0]), await pixelsOf(colours[1])];
     assert.ok(after[0] > before[0] + 100 && after[1] > before[1] + 100, `vehicle pixels ${before} -> ${after}`);
 
