@@ -99,6 +99,19 @@ pub struct Rollout {
     pub straightened: bool,
     /// It ended before the horizon, where it would have touched an obstacle.
     pub cut: bool,
+    /// Where it was after half the horizon's steps (rounded down), if it got that far: where the
+    /// arrival estimate may take the vehicle off it (`critics::arrival`).
+    pub halfway: Option<Waypoint>,
+}
+
+/// A state along a rollout, with what the rollout had cost by then.
+#[derive(Clone, Copy, Debug)]
+pub struct Waypoint {
+    /// Time from the start, s.
+    pub t: f64,
+    pub state: State,
+    /// [`Rollout::proximity`] up to here, s.
+    pub proximity: f64,
 }
 
 /// Everything a rollout needs that does not change between candidates of one cycle.
@@ -264,6 +277,7 @@ impl RolloutSetup<'_> {
         let mut duration = 0.0;
         let mut first_clear = false;
         let mut cut = false;
+        let mut halfway = None;
         let escape_cap = self.escape.map_or(f64::NEG_INFINITY, |e| e.reach + radius);
         // The same skipping for the moving obstacles: the distance to one shrinks per step by at
         // most the vehicle's path plus the fastest obstacle's.
@@ -324,6 +338,9 @@ impl RolloutSetup<'_> {
             }
 
             record(&next.state);
+            if k == self.steps / 2 && k >= 2 {
+                halfway = Some(Waypoint { t: duration, state: next.state, proximity });
+            }
             if k == 1 {
                 first = next;
                 let (a, b) = ((start.state.x, start.state.y), (next.state.x, next.state.y));
@@ -392,7 +409,7 @@ impl RolloutSetup<'_> {
             low = best;
         }
         let escape_clearance = if self.escape.is_some() { escape_best.min(escape_cap) - radius } else { low - radius };
-        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, arrival, proximity, straightened: false, cut }
+        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, arrival, proximity, straightened: false, cut, halfway }
     }
 
     /// Centre distance (m) the vehicle would have at `s`'s position had it escaped sideways by `by`

@@ -3,14 +3,16 @@
 //! end state along the shortest obstacle-free path (the navigation function). A rollout that leaves
 //! the vehicle slow, pointing off the path or drifting sideways pays for the time it will need to
 //! fix that, so each cycle prefers what arrives soonest rather than what gains most within the
-//! horizon (which made the hybrid planner slower than its own non-holonomic subset).
+//! horizon (which made the hybrid planner slower than its own non-holonomic subset). Where the
+//! rollout's second half only loses what its first half made, the estimate from its halfway state
+//! stands instead (`Arrival::way_off`).
 
 use std::sync::Arc;
 
 use super::body_axes::{Axis, earliest_together};
 use super::turn_circle::arc_then_line;
 use super::{Critic, CycleContext, bearing};
-use crate::rollout::{Goal, Rollout};
+use crate::rollout::{Goal, Rollout, Waypoint};
 use crate::vehicle::{Response, State, wrap_angle};
 use crate::world::CostToGo;
 
@@ -26,11 +28,13 @@ pub struct Arrival {
     reference: f64,
     /// The prediction horizon, s: how much of the path ahead the next cycles' rollouts will see.
     horizon: f64,
+    /// Path length (m) to the target from the cycle's own state (set by `prepare`).
+    start_length: f64,
 }
 
 impl Arrival {
     pub fn new(navigation: Arc<CostToGo>, response: Response, can_turn: bool, horizon: f64) -> Self {
-        Arrival { navigation, response, can_turn, reference: 0.0, horizon }
+        Arrival { navigation, response, can_turn, reference: 0.0, horizon, start_length: f64::INFINITY }
     }
 
     /// Estimated time (s) from `s` to the target: turn onto the path, shed lateral speed, then fly the
@@ -193,6 +197,27 @@ impl Arrival {
         Some(if spent > 0.0 { walked / spent } else { first })
     }
 
+    /// Where the vehicle may leave the rollout for the estimate's way on, short of its end: its
+    /// halfway state. The planner replans every control period, so the second half of a held
+    /// command is never flown as held; charged from the end alone, a rollout that ran past the
+    /// target, or turned on past the path's direction, paid for a second half no one would fly,
+    /// and the planner kept to commands whose whole horizon looked good (the hybrid braking to a
+    /// crawl in a city street for a line it then did not keep; development seeds 5 and 72, hybrid
+    /// within 1.05 x of the best other mode 125 and 124 of 140 before, 133 and 132 after).
+    ///
+    /// Only for a mode that turns onto its path (the heading-held estimate has its own point of
+    /// no return), for a rollout flown whole (one cut short would meet an obstacle: credited,
+    /// commands nosing into posts set the cycle's best arrival and held a robot at rest), and where
+    /// the first half makes ground along the path: waiting, credited, costs half a horizon rather
+    /// than a whole one, and a robot among posts waited for good.
+    fn way_off<'r>(&self, r: &'r Rollout) -> Option<&'r Waypoint> {
+        if !self.can_turn || r.cut || r.arrival.is_some() {
+            return None;
+        }
+        let nav = &self.navigation;
+        r.halfway.as_ref().filter(|w| nav.at(w.state.x, w.state.y) < self.start_length - nav.spacing())
+    }
+
     /// Fastest forward speed (m/s) at which the vehicle may enter the target's disc and still come
     /// to rest inside the room the target leaves: the braking distance over the disc's radius plus
     /// the target's clearance. A target 20 m short of a wall cannot be crossed at top speed; the
@@ -293,6 +318,7 @@ impl Critic for Arrival {
         // every rollout's loss infinite, and the vehicle hovered at a corridor's mouth for good
         // though a sidestep led onto a path it could fly (large vehicle, corridor maps).
         let reference = self.time_to_go(cx.state, cx.goal);
+        self.start_length = self.navigation.at(cx.state.x, cx.state.y);
         self.reference = if reference.is_finite() { reference } else { 0.0 };
     }
     /// Minus the horizons this rollout loses against the estimate from the cycle's own state;
@@ -308,6 +334,9 @@ impl Critic for Arrival {
         // Seconds flown close to obstacles count on top (`Rollout::proximity`), as the navigation
         // function charges the metres after them.
         let mut lost = elapsed + r.proximity + to_go - self.reference;
+        if let Some(w) = self.way_off(r) {
+            lost = lost.min(w.t + w.proximity + self.time_to_go(&w.state, cx.goal) - self.reference);
+        }
         // A rollout cut short before a contact shows what it loses over its own length only: set
         // beside rollouts flown for the whole horizon, one that loses time is counted as losing it
         // at the same rate for the horizon (one that gains keeps what it showed). Counted as it
@@ -471,6 +500,52 @@ mod tests {
         let plain = arrival.score(&cx, &ahead);
         ahead.cut = true;
         assert_eq!(arrival.score(&cx, &ahead), plain);
+    }
+
+    #[test]
+    fn a_rollout_whose_second_half_loses_ground_is_charged_from_its_halfway_state() {
+        use crate::critics::tests::{context, rollout_ending_at};
+        use crate::envelope::EnvelopeReading;
+        use crate::vehicle::Velocity;
+        use crate::world::{Bounds, ClearanceField, World};
+        // At rest heading north, target 100 m north over open ground. A rollout is 40 m on at
+        // 20 m/s by its halfway (2.4 s) and then turns away: it ends 50 m on, heading east.
+        let (state, goal, vehicle) = context();
+        let bounds = Bounds { min: [-20.0, -60.0], max: [120.0, 60.0] };
+        let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
+        let nav = Arc::new(CostToGo::build(&field, &bounds, goal.position, vehicle.radius, 0.0, 1.0, 1_000_000));
+        let response = Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated);
+        let mut arrival = Arrival::new(nav, response.clone(), true, 5.0);
+        let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 100.0 };
+        arrival.prepare(&cx);
+        let at = |x: f64, heading: f64, vx: f64| State { x, y: 0.0, heading, velocity: Velocity::new(vx, 0.0, 0.0) };
+        let mut r = rollout_ending_at(0.0, 0.0, 0.0);
+        r.end = at(50.0, std::f64::consts::FRAC_PI_2, 20.0);
+        let from_end = arrival.score(&cx, &r);
+        let halfway = Waypoint { t: 2.4, state: at(40.0, 0.0, 20.0), proximity: 0.0 };
+        r.halfway = Some(halfway);
+        let credited = arrival.score(&cx, &r);
+        let expected = -(2.4 + arrival.time_to_go(&halfway.state, &goal) - arrival.reference) / 5.0;
+        assert!(credited > from_end, "{credited} against {from_end}");
+        assert!((credited - expected).abs() < 1e-12, "{credited} against {expected}");
+        // Cut short, it would have met an obstacle: its halfway earns nothing.
+        r.cut = true;
+        let mut uncredited = r;
+        uncredited.halfway = None;
+        assert_eq!(arrival.score(&cx, &r), arrival.score(&cx, &uncredited));
+        // Waiting makes no ground: staying put for the horizon is charged the whole of it.
+        let still = rollout_ending_at(0.0, 0.0, 0.0);
+        let mut wait = still;
+        wait.halfway = Some(Waypoint { t: 2.4, state, proximity: 0.0 });
+        assert_eq!(arrival.score(&cx, &wait), arrival.score(&cx, &still));
+        // A heading-held vehicle keeps its end-state estimate.
+        let mut held = Arrival::new(arrival.navigation.clone(), response, false, 5.0);
+        held.prepare(&cx);
+        let mut plain = r;
+        plain.cut = false;
+        let mut none = plain;
+        none.halfway = None;
+        assert_eq!(held.score(&cx, &plain), held.score(&cx, &none));
     }
 
     #[test]
