@@ -18,6 +18,7 @@ pub mod planner;
 pub mod rollout;
 pub mod scaling;
 pub mod search;
+pub mod side_step;
 pub mod responses;
 pub mod sim;
 pub mod vehicle;

@@ -248,6 +248,8 @@ pub struct Objective {
     raw: Vec<[f64; MAX_TERMS]>,
     /// One term's values over a cycle's rollouts, reused.
     column: Vec<f64>,
+    /// The arrival term's index, where the hybrid defers side-steps against it (`side_step`).
+    side_steps: Option<usize>,
 }
 
 /// A built term with its name and weight.
@@ -285,6 +287,9 @@ impl RolloutNeeds {
 pub struct Score {
     pub terms: [f64; MAX_TERMS],
     pub total: f64,
+    /// Ranked behind every candidate that is not, whatever its total: a side-step the hybrid may
+    /// not begin (`side_step`).
+    pub deferred: bool,
 }
 
 impl Objective {
@@ -296,8 +301,9 @@ impl Objective {
             c = composition(ObjectiveKind::Progress);
         }
         let build = Build { params: p, vehicle, navigation: navigation.as_ref() };
-        let terms = c.terms.iter().map(|t| Weighted { name: t.name, critic: (t.build)(&build), weight: p.weights.of(t) }).collect();
-        Objective { terms, needs: (c.needs)(p, vehicle), raw: Vec::new(), column: Vec::new() }
+        let terms: Vec<Weighted> = c.terms.iter().map(|t| Weighted { name: t.name, critic: (t.build)(&build), weight: p.weights.of(t) }).collect();
+        let side_steps = if p.mode == Mode::Hybrid { terms.iter().position(|t| t.name == "arrival") } else { None };
+        Objective { terms, needs: (c.needs)(p, vehicle), raw: Vec::new(), column: Vec::new(), side_steps }
     }
 
     /// Term names in order, as they appear on the wire.
@@ -341,6 +347,9 @@ impl Objective {
                 s.terms[i] = v;
                 s.total += t.weight * v;
             }
+        }
+        if let Some(arrival) = self.side_steps {
+            crate::side_step::defer(cx, rollouts, eligible, arrival);
         }
     }
 }

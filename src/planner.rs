@@ -157,12 +157,14 @@ pub struct Planner {
     fallbacks: Vec<Command>,
 }
 
-/// Deterministic order of candidates: higher total first; on an exact tie, less lateral speed, then
-/// less turn rate, then more forward speed, then the lower vy and omega.
+/// Deterministic order of candidates: deferred ones last (`side_step`), then higher total first; on
+/// an exact tie, less lateral speed, then less turn rate, then more forward speed, then the lower vy
+/// and omega.
 fn rank(a: &(Rollout, Score), b: &(Rollout, Score)) -> Ordering {
     let (ca, cb) = (&a.0.command, &b.0.command);
-    b.1.total
-        .total_cmp(&a.1.total)
+    a.1.deferred
+        .cmp(&b.1.deferred)
+        .then(b.1.total.total_cmp(&a.1.total))
         .then(ca.vy.abs().total_cmp(&cb.vy.abs()))
         .then(ca.omega.abs().total_cmp(&cb.omega.abs()))
         .then(cb.vx.total_cmp(&ca.vx))

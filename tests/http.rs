@@ -213,7 +213,7 @@ async fn the_objectives_list_the_terms_replies_score() {
         assert_eq!(status, 200, "{plain}");
         assert_eq!(scored(&plain["score"], &["total"]), names, "{}", o["objective"]);
         for e in plain["evaluation"].as_array().unwrap() {
-            assert_eq!(scored(e, &["command", "admissible", "straightened", "total"]), names);
+            assert_eq!(scored(e, &["command", "admissible", "straightened", "deferred", "total"]), names);
         }
         req["planner"]["weights"] = terms.iter().map(|t| (t["name"].as_str().unwrap().to_string(), t["weight"].clone())).collect::<serde_json::Map<_, _>>().into();
         let (status, _, weighted) = post(&c, &s.url("/v1/plan"), &req).await;
@@ -297,6 +297,40 @@ async fn the_hybrid_searches_coarse_to_fine_and_keeps_both_subsets_whole() {
         assert!(!subset || coarse_map.contains(&(command.clone(), *straightened)), "{command:?} belongs to a subset");
     }
     assert!(coarse_map.iter().all(|c| every_map.contains(c)), "only the grid's candidates");
+}
+
+/// A hybrid side-step begun from straight flight that gives up forward speed must arrive sooner
+/// than the best forward command: those that would not are marked `deferred` and never chosen
+/// while another candidate is admissible. Before the wall (the state of the hybrid's own flight at
+/// 9.6 s) the side-step round it arrives sooner and is flown; in the open passage at 16 m/s none does.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_side_step_that_would_not_arrive_sooner_is_deferred() {
+    let s = Server::default().await;
+    let c = client();
+    let plan = |name: &str, position: [f64; 2], heading: f64, velocity: [f64; 3]| {
+        let mut req = plan_request(name);
+        req["state"] = json!({ "position": position, "heading": heading, "velocity": velocity });
+        req["evaluation"] = json!(true);
+        req
+    };
+    let wall = plan("wall-before-target", [209.88, -9.33], -0.239, [17.21, 0.0, -0.168]);
+    let passage = plan("narrow-passage", [0.0, -40.0], 0.0, [16.0, 0.0, 0.0]);
+    for (name, req, side_steps) in [("wall", wall, true), ("passage", passage, false)] {
+        let (status, _, r) = post(&c, &s.url("/v1/plan"), &req).await;
+        assert_eq!(status, 200, "{name}: {r}");
+        let ev = r["evaluation"].as_array().unwrap();
+        let vx = req["state"]["velocity"][0].as_f64().unwrap();
+        let deferred: Vec<&Value> = ev.iter().filter(|e| e["deferred"] == true).collect();
+        assert!(!deferred.is_empty(), "{name}: nothing deferred");
+        for e in &deferred {
+            let (cvx, cvy) = (e["command"][0].as_f64().unwrap(), e["command"][1].as_f64().unwrap());
+            assert!(cvy != 0.0 && cvx < vx, "{name}: deferred {} is not a slowing side-step", e["command"]);
+        }
+        let chosen: Vec<&Value> = ev.iter().filter(|e| e["command"] == r["command"] && e["admissible"] == true).collect();
+        assert!(!chosen.is_empty() && chosen.iter().any(|e| e["deferred"] == false), "{name}: chose a deferred command {}", r["command"]);
+        let lateral = r["command"][1].as_f64().unwrap();
+        assert_eq!(lateral != 0.0, side_steps, "{name}: command {}", r["command"]);
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

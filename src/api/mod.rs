@@ -330,6 +330,7 @@ pub fn plan_reply(objective: &Objective, plan: Plan) -> PlanReply {
                     command: e.command,
                     admissible: e.admissible,
                     straightened: e.straightened,
+                    deferred: e.score.deferred,
                     score: score_map(objective, &e.score.terms, e.score.total),
                 })
                 .collect()

@@ -168,7 +168,8 @@ export class HeatMap {
     }
     this.els.hover.textContent = `vx ${fmt(c.command[0], 1)} m/s, vy ${fmt(c.command[1], 1)} m/s, ω ${fmt(c.command[2] / DEG, 1)} °/s: `
       + `J ${fmt(c.total, 3)} (${terms(c)})`
-      + `${c.admissible ? '' : ', inadmissible'}`;
+      + `${c.admissible ? '' : ', inadmissible'}`
+      + `${c.deferred ? ', deferred: a side-step that would not arrive sooner' : ''}`;
   }
 }
 
