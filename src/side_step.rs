@@ -4,12 +4,12 @@
 //! *deferred*, `Score::deferred`), so the hybrid flies as its non-holonomic subset would unless the
 //! side-step pays in time.
 //!
-//! Why: a side-step begun is flown for several cycles, and each of them sees "one second more of it,
-//! then straighten out" (`rollout::Straighten`) as the better line, so it costs more than the
-//! rollout that began it shows. Scored for clearance like any command, the hybrid began side-steps
-//! that bought a few centimetres between posts at the transition speed (half the robot's top speed)
-//! and arrived 0.5-2 s after its non-holonomic subset (posts family; README, "A side-step must
-//! arrive sooner"). A side-step already under way (lateral speed above `Vehicle::trc_exit_speed`)
+//! Why: scored like any command, the hybrid began side-steps that bought the distance term a few
+//! centimetres between posts at the cost of time the arrival term saw (0.8 s behind the cycle's
+//! soonest, traced), and a side-step once begun was held for many cycles at the transition speed
+//! (half the robot's top speed): it arrived 0.5-2 s after its non-holonomic subset (posts family;
+//! README, "A side-step must arrive sooner"). A side-step already under way (lateral speed above
+//! `Vehicle::trc_exit_speed`)
 //! and one that keeps or gains forward speed (a multirotor, v_c = vx_max, side-steps at full speed)
 //! are scored as before.
 //!
