@@ -9,9 +9,8 @@
 //! soonest, traced), and a side-step once begun was held for many cycles at the transition speed
 //! (half the robot's top speed): it arrived 0.5-2 s after its non-holonomic subset (posts family;
 //! README, "A side-step must arrive sooner"). A side-step already under way (lateral speed above
-//! `Vehicle::trc_exit_speed`)
-//! and one that keeps or gains forward speed (a multirotor, v_c = vx_max, side-steps at full speed)
-//! are scored as before.
+//! `Vehicle::trc_exit_speed`) and one that keeps or gains forward speed (a multirotor, v_c = vx_max,
+//! side-steps at full speed) are scored as before.
 //!
 //! Safety does not move: deferral reorders candidates, and the braking check still passes on each.
 
@@ -33,17 +32,18 @@ fn begins_slowing_side_step(cx: &CycleContext, r: &Rollout) -> bool {
 
 /// Mark as deferred every rollout of the cycle that begins a slowing side-step without arriving
 /// `MARGIN` sooner (by term `arrival` of the scores) than the best-scoring clear forward command
-/// (vy = 0). Where there is no clear forward command nothing is deferred.
+/// (vy = 0), and clear the mark on every other. Where there is no clear forward command nothing is
+/// deferred.
 pub fn defer(cx: &CycleContext, rollouts: &mut [(Rollout, Score)], eligible: &[bool], arrival: usize) {
-    let forward = rollouts
+    let bar = rollouts
         .iter()
         .zip(eligible)
         .filter(|((r, _), e)| **e && r.command.vy == 0.0)
         .map(|((_, s), _)| s)
-        .max_by(|a, b| a.total.total_cmp(&b.total));
-    let Some(bar) = forward.map(|s| s.terms[arrival] + MARGIN) else { return };
+        .max_by(|a, b| a.total.total_cmp(&b.total))
+        .map(|s| s.terms[arrival] + MARGIN);
     for (r, s) in rollouts.iter_mut() {
-        s.deferred = begins_slowing_side_step(cx, r) && s.terms[arrival] < bar;
+        s.deferred = bar.is_some_and(|bar| begins_slowing_side_step(cx, r) && s.terms[arrival] < bar);
     }
 }
 
@@ -78,6 +78,11 @@ mod tests {
         let deferred: Vec<bool> = rollouts.iter().map(|(_, s)| s.deferred).collect();
         assert_eq!(deferred, [false, false, true, false]);
 
+        // No clear forward command: nothing to compare with, nothing deferred (the mark just set
+        // is cleared).
+        defer(&cx, &mut rollouts, &[false, false, true, true], 0);
+        assert!(rollouts.iter().all(|(_, s)| !s.deferred));
+
         // Under way already, or not slowing down: scored as it is.
         state.velocity = Velocity::new(15.0, 1.0, 0.0);
         let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 100.0 };
@@ -86,12 +91,6 @@ mod tests {
         state.velocity = Velocity::new(10.0, 0.0, 0.0);
         let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 100.0 };
         defer(&cx, &mut rollouts, &[true; 4], 0);
-        assert!(rollouts.iter().all(|(_, s)| !s.deferred));
-
-        // No clear forward command: nothing to compare with, nothing deferred.
-        state.velocity = Velocity::new(20.0, 0.0, 0.0);
-        let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 100.0 };
-        defer(&cx, &mut rollouts, &[false, false, true, true], 0);
         assert!(rollouts.iter().all(|(_, s)| !s.deferred));
     }
 }
