@@ -77,17 +77,16 @@ impl Arrival {
             if in_sight { along_path.max(self.through_turn_circle(s, goal)) } else { along_path }
         } else {
             // Heading held: the path's direction is fixed in the body frame, and so are the speed and
-            // acceleration the vehicle can make along it.
-            let speed = |way: f64| {
+            // acceleration the vehicle can make along it (each direction's, `limits`).
+            let limits = |way: f64| {
                 let off = wrap_angle(way - s.heading);
                 let (c, l) = (off.cos(), off.sin().abs());
                 let forward_top = if c > 0.0 { vc / c } else if c < 0.0 { -car.vx_min / -c } else { f64::INFINITY };
                 let lateral_top = if l > 0.0 { car.vy_max / l } else { f64::INFINITY };
-                forward_top.min(lateral_top)
+                let accel = (car.ax_max / c.abs().max(1e-9)).min(car.ay_max / l.max(1e-9));
+                (forward_top.min(lateral_top), accel)
             };
-            let (c, l) = (off.cos(), off.sin().abs());
-            let accel = (car.ax_max / c.abs().max(1e-9)).min(car.ay_max / l.max(1e-9));
-            let Some(top) = self.walk(s, way, remaining, speed) else { return f64::INFINITY };
+            let Some((top, accel)) = self.walk(s, way, remaining, limits) else { return f64::INFINITY };
             let time = least_time(remaining, along.min(top), accel, top).max(least_time_ending(remaining, along.min(top), accel, top, self.arrival_speed(goal)));
             // Beyond that, the path bends in ways the next cycles will see: the rest at the speed
             // straight ahead.
@@ -145,11 +144,20 @@ impl Arrival {
         earliest_together(&[forward, lateral], 0.01 * self.response.dt).is_infinite()
     }
 
-    /// The speed (m/s) a heading-held vehicle makes over the next horizon's flight of its path from
-    /// `s`: the path walked from `s` (leaving in direction `way`) in up to `WALK_STEPS` stretches,
-    /// each at the speed `speed` gives its own direction, their harmonic mean. `None` where the
-    /// path needs, at first or for more than a footprint's diameter, a direction the vehicle
-    /// cannot fly (backward, without `vx_min < 0`).
+    /// The speed (m/s) and acceleration (m/s^2) a heading-held vehicle makes over the next
+    /// horizon's flight of its path from `s`: the path walked from `s` (leaving in direction `way`)
+    /// in up to `WALK_STEPS` stretches, each at the top speed and acceleration `limits` gives its
+    /// own direction; the speed is their harmonic mean over time, the acceleration over distance.
+    /// `None` where the path needs, at first or for more than a footprint's diameter, a direction
+    /// the vehicle cannot fly (backward, without `vx_min < 0`).
+    ///
+    /// The acceleration was the first stretch's alone: a vehicle that accelerates faster sideways
+    /// than ahead, at a wall's face, was charged the sideways rate for the long way round (a few
+    /// metres sideways, then 58 m ahead) and the forward rate for the short one (40 m ahead), found
+    /// them equal, and alternated between them for good. Over the walked path, 20 random vehicles
+    /// on 12 maps each reached 469 against 460 of 480 maps heading-held, and the suite's flights
+    /// kept their outcomes but for the posts family's chaos (README, "A heading-held vehicle
+    /// accelerates as its path allows").
     ///
     /// Counted for the whole path, the speed of the path's present direction held a robot
     /// (v_c = vy_max) still where its path ran diagonally (faster than straight ahead), and a 4 m
@@ -159,20 +167,21 @@ impl Arrival {
     /// held a tiny vehicle at the end of a wall across its heading: its path ran sideways there
     /// (fast) for 2 m and then straight ahead, and staying put kept the sideways speed for all
     /// 15 m of the horizon's path.
-    fn walk(&self, s: &State, way: f64, remaining: f64, speed: impl Fn(f64) -> f64) -> Option<f64> {
+    fn walk(&self, s: &State, way: f64, remaining: f64, limits: impl Fn(f64) -> (f64, f64)) -> Option<(f64, f64)> {
         let nav = &self.navigation;
         let floor = 1e-3 * self.response.vehicle.vx_max;
-        let first = speed(way);
+        let (first, first_accel) = limits(way);
         if first < floor {
             return None;
         }
         let length = (first * self.horizon).min(remaining);
         let step = (length / WALK_STEPS as f64).max(nav.spacing());
         let (mut x, mut y, mut direction) = (s.x, s.y, way);
-        let (mut walked, mut spent, mut blocked) = (0.0, 0.0, 0.0);
+        let (mut walked, mut spent, mut blocked, mut per_accel) = (0.0, 0.0, 0.0, 0.0);
         while walked < length - 1e-9 && spent < self.horizon {
-            let v = if walked == 0.0 { first } else { speed(direction) };
+            let (v, a) = if walked == 0.0 { (first, first_accel) } else { limits(direction) };
             let h = step.min(length - walked);
+            per_accel += h / a;
             if v < floor {
                 // The path's direction wavers near obstacles (among posts it points back for a
                 // stretch or two): only a stretch the vehicle cannot fly longer than its footprint
@@ -194,7 +203,8 @@ impl Arrival {
                 _ => break,
             }
         }
-        Some(if spent > 0.0 { walked / spent } else { first })
+        let accel = if per_accel > 0.0 { walked / per_accel } else { first_accel };
+        Some((if spent > 0.0 { walked / spent } else { first }, accel))
     }
 
     /// Where the vehicle may leave the rollout for the estimate's way on, short of its end: its
@@ -468,6 +478,31 @@ mod tests {
         let (here, round_the_end) = (at(9.5, -2.0), at(9.5, 0.6));
         // Flying 2.6 m sideways to get there takes at least 2.6 / 3 s more.
         assert!(here > round_the_end + 2.6 / 3.0, "{here} s at the wall's end, {round_the_end} s round it");
+    }
+
+    #[test]
+    fn a_holonomic_estimate_accelerates_as_its_path_allows_not_as_its_first_stretch_does() {
+        use crate::envelope::EnvelopeReading;
+        use crate::vehicle::{Vehicle, Velocity};
+        use crate::world::{Bounds, ClearanceField, Obstacle, ObstacleShape, World};
+        // A heading-held vehicle that accelerates slowly ahead (1.4 m/s^2) and fast sideways
+        // (2.8 m/s^2), and may back off at 5.3 m/s, in front of a wall across its way (x = 18.5..21.5, y = -13..6.3); its target
+        // lies beyond the wall's east end. Just past that end the path runs 40 m straight ahead; by
+        // the west end it runs a few metres sideways and then 58 m ahead. Charged the first
+        // stretch's acceleration for the whole path, the long way round looked sooner and the
+        // vehicle alternated sides at the wall's face for good (random vehicle 7703, wall maps).
+        let v = Vehicle { vx_max: 33.8, vx_min: -5.3, vy_max: 13.0, ax_max: 1.38, ay_max: 2.84, transition_speed: 17.7, radius: 1.41, ..Vehicle::default() };
+        let bounds = Bounds { min: [-10.0, -60.0], max: [80.0, 60.0] };
+        let wall = Obstacle::new(ObstacleShape::Rectangle { center: [20.0, -3.35], size: [3.0, 19.3], rotation: 0.0 }).unwrap();
+        let field = ClearanceField::build(&World::new(vec![wall], Some(bounds)), 10.0, 0.25, 10_000_000);
+        let target = [60.0, 9.3];
+        let nav = CostToGo::build(&field, &bounds, target, v.radius, 0.0, 0.5, 10_000_000);
+        let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), false, 5.0);
+        let goal = Goal { position: target, radius: 5.0 };
+        let at = |y: f64| arrival.time_to_go(&State { x: 16.0, y, heading: 0.0, velocity: Velocity::ZERO }, &goal);
+        let (east, west) = (at(8.4), at(-9.1));
+        // 18 m shorter at the slower acceleration: sooner (by 0.5 s; the other way round, 1.3 s).
+        assert!(east + 0.25 < west, "{east} s past the east end, {west} s by the west end");
     }
 
     #[test]
