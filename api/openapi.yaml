@@ -349,7 +349,7 @@ components:
         command: { $ref: "#/components/schemas/Velocity" }
         admissible: { type: boolean, description: "Clear over the horizon and able to brake to rest after one control period." }
         straightened: { type: boolean, description: "The rollout holds the command for a while and then straightens out (turn rate and, unless holonomic, lateral speed to zero); the default objective scores every command both ways, so each appears twice. false: held for the whole horizon." }
-        deferred: { type: boolean, description: "Hybrid only: a side-step begun from straight flight that gives up forward speed without arriving sooner than the best forward command by the margin (README, \"A side-step must arrive sooner\"); it ranks behind every candidate that is not deferred, whatever its total." }
+        deferred: { type: boolean, description: "Ranked behind every candidate that is not deferred, whatever its total. Two kinds: the hold at rest ([0, 0, 0] from a state at rest) where nothing moves, a fixed point of the closed loop (README, \"A hold at rest is a fixed point\"); and, hybrid only, a side-step begun from straight flight that gives up forward speed without arriving sooner than the best forward command by the margin (README, \"A side-step must arrive sooner\")." }
       additionalProperties: { type: number }
     PlanReply:
       type: object

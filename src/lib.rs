@@ -12,6 +12,7 @@
 pub mod critics;
 pub mod envelope;
 pub mod fan;
+pub mod fixed_point;
 pub mod fleet;
 pub mod objective;
 pub mod planner;

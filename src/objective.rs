@@ -288,7 +288,7 @@ pub struct Score {
     pub terms: [f64; MAX_TERMS],
     pub total: f64,
     /// Ranked behind every candidate that is not, whatever its total: a side-step the hybrid may
-    /// not begin (`side_step`).
+    /// not begin (`side_step`), or the hold at rest where nothing moves (`fixed_point`).
     pub deferred: bool,
 }
 

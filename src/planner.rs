@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::critics::CycleContext;
 use crate::envelope::EnvelopeReading;
 use crate::fan::Fan;
+use crate::fixed_point;
 use crate::objective::{Objective, ObjectiveKind, Score, Weights};
 use crate::rollout::{Goal, Rollout, RolloutSetup};
 use crate::scaling;
@@ -157,7 +158,7 @@ pub struct Planner {
     fallbacks: Vec<Command>,
 }
 
-/// Deterministic order of candidates: deferred ones last (`side_step`), then higher total first; on
+/// Deterministic order of candidates: deferred ones last (`side_step`, `fixed_point`), then higher total first; on
 /// an exact tie, less lateral speed, then less turn rate, then more forward speed, then the lower vy
 /// and omega.
 fn rank(a: &(Rollout, Score), b: &(Rollout, Score)) -> Ordering {
@@ -354,6 +355,11 @@ impl Planner {
         let mut batch = std::mem::take(&mut self.candidates);
         roll_out(&setup, &mut self.fan, &mut self.scratch, &mut self.rollouts, &mut self.eligible, &start, start_lb, &batch);
         self.objective.score_all(&cx, &mut self.rollouts, &self.eligible);
+        // Where nothing moves, holding still at rest is a fixed point (`fixed_point`).
+        let still = traffic.is_empty();
+        if still {
+            fixed_point::defer(vehicle, &state.velocity, &mut self.rollouts);
+        }
         let mut admissible: Vec<Option<bool>> = vec![None; self.rollouts.len()];
         for _ in 0..search::ROUNDS {
             if refinement.remaining() == 0 {
@@ -395,6 +401,9 @@ impl Planner {
             }
             roll_out(&setup, &mut self.fan, &mut self.scratch, &mut self.rollouts, &mut self.eligible, &start, start_lb, &batch);
             self.objective.score_more(&cx, &mut self.rollouts, &self.eligible);
+            if still {
+                fixed_point::defer(vehicle, &state.velocity, &mut self.rollouts);
+            }
             admissible.resize(self.rollouts.len(), None);
         }
         self.candidates = batch;

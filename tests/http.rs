@@ -333,6 +333,46 @@ async fn a_side_step_that_would_not_arrive_sooner_is_deferred() {
     }
 }
 
+/// A heading-held vehicle came to rest 4.5 m from the nearest obstacle and 183 m from its target,
+/// and held still for good: every command that moved passed some obstacle nearer than the distance
+/// term asks for. Holding still at rest where nothing moves is a fixed point of the closed loop
+/// (`fixed_point`): it is deferred, so the flight goes on, and the plan at that point of rest says so.
+/// Among moving obstacles waiting can make room, and the hold is scored like any command.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_vehicle_at_rest_where_nothing_moves_does_not_hold_still() {
+    use hybrid_dwa::suite::{Family, generate_for};
+    let s = Server::default().await;
+    let c = client();
+    // One of the random vehicles the planner was tried on (README, "A hold at rest is a fixed point").
+    let vehicle = serde_json::from_value(json!({"vx_max": 36.4, "vy_max": 11.8, "ax_max": 4.29, "ay_max": 1.46, "omega_max": 1.06,
+        "omega_dot_max": 2.41, "transition_speed": 14.48, "radius": 1.59, "tau_x": 1.06, "tau_y": 1.2, "tau_omega": 0.88, "vx_min": -4.34}))
+    .unwrap();
+    let map = generate_for(Family::SPassage, 7700, 1, &vehicle).unwrap();
+    let mut body = serde_json::to_value(&map.request).unwrap();
+    body["planner"]["mode"] = json!("holonomic");
+    let (status, _, r) = post(&c, &s.url("/v1/simulate"), &body).await;
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(r["outcome"], "reached", "{} after {} s", r["outcome"], r["time"]);
+
+    // Where it used to stop.
+    let mut plan = body.clone();
+    for k in ["start", "max_time"] {
+        plan.as_object_mut().unwrap().remove(k);
+    }
+    plan["state"] = json!({"position": [74.15, 47.95], "heading": 0.0, "velocity": [0, 0, 0]});
+    plan["evaluation"] = json!(true);
+    let hold = |r: &Value| r["evaluation"].as_array().unwrap().iter().find(|e| e["command"] == json!([0.0, 0.0, 0.0])).cloned().unwrap();
+    let (status, _, r) = post(&c, &s.url("/v1/plan"), &plan).await;
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(hold(&r)["deferred"], true, "{}", hold(&r));
+    assert_ne!(r["command"], json!([0.0, 0.0, 0.0]));
+    // A moving obstacle far off: the hold is a command like any other.
+    plan["world"]["obstacles"].as_array_mut().unwrap().push(json!({"type": "circle", "center": [260.0, 80.0], "radius": 1, "velocity": [0, 1]}));
+    let (status, _, r) = post(&c, &s.url("/v1/plan"), &plan).await;
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(hold(&r)["deferred"], false, "{}", hold(&r));
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_input_gets_a_4xx_naming_the_field() {
     let s = Server::default().await;

@@ -74,7 +74,9 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
 
     /// The hybrid search space contains every non-holonomic command, so in any cycle its choice
-    /// scores at least as well as the best admissible non-holonomic candidate of that same cycle.
+    /// scores at least as well as the best admissible non-holonomic candidate of that same cycle
+    /// that is not deferred (the one deferred non-holonomic command, the hold at rest where nothing
+    /// moves, is deferred in every mode: `fixed_point`).
     #[test]
     fn the_hybrid_choice_never_scores_below_the_best_non_holonomic_candidate(family in family(), seed in 0u64..1000, t in 0.0f64..20.0) {
         let mut req = generate(family, seed, 0).request;
@@ -95,7 +97,7 @@ proptest! {
         let reply = engine.plan(&plan).unwrap();
         let total = |e: &hybrid_dwa::api::EvaluationEntry| e.score["total"];
         let best_nonholonomic = reply.evaluation.as_ref().unwrap().iter()
-            .filter(|e| e.admissible && in_space(Mode::Nonholonomic, &req.vehicle, &e.command))
+            .filter(|e| e.admissible && !e.deferred && in_space(Mode::Nonholonomic, &req.vehicle, &e.command))
             .map(total)
             .fold(f64::NEG_INFINITY, f64::max);
         prop_assert!(reply.score["total"] >= best_nonholonomic, "chosen {} < non-holonomic {}", reply.score["total"], best_nonholonomic);

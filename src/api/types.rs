@@ -174,8 +174,8 @@ pub struct EvaluationEntry {
     pub admissible: bool,
     /// This rollout straightens out after its hold (the same command appears held as well).
     pub straightened: bool,
-    /// The hybrid ranks it behind every candidate that is not (a side-step that would not arrive
-    /// sooner, `side_step`).
+    /// Ranked behind every candidate that is not: the hold at rest where nothing moves
+    /// (`fixed_point`), or the hybrid's side-step that would not arrive sooner (`side_step`).
     pub deferred: bool,
     #[serde(flatten)]
     pub score: ScoreMap,

@@ -169,7 +169,7 @@ export class HeatMap {
     this.els.hover.textContent = `vx ${fmt(c.command[0], 1)} m/s, vy ${fmt(c.command[1], 1)} m/s, ω ${fmt(c.command[2] / DEG, 1)} °/s: `
       + `J ${fmt(c.total, 3)} (${terms(c)})`
       + `${c.admissible ? '' : ', inadmissible'}`
-      + `${c.deferred ? ', deferred: a side-step that would not arrive sooner' : ''}`;
+      + `${c.deferred ? (c.command.every(x => x === 0) ? ', deferred: holding still at rest where nothing moves' : ', deferred: a side-step that would not arrive sooner') : ''}`;
   }
 }
 
