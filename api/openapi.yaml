@@ -349,7 +349,7 @@ components:
         command: { $ref: "#/components/schemas/Velocity" }
         admissible: { type: boolean, description: "Clear over the horizon and able to brake to rest after one control period." }
         straightened: { type: boolean, description: "The rollout holds the command for a while and then straightens out (turn rate and, unless holonomic, lateral speed to zero); the default objective scores every command both ways, so each appears twice. false: held for the whole horizon." }
-        deferred: { type: boolean, description: "Ranked behind every candidate that is not deferred, whatever its total. Two kinds: the hold at rest ([0, 0, 0] from a state at rest) where nothing moves, a fixed point of the closed loop (README, \"A hold at rest is a fixed point\"); and, hybrid only, a side-step begun from straight flight that gives up forward speed without arriving sooner than the best forward command by the margin (README, \"A side-step must arrive sooner\")." }
+        deferred: { type: boolean, description: "Ranked behind every candidate that is not deferred, whatever its total. Two kinds: the hold at rest ([0, 0, 0] from a state at rest) where nothing moves, a fixed point of the closed loop (README, \"A hold at rest is a fixed point\"); and, hybrid only, a side-step begun with no lateral speed under way that gives up forward speed (slows down, or, for a vehicle whose transition_speed is below vx_max, stays in TRC below the speed it could fly) without arriving sooner than the best forward command by the margin (README, \"A side-step must arrive sooner\")." }
       additionalProperties: { type: number }
     PlanReply:
       type: object

@@ -8,9 +8,14 @@
 //! centimetres between posts at the cost of time the arrival term saw (0.8 s behind the cycle's
 //! soonest, traced), and a side-step once begun was held for many cycles at the transition speed
 //! (half the robot's top speed): it arrived 0.5-2 s after its non-holonomic subset (posts family;
-//! README, "A side-step must arrive sooner"). A side-step already under way (lateral speed above
-//! `Vehicle::trc_exit_speed`) and one that keeps or gains forward speed (a multirotor, v_c = vx_max,
-//! side-steps at full speed) are scored as before.
+//! README, "A side-step must arrive sooner"). "Gives up forward speed" counts the speed above the
+//! transition speed too: TRC holds a side-stepping vehicle at or below v_c until its lateral speed
+//! has died out, and a vehicle that began its side-steps from below v_c (where they cost it no
+//! speed it had) crabbed along its path at v_c for whole flights, 10-25 % behind its
+//! non-holonomic subset (random vehicles with slow yaw; README, "Slow yaw: the hybrid crabs").
+//! A side-step already under way (lateral speed above `Vehicle::trc_exit_speed`), and one that
+//! gives up nothing (a multirotor, v_c = vx_max, side-steps at full speed, not slowing down), are
+//! scored as before.
 //!
 //! Safety does not move: deferral reorders candidates, and the braking check still passes on each.
 
@@ -24,13 +29,16 @@ use crate::rollout::Rollout;
 /// (README, "A side-step must arrive sooner").
 pub const MARGIN: f64 = 0.03;
 
-/// Does `command` begin a side-step from `cx`'s state that gives up forward speed?
-fn begins_slowing_side_step(cx: &CycleContext, r: &Rollout) -> bool {
-    let v = &cx.state.velocity;
-    r.command.vy != 0.0 && v.vy.abs() <= cx.vehicle.trc_exit_speed() && r.command.vx < v.vx
+/// Does `command` begin a side-step from `cx`'s state that gives up forward speed: the speed it
+/// has, or the speed above the transition speed it could fly at, which TRC holds it below until
+/// the lateral speed has died out?
+fn begins_costly_side_step(cx: &CycleContext, r: &Rollout) -> bool {
+    let (v, car) = (&cx.state.velocity, cx.vehicle);
+    let gives_up_speed = r.command.vx < v.vx || car.transition_speed < car.vx_max;
+    r.command.vy != 0.0 && v.vy.abs() <= car.trc_exit_speed() && gives_up_speed
 }
 
-/// Mark as deferred every rollout of the cycle that begins a slowing side-step without arriving
+/// Mark as deferred every rollout of the cycle that begins such a side-step without arriving
 /// `MARGIN` sooner (by term `arrival` of the scores) than the best-scoring clear forward command
 /// (vy = 0), and clear the mark on every other. Where there is no clear forward command nothing is
 /// deferred.
@@ -43,7 +51,7 @@ pub fn defer(cx: &CycleContext, rollouts: &mut [(Rollout, Score)], eligible: &[b
         .max_by(|a, b| a.total.total_cmp(&b.total))
         .map(|s| s.terms[arrival] + MARGIN);
     for (r, s) in rollouts.iter_mut() {
-        s.deferred = bar.is_some_and(|bar| begins_slowing_side_step(cx, r) && s.terms[arrival] < bar);
+        s.deferred = bar.is_some_and(|bar| begins_costly_side_step(cx, r) && s.terms[arrival] < bar);
     }
 }
 
@@ -83,13 +91,22 @@ mod tests {
         defer(&cx, &mut rollouts, &[false, false, true, true], 0);
         assert!(rollouts.iter().all(|(_, s)| !s.deferred));
 
-        // Under way already, or not slowing down: scored as it is.
+        // Under way already: scored as it is.
         state.velocity = Velocity::new(15.0, 1.0, 0.0);
         let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 100.0 };
         defer(&cx, &mut rollouts, &[true; 4], 0);
         assert!(rollouts.iter().all(|(_, s)| !s.deferred));
+        // From below the transition speed, speeding up to it: the side-step still gives up the
+        // speed above it (15 to 30 m/s), and must arrive sooner all the same.
         state.velocity = Velocity::new(10.0, 0.0, 0.0);
         let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 100.0 };
+        defer(&cx, &mut rollouts, &[true; 4], 0);
+        let deferred: Vec<bool> = rollouts.iter().map(|(_, s)| s.deferred).collect();
+        assert_eq!(deferred, [false, false, true, false]);
+        // A multirotor's TRC holds it below nothing (transition speed = top speed): not slowing
+        // down, it gives up no speed.
+        let multirotor = crate::vehicle::Vehicle { vx_max: 15.0, ..vehicle.clone() };
+        let cx = CycleContext { state: &state, goal: &goal, vehicle: &multirotor, horizon: 5.0, distance_to_goal: 100.0 };
         defer(&cx, &mut rollouts, &[true; 4], 0);
         assert!(rollouts.iter().all(|(_, s)| !s.deferred));
     }

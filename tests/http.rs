@@ -74,14 +74,16 @@ async fn plan_in_each_mode_and_the_evaluation_map() {
     assert_eq!(ev.len() as u64, r["candidates"]["evaluated"].as_u64().unwrap());
     let admissible = ev.iter().filter(|e| e["admissible"] == true).count() as u64;
     assert_eq!(admissible, r["candidates"]["admissible"].as_u64().unwrap());
-    // The chosen command is the best admissible entry of the map.
+    // The chosen command is the best admissible entry of the map that is not deferred (from hover
+    // the hybrid's side-steps must arrive sooner, and the hold at rest is a fixed point).
+    assert!(ev.iter().any(|e| e["deferred"] == true), "nothing deferred from hover");
     let best = ev
         .iter()
-        .filter(|e| e["admissible"] == true)
+        .filter(|e| e["admissible"] == true && e["deferred"] == false)
         .map(|e| e["total"].as_f64().unwrap())
         .fold(f64::MIN, f64::max);
     assert!((best - r["score"]["total"].as_f64().unwrap()).abs() < 1e-12);
-    assert!(ev.iter().any(|e| e["command"] == r["command"]));
+    assert!(ev.iter().any(|e| e["command"] == r["command"] && e["deferred"] == false));
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
