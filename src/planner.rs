@@ -355,8 +355,9 @@ impl Planner {
         let mut batch = std::mem::take(&mut self.candidates);
         roll_out(&setup, &mut self.fan, &mut self.scratch, &mut self.rollouts, &mut self.eligible, &start, start_lb, &batch);
         self.objective.score_all(&cx, &mut self.rollouts, &self.eligible);
-        // Where nothing moves, holding still at rest is a fixed point (`fixed_point`).
-        let still = traffic.is_empty();
+        // Where nothing moves, holding still at rest short of the target is a fixed point
+        // (`fixed_point`); at the target it is the point.
+        let still = traffic.is_empty() && cx.distance_to_goal > goal.radius;
         if still {
             fixed_point::defer(vehicle, &state.velocity, &mut self.rollouts);
         }

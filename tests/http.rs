@@ -368,6 +368,12 @@ async fn a_vehicle_at_rest_where_nothing_moves_does_not_hold_still() {
     assert_eq!(status, 200, "{r}");
     assert_eq!(hold(&r)["deferred"], true, "{}", hold(&r));
     assert_ne!(r["command"], json!([0.0, 0.0, 0.0]));
+    // At rest on the target itself, holding still is what was asked for.
+    let mut there = plan.clone();
+    there["state"]["position"] = plan["goal"]["position"].clone();
+    let (status, _, r) = post(&c, &s.url("/v1/plan"), &there).await;
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(hold(&r)["deferred"], false, "{}", hold(&r));
     // A moving obstacle far off: the hold is a command like any other.
     plan["world"]["obstacles"].as_array_mut().unwrap().push(json!({"type": "circle", "center": [260.0, 80.0], "radius": 1, "velocity": [0, 1]}));
     let (status, _, r) = post(&c, &s.url("/v1/plan"), &plan).await;

@@ -486,8 +486,8 @@ mod tests {
         use crate::vehicle::{Vehicle, Velocity};
         use crate::world::{Bounds, ClearanceField, Obstacle, ObstacleShape, World};
         // A heading-held vehicle that accelerates slowly ahead (1.4 m/s^2) and fast sideways
-        // (2.8 m/s^2), and may back off at 5.3 m/s, in front of a wall across its way (x = 18.5..21.5, y = -13..6.3); its target
-        // lies beyond the wall's east end. Just past that end the path runs 40 m straight ahead; by
+        // (2.8 m/s^2), and may back off at 5.3 m/s, in front of a wall across its way (x = 18.5 to
+        // 21.5, y = -13 to 6.3); its target lies beyond the wall's east end. Just past that end the path runs 40 m straight ahead; by
         // the west end it runs a few metres sideways and then 58 m ahead. Charged the first
         // stretch's acceleration for the whole path, the long way round looked sooner and the
         // vehicle alternated sides at the wall's face for good (random vehicle 7703, wall maps).
