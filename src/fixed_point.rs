@@ -6,13 +6,13 @@
 //! flown only where no other command can still stop.
 //!
 //! Why: a vehicle at rest 4.5 m from the nearest obstacle and 183 m from its target held still for
-//! good because every command that moved passed some obstacle nearer than the distance term asks for
-//! (its 0.17 more in that term outweighed 0.15 less in arrival); a random vehicle, holonomic, on an
-//! S-passage map (README, "A hold at rest is a fixed point").
+//! good because every command that moved passed some obstacle nearer than the distance term
+//! asks for (its 0.17 more in that term outweighed 0.15 less in arrival); a random vehicle,
+//! holonomic, on an S-passage map (README, "A hold at rest is a fixed point").
 //!
 //! Among moving obstacles or other aircraft (`Traffic::is_empty` false) waiting can make room, so
-//! the hold is scored like any command; inside the target's disc holding still is what was asked. Safety does not move: deferral reorders candidates, and the
-//! braking check still passes on each.
+//! the hold is scored like any command; inside the target's disc holding still is what was asked.
+//! Safety does not move: deferral reorders candidates, and the braking check still passes on each.
 
 use crate::objective::Score;
 use crate::rollout::Rollout;
@@ -23,7 +23,7 @@ use crate::vehicle::{Vehicle, Velocity};
 const AT_REST: f64 = 1e-3;
 
 /// Is `v` at rest for `vehicle`?
-pub fn at_rest(vehicle: &Vehicle, v: &Velocity) -> bool {
+fn at_rest(vehicle: &Vehicle, v: &Velocity) -> bool {
     v.vx.abs() <= AT_REST * vehicle.vx_max && v.vy.abs() <= AT_REST * vehicle.vx_max && v.omega.abs() <= AT_REST * vehicle.omega_max
 }
 

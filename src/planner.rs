@@ -356,7 +356,9 @@ impl Planner {
         roll_out(&setup, &mut self.fan, &mut self.scratch, &mut self.rollouts, &mut self.eligible, &start, start_lb, &batch);
         self.objective.score_all(&cx, &mut self.rollouts, &self.eligible);
         // Where nothing moves, holding still at rest short of the target is a fixed point
-        // (`fixed_point`); at the target it is the point.
+        // (`fixed_point`); at the target it is the point. Marked after every scoring round: each
+        // round rewrites the scores (and `side_step::defer` sets every mark), and the seeds of the
+        // next round are ranked on them.
         let still = traffic.is_empty() && cx.distance_to_goal > goal.radius;
         if still {
             fixed_point::defer(vehicle, &state.velocity, &mut self.rollouts);

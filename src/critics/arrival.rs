@@ -487,8 +487,9 @@ mod tests {
         use crate::world::{Bounds, ClearanceField, Obstacle, ObstacleShape, World};
         // A heading-held vehicle that accelerates slowly ahead (1.4 m/s^2) and fast sideways
         // (2.8 m/s^2), and may back off at 5.3 m/s, in front of a wall across its way (x = 18.5 to
-        // 21.5, y = -13 to 6.3); its target lies beyond the wall's east end. Just past that end the path runs 40 m straight ahead; by
-        // the west end it runs a few metres sideways and then 58 m ahead. Charged the first
+        // 21.5, y = -13 to 6.3); its target lies beyond the wall's east end. Just past that end the
+        // path runs 40 m straight ahead; by the west end it runs a few metres sideways and then
+        // 58 m ahead. Charged the first
         // stretch's acceleration for the whole path, the long way round looked sooner and the
         // vehicle alternated sides at the wall's face for good (random vehicle 7703, wall maps).
         let v = Vehicle { vx_max: 33.8, vx_min: -5.3, vy_max: 13.0, ax_max: 1.38, ay_max: 2.84, transition_speed: 17.7, radius: 1.41, ..Vehicle::default() };
