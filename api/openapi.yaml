@@ -263,6 +263,46 @@ components:
         type: { const: polygon }
         vertices: { description: "A simple polygon (not self-intersecting), convex or concave; 3 to 512 vertices.", type: array, items: { $ref: "#/components/schemas/Point" }, minItems: 3 }
         velocity: { $ref: "#/components/schemas/ObstacleVelocity" }
+    OccupancyGrid:
+      type: object
+      additionalProperties: false
+      required: [type, origin, resolution, width, height, data]
+      description: "nav_msgs/OccupancyGrid's layout in the world frame. Cell (i, j) covers x in [origin.x + i resolution, origin.x + (i + 1) resolution] and y in [origin.y + j resolution, origin.y + (j + 1) resolution] (i along x, north; j along y, east); its value is data[j * width + i]: 0-100 occupancy, -1 unknown. Every occupied cell is an exact square obstacle. At most 4,000,000 cells over all grids of a request (configurable; 413 past it). With world.bounds, the grid must lie inside them. Cannot move."
+      properties:
+        type: { const: occupancy_grid }
+        origin: { $ref: "#/components/schemas/Point" }
+        resolution: { type: number, exclusiveMinimum: 0, maximum: 1000000, description: "Cell side, m." }
+        width: { type: integer, minimum: 1, maximum: 4000000, description: "Cells along x." }
+        height: { type: integer, minimum: 1, maximum: 4000000, description: "Cells along y." }
+        data:
+          description: "width * height cells: the base64 (RFC 4648) of the int8 bytes (two's complement: -1 is 0xFF), or a JSON array of ints. Replies and stored contexts write base64."
+          oneOf:
+            - { type: string, pattern: "^[A-Za-z0-9+/]*={0,2}$" }
+            - { type: array, items: { type: integer, minimum: -1, maximum: 100 } }
+        occupied_threshold: { type: integer, minimum: 0, maximum: 100, default: 65, description: "A cell at or above this value is occupied (map_server's 0.65)." }
+        unknown: { enum: [free, obstacle], default: free, description: "What an unknown cell (-1) is." }
+    Scan:
+      type: object
+      additionalProperties: false
+      required: [type, origin, angle_min, angle_increment, ranges, range_max]
+      description: "A range scan, sensor_msgs/LaserScan's fields (MAVLink OBSTACLE_DISTANCE maps onto it): ray k points at heading + angle_min + k angle_increment, measured like heading (clockwise from north). Each range in [range_min, range_max) is a return, a point obstacle; null, or a range outside that interval, is no return. At most 10,000 rays over all scans of a request (configurable; 413 past it). Cannot move."
+      properties:
+        type: { const: scan }
+        origin: { $ref: "#/components/schemas/Point" }
+        heading: { type: number, default: 0, description: "The sensor's heading, rad from north, clockwise.", maximum: 1000000, minimum: -1000000 }
+        angle_min: { type: number, description: "rad, from the sensor's heading, clockwise.", maximum: 1000000, minimum: -1000000 }
+        angle_increment: { type: number, description: "rad between rays.", maximum: 1000000, minimum: -1000000 }
+        ranges: { type: array, items: { oneOf: [{ type: number, maximum: 1000000, minimum: -1000000 }, { type: "null" }] }, description: "m; null is no return." }
+        range_min: { type: number, minimum: 0, default: 0, maximum: 1000000, description: "m" }
+        range_max: { type: number, exclusiveMinimum: 0, maximum: 1000000, description: "m, above range_min." }
+    Points:
+      type: object
+      additionalProperties: false
+      required: [type, points]
+      description: "Zero-size obstacles (a point cloud projected to the plane); the footprint keeps the clearance. At most 100,000 points over all point sets of a request (configurable; 413 past it). Cannot move."
+      properties:
+        type: { const: points }
+        points: { type: array, items: { $ref: "#/components/schemas/Point" } }
     ObstacleVelocity:
       description: "A moving obstacle's velocity `[north, east]`, m/s, world frame, at most 200 m/s: the shape moves at it from t = 0 (a plan request's state, the start of a simulated flight). Left out: the obstacle stands still. At most max_moving_obstacles (32 by default) per request; refused on the zenoh stream, whose contexts outlive the request's clock."
       type: array
@@ -274,9 +314,12 @@ components:
         - { $ref: "#/components/schemas/Circle" }
         - { $ref: "#/components/schemas/Rectangle" }
         - { $ref: "#/components/schemas/Polygon" }
+        - { $ref: "#/components/schemas/OccupancyGrid" }
+        - { $ref: "#/components/schemas/Scan" }
+        - { $ref: "#/components/schemas/Points" }
       discriminator:
         propertyName: type
-        mapping: { circle: "#/components/schemas/Circle", rectangle: "#/components/schemas/Rectangle", polygon: "#/components/schemas/Polygon" }
+        mapping: { circle: "#/components/schemas/Circle", rectangle: "#/components/schemas/Rectangle", polygon: "#/components/schemas/Polygon", occupancy_grid: "#/components/schemas/OccupancyGrid", scan: "#/components/schemas/Scan", points: "#/components/schemas/Points" }
     Bounds:
       type: object
       additionalProperties: false
@@ -289,7 +332,7 @@ components:
       type: object
       additionalProperties: false
       properties:
-        obstacles: { type: array, items: { $ref: "#/components/schemas/Obstacle" }, default: [], description: "At most 5000 (configurable)." }
+        obstacles: { type: array, items: { $ref: "#/components/schemas/Obstacle" }, default: [], description: "At most 5000 (configurable); a grid, a scan or a point set counts as one." }
         bounds: { $ref: "#/components/schemas/Bounds" }
     State:
       type: object
@@ -317,6 +360,8 @@ components:
         state: { $ref: "#/components/schemas/State" }
         goal: { $ref: "#/components/schemas/Goal" }
         evaluation: { type: boolean, default: false, description: "Also return every evaluated candidate with its terms (the evaluation map; with the default coarse-to-fine search, the candidates it reached)." }
+        stamp: { type: number, minimum: 0, maximum: 1.0e11, description: "When the state was measured, seconds since the Unix epoch (UTC); echoed in the reply." }
+        deadline: { type: number, exclusiveMinimum: 0, maximum: 60, description: "Longest wait for a planning thread, s (at most the service's deadline, 60 s by default): a plan that cannot start within it is answered 504 timeout naming `deadline`. Left out: three control periods (3 * planner.dt). Plans run on threads of their own, never behind simulations or fleets." }
     SimulateRequest:
       type: object
       additionalProperties: false
@@ -368,6 +413,9 @@ components:
             evaluated: { type: integer, minimum: 0 }
             admissible: { type: integer, minimum: 0, description: "With evaluation: candidates that passed the braking check. Without: candidates clear over the horizon (the braking check then runs in score order only until one passes)." }
         evaluation: { type: array, items: { $ref: "#/components/schemas/EvaluationEntry" } }
+        stamp: { type: number, description: "The request's stamp, echoed: the state this command answers." }
+        computed_at: { type: number, description: "When the service computed the plan, seconds since the Unix epoch (UTC)." }
+        queued: { type: number, minimum: 0, description: "How long the request waited for a planning thread, s." }
     TrajectoryPoint:
       type: object
       additionalProperties: false

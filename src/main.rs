@@ -120,7 +120,7 @@ struct ServeArgs {
     #[arg(long)]
     queue: Option<usize>,
     /// Largest request body, bytes (413 past it).
-    #[arg(long, default_value_t = 4 << 20)]
+    #[arg(long, default_value_t = 8 << 20)]
     max_body: usize,
     /// Most HTTP connections open at once (more wait in the listen backlog).
     #[arg(long, default_value_t = 256)]

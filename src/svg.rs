@@ -4,7 +4,7 @@ use std::fmt::Write;
 
 use crate::api::{SimulateReply, SimulateRequest};
 use crate::window::Mode;
-use crate::world::{ObstacleShape, World};
+use crate::world::{ObstacleShape, Sensed, World};
 
 /// Colour of each mode: the web page's (`web/js/modes.js`), so pictures and page agree.
 pub fn colour(mode: Mode) -> &'static str {
@@ -71,6 +71,22 @@ pub fn draw(world: &World, req: &SimulateRequest, flights: &[(Mode, &SimulateRep
                 let pts: Vec<String> = vertices.iter().map(|v| format!("{:.1},{:.1}", sx(v[1]), sy(v[0]))).collect();
                 let _ = writeln!(s, r##"<polygon points="{}" fill="#555"/>"##, pts.join(" "));
             }
+            // Sensed obstacles are drawn as what the map holds: a dot per return, a square per cell.
+            _ => match o.sensed() {
+                Some(Sensed::Cells(c)) => {
+                    let side = c.resolution * scale;
+                    for (i, j) in c.occupied() {
+                        let [x, y] = c.corner(i + 1, j);
+                        let _ = writeln!(s, r##"<rect x="{:.1}" y="{:.1}" width="{side:.2}" height="{side:.2}" fill="#555"/>"##, sx(y), sy(x));
+                    }
+                }
+                Some(Sensed::Points(p)) => {
+                    for q in p.iter() {
+                        let _ = writeln!(s, r##"<circle cx="{:.1}" cy="{:.1}" r="1.5" fill="#555"/>"##, sx(q[1]), sy(q[0]));
+                    }
+                }
+                None => {}
+            },
         }
     }
     let g = req.goal.position;

@@ -509,7 +509,7 @@ async fn a_full_pool_answers_503_with_retry_after_and_health_stays_up() {
     // While the pool is saturated, health answers.
     let mut saw_busy = false;
     for _ in 0..200 {
-        if s.svc.pool.in_flight(hybrid_dwa::server::pool::Source::Http) > 0 {
+        if s.svc.flights.in_flight(hybrid_dwa::server::pool::Source::Http) > 0 {
             saw_busy = true;
             let h = tokio::time::timeout(std::time::Duration::from_secs(5), c.get(s.url("/healthz")).send()).await;
             assert_eq!(h.expect("healthz must answer while every worker is busy").unwrap().status(), 200);
@@ -539,7 +539,7 @@ async fn a_full_pool_answers_503_with_retry_after_and_health_stays_up() {
 /// Does the HTTP share of the pool empty within 10 s (a cancelled flight stops at its next cycle)?
 async fn drains(s: &Server) -> bool {
     for _ in 0..100 {
-        if s.svc.pool.in_flight(hybrid_dwa::server::pool::Source::Http) == 0 {
+        if s.svc.flights.in_flight(hybrid_dwa::server::pool::Source::Http) == 0 {
             return true;
         }
         tokio::time::sleep(std::time::Duration::from_millis(100)).await;
@@ -569,7 +569,7 @@ async fn a_client_that_disconnects_stops_its_simulation() {
     let svc = s.svc.clone();
     let watch = tokio::spawn(async move {
         for _ in 0..100 {
-            if svc.pool.in_flight(src) > 0 {
+            if svc.flights.in_flight(src) > 0 {
                 return true;
             }
             tokio::time::sleep(std::time::Duration::from_millis(10)).await;
@@ -629,7 +629,7 @@ async fn graceful_shutdown_finishes_the_request_in_flight() {
         let c = c.clone();
         async move { post(&c, &url, &body).await }
     });
-    while s.svc.pool.in_flight(hybrid_dwa::server::pool::Source::Http) == 0 {
+    while s.svc.flights.in_flight(hybrid_dwa::server::pool::Source::Http) == 0 {
         tokio::time::sleep(std::time::Duration::from_millis(5)).await;
     }
     s.shutdown();

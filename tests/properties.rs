@@ -93,6 +93,8 @@ proptest! {
             state: StateSpec { position: at.position, heading: at.heading, velocity: at.velocity },
             goal: req.goal,
             evaluation: true,
+            stamp: None,
+            deadline: None,
         };
         let reply = engine.plan(&plan).unwrap();
         let total = |e: &hybrid_dwa::api::EvaluationEntry| e.score["total"];
@@ -212,6 +214,8 @@ proptest! {
             state: StateSpec { position: [x, y], heading: 0.0, velocity: Velocity::new(vx, vy, 0.0) },
             goal: sc.goal,
             evaluation: false,
+            stamp: None,
+            deadline: None,
         };
         let a = engine.plan(&req).unwrap();
         let b = engine.plan(&req).unwrap();

@@ -98,21 +98,21 @@ async fn a_bad_context_is_refused_whole_and_never_stored() {
 async fn worlds_are_charged_against_the_store_budget() {
     let port = free_port();
     // Room for one world of 200 circles, not two.
-    let settings = Settings { prefix: "r2".into(), instance: Some("only".into()), context_bytes: 15_000, ..Settings::default() };
+    let settings = Settings { prefix: "r2".into(), instance: Some("only".into()), context_bytes: 30_000, ..Settings::default() };
     let (_svc, t) = instance_with(settings, port, &[]).await;
     let mut big = context();
     big["world"]["obstacles"] = json!((0..200).map(|i| json!({"type": "circle", "center": [i as f64 * 3.0, 40.0], "radius": 0.5})).collect::<Vec<_>>());
     let a = Station::new(port, "r2", "a").await;
     a.send(msg(0, big.clone())).await.expect("the first world fits");
     let held = t.stream_stats().context_bytes;
-    assert!(held > 7_500 && held <= 15_000, "{held}");
+    assert!(held > 15_000 && held <= 30_000, "{held}");
     let b = Station::new(port, "r2", "b").await;
     let e = b.send(msg(0, big.clone())).await.unwrap_err();
     assert_eq!((e["error"]["code"].as_str(), field(&e)), (Some("too_large"), "world"), "{e}");
     // A small world still fits beside it, and replacing a's world charges the difference only.
     b.send(msg(1, context())).await.expect("a small world fits");
     a.send(msg(1, big)).await.expect("the same vehicle may replace its own world");
-    assert!(t.stream_stats().context_bytes <= 15_000);
+    assert!(t.stream_stats().context_bytes <= 30_000);
     t.close().await;
 }
 

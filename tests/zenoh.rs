@@ -42,8 +42,8 @@ async fn queryables_answer_exactly_what_http_answers() {
     let over_http = over_http.text().await.unwrap();
     for key in ["t1/plan", "t1/instance/only/plan"] {
         let over_zenoh = ask(&querier(&c, key).await, body.clone()).await.expect("plan succeeds");
-        // Plans are deterministic: the very same bytes.
-        assert_eq!(over_zenoh, over_http, "{key}");
+        // Plans are deterministic: the very same reply, but for when it was computed.
+        assert_eq!(unstamped(&over_zenoh), unstamped(&over_http), "{key}");
     }
 
     let mut sim = aligned();
@@ -56,6 +56,15 @@ async fn queryables_answer_exactly_what_http_answers() {
     }
     assert!(over_http["trajectory"].as_array().unwrap().len() > 10);
     t.close().await;
+}
+
+/// A plan reply without when it was computed and how long it waited.
+fn unstamped(body: &str) -> Value {
+    let mut v: Value = serde_json::from_str(body).unwrap();
+    let m = v.as_object_mut().unwrap();
+    assert!(m.remove("computed_at").is_some_and(|t| t.as_f64().unwrap() > 1.7e9), "a plan says when it was computed: {body}");
+    assert!(m.remove("queued").is_some_and(|t| t.as_f64().unwrap() >= 0.0));
+    v
 }
 
 /// A simulate reply without its wall-clock figures.
@@ -311,18 +320,18 @@ async fn the_binary_serves_zenoh_beside_http() {
     let q = querier(&s, "e2e/hdwa/plan").await;
     let sc = hybrid_dwa::scenarios::by_name("aligned").unwrap();
     let body = serde_json::to_string(&sc.request.plan_at_start()).unwrap();
-    let over_zenoh: Value = serde_json::from_str(&ask(&q, body.clone()).await.expect("a plan reply")).unwrap();
-    let over_http: Value = reqwest::Client::new()
+    let over_zenoh = unstamped(&ask(&q, body.clone()).await.expect("a plan reply"));
+    let over_http = reqwest::Client::new()
         .post(format!("{base}/v1/plan"))
         .header("content-type", "application/json")
         .body(body)
         .send()
         .await
         .unwrap()
-        .json()
+        .text()
         .await
         .unwrap();
-    assert_eq!(over_zenoh, over_http);
+    assert_eq!(over_zenoh, unstamped(&over_http));
     let tokens = s.liveliness().get("e2e/hdwa/instance/*").await.unwrap();
     let token = tokio::time::timeout(WAIT, tokens.recv_async()).await.expect("a token in time").expect("one token");
     assert_eq!(token.result().unwrap().key_expr().as_str(), "e2e/hdwa/instance/bin-1");
@@ -331,4 +340,34 @@ async fn the_binary_serves_zenoh_beside_http() {
     let _ = std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
     assert!(child.wait().unwrap().success());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A map as sensors give it (a grid in base64, a scan, a point set) over the plan queryable: the
+/// same bytes as over HTTP, and a bad grid refused naming its field.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sensed_obstacles_are_planned_on_over_zenoh_as_over_http() {
+    let port = free_port();
+    let (svc, t) = instance("t9", "only", port, &[]).await;
+    let base = http(svc.clone()).await;
+    let c = client(&[port]).await;
+    // 20 x 10 cells of 1 m from (40, -5): a block ahead, its middle rows occupied.
+    let data: Vec<i64> = (0..200).map(|k| if (60..140).contains(&k) { 100 } else { 0 }).collect();
+    let body = json!({
+        "world": {"obstacles": [
+            {"type": "occupancy_grid", "origin": [40, -5], "resolution": 1.0, "width": 20, "height": 10, "data": data},
+            {"type": "scan", "origin": [0, 0], "angle_min": -0.5, "angle_increment": 0.1, "ranges": [30, 31, null, 32, 33], "range_max": 50},
+            {"type": "points", "points": [[20, 15], [21, 15]]},
+        ]},
+        "state": {"position": [0, 0], "velocity": [3, 0, 0]},
+        "goal": {"position": [100, 0]},
+    });
+    let over_http = reqwest::Client::new().post(format!("{base}/v1/plan")).json(&body).send().await.unwrap();
+    assert_eq!(over_http.status(), 200);
+    let over_http = over_http.text().await.unwrap();
+    let plan = querier(&c, "t9/plan").await;
+    assert_eq!(unstamped(&ask(&plan, body.to_string()).await.expect("plan succeeds")), unstamped(&over_http));
+    let mut bad = body.clone();
+    bad["world"]["obstacles"][0]["height"] = json!(11);
+    assert_eq!(error_of(&ask(&plan, bad.to_string()).await.unwrap_err())["field"], "world.obstacles.0.data");
+    t.close().await;
 }

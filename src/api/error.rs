@@ -144,11 +144,14 @@ fn value_at<'a>(body: &'a serde_json::Value, field: &str) -> Option<&'a serde_js
 fn obstacle_field(bytes: &[u8], field: &str) -> Option<String> {
     let index: usize = field.strip_prefix("world.obstacles.")?.parse().ok()?;
     #[derive(serde::Deserialize)]
-    #[serde(rename_all = "lowercase")]
+    #[serde(rename_all = "snake_case")]
     enum Kind {
         Circle,
         Rectangle,
         Polygon,
+        OccupancyGrid,
+        Scan,
+        Points,
     }
     #[derive(serde::Deserialize)]
     #[serde(deny_unknown_fields)]
@@ -161,6 +164,20 @@ fn obstacle_field(bytes: &[u8], field: &str) -> Option<String> {
         size: Option<[f64; 2]>,
         rotation: Option<f64>,
         vertices: Option<Vec<[f64; 2]>>,
+        origin: Option<[f64; 2]>,
+        resolution: Option<f64>,
+        width: Option<usize>,
+        height: Option<usize>,
+        data: Option<crate::world::GridData>,
+        occupied_threshold: Option<i8>,
+        unknown: Option<crate::world::Unknown>,
+        heading: Option<f64>,
+        angle_min: Option<f64>,
+        angle_increment: Option<f64>,
+        ranges: Option<Vec<Option<f64>>>,
+        range_min: Option<f64>,
+        range_max: Option<f64>,
+        points: Option<Vec<[f64; 2]>>,
     }
     let doc: serde_json::Value = serde_json::from_slice(bytes).ok()?;
     let obstacle = doc.get("world")?.get("obstacles")?.get(index)?;

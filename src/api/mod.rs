@@ -30,6 +30,11 @@ pub struct Limits {
     /// Most vehicles in one /v1/fleet request (each plans every cycle).
     pub max_fleet: usize,
     pub max_polygon_vertices: usize,
+    /// Sensed obstacles: cells of all occupancy grids, rays of all scans, points of all point sets
+    /// in one request (a 2000 x 2000 costmap, a dense lidar, a depth camera's cloud).
+    pub max_grid_cells: usize,
+    pub max_scan_rays: usize,
+    pub max_points: usize,
     pub max_candidates: usize,
     pub max_rollout_steps: usize,
     pub max_sim_time: f64,
@@ -62,6 +67,9 @@ impl Default for Limits {
             max_moving_obstacles: 32,
             max_fleet: 16,
             max_polygon_vertices: 512,
+            max_grid_cells: 4_000_000,
+            max_scan_rays: 10_000,
+            max_points: 100_000,
             max_candidates: 40_000,
             max_rollout_steps: 200,
             max_sim_time: 1_200.0,
@@ -170,6 +178,23 @@ impl Engine {
         self.plan_among(req, Vec::new()).map(|(reply, _)| reply)
     }
 
+    /// What of a plan request the service checks before it queues the plan: its `stamp` and its
+    /// `deadline` (a number of seconds, at most the service's own deadline `cap`).
+    pub fn check_timing(req: &PlanRequest, cap: f64) -> Result<f64, ApiError> {
+        if let Some(stamp) = req.stamp {
+            if !stamp.is_finite() || stamp < 0.0 {
+                return Err(ApiError::invalid("stamp", "must be seconds since the Unix epoch, 0 or more"));
+            }
+        }
+        if let Some(d) = req.deadline {
+            if !(d.is_finite() && d > 0.0 && d <= cap) {
+                return Err(ApiError::invalid("deadline", format!("must be a number of seconds above 0 and at most {cap} (the service's deadline), got {d}")));
+            }
+        }
+        // The default follows planner.dt, which the plan itself validates.
+        Ok(req.deadline())
+    }
+
     /// One plan among other vehicles' announced paths (`others`, on the clock of the request's
     /// state), as the zenoh stream plans a fleet: the reply, and the vehicle's own intent (where it
     /// will be if it flies the command for one period and then brakes, one point per `dt`). The
@@ -183,7 +208,9 @@ impl Engine {
         let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
         let mut plan = planner.plan_among(&State::from(&req.state), &req.goal, &map.field, &traffic, 0.0, req.evaluation);
         let intent = std::mem::take(&mut plan.intent);
-        Ok((plan_reply(&planner.objective, plan), intent))
+        let mut reply = plan_reply(&planner.objective, plan);
+        reply.stamp = req.stamp;
+        Ok((reply, intent))
     }
 
     /// POST /v1/simulate. `cancel` ends the flight early (client gone, deadline).
@@ -335,6 +362,9 @@ pub fn plan_reply(objective: &Objective, plan: Plan) -> PlanReply {
                 })
                 .collect()
         }),
+        stamp: None,
+        computed_at: None,
+        queued: None,
     }
 }
 

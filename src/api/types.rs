@@ -90,6 +90,23 @@ pub struct PlanRequest {
     /// Return every candidate with its terms.
     #[serde(default)]
     pub evaluation: bool,
+    /// When the state was measured, seconds since the Unix epoch (UTC): echoed in the reply, so
+    /// that a station can tell which state a command answers and drop a stale one.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "present")]
+    pub stamp: Option<f64>,
+    /// Longest wait for a planning thread, s: a plan that cannot start within it is refused (504
+    /// timeout) rather than answered late. Left out: three control periods (`3 * planner.dt`).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "present")]
+    pub deadline: Option<f64>,
+}
+
+impl PlanRequest {
+    /// How long the plan may wait for a thread (see `deadline`).
+    pub fn deadline(&self) -> f64 {
+        // A dt that is not a positive number is refused by the plan itself, naming planner.dt.
+        let periods = 3.0 * self.planner.dt;
+        self.deadline.unwrap_or(if periods > 0.0 { periods } else { f64::INFINITY })
+    }
 }
 
 pub fn default_max_time() -> f64 {
@@ -121,6 +138,8 @@ impl SimulateRequest {
             state: self.start,
             goal: self.goal,
             evaluation: false,
+            stamp: None,
+            deadline: None,
         }
     }
 }
@@ -190,6 +209,15 @@ pub struct PlanReply {
     pub candidates: CandidateCounts,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub evaluation: Option<Vec<EvaluationEntry>>,
+    /// The request's `stamp`, echoed: the state this command answers.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stamp: Option<f64>,
+    /// When the service computed the plan, seconds since the Unix epoch (UTC), and how long the
+    /// request waited for a planning thread first, s. Set by the service (HTTP and zenoh).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub computed_at: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub queued: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize)]

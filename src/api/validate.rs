@@ -197,8 +197,15 @@ pub fn world(w: &WorldSpec, limits: &Limits) -> Check {
             format!("{moving} moving obstacles (with a velocity), over the cap of {}", limits.max_moving_obstacles),
         ));
     }
+    sensed_caps(w, limits)?;
     for (i, o) in w.obstacles.iter().enumerate() {
         let f = format!("world.obstacles.{i}");
+        if o.velocity.is_some() && o.shape.is_sensed() {
+            return Err(ApiError::invalid(
+                format!("{f}.velocity"),
+                "only circles, rectangles and polygons may move: a grid, a scan or a point set is what a sensor saw at one moment; send the next one instead",
+            ));
+        }
         if let Some(v) = &o.velocity {
             finite(&format!("{f}.velocity.0"), v[0])?;
             finite(&format!("{f}.velocity.1"), v[1])?;
@@ -218,6 +225,75 @@ pub fn world(w: &WorldSpec, limits: &Limits) -> Check {
                 finite(&format!("{f}.rotation"), *rotation)?;
             }
             ObstacleShape::Polygon { vertices } => polygon(&f, vertices, limits)?,
+            ObstacleShape::OccupancyGrid { origin, resolution, width, height, data, occupied_threshold, .. } => {
+                point(&format!("{f}.origin"), origin)?;
+                positive(&format!("{f}.resolution"), *resolution)?;
+                for (name, n) in [("width", width), ("height", height)] {
+                    if *n == 0 {
+                        return Err(ApiError::invalid(format!("{f}.{name}"), "must be at least 1"));
+                    }
+                }
+                let cells = width.saturating_mul(*height);
+                if data.0.len() != cells {
+                    return Err(ApiError::invalid(format!("{f}.data"), format!("holds {} cells, not width * height = {width} * {height} = {cells}", data.0.len())));
+                }
+                if let Some(k) = data.0.iter().position(|&v| !(-1..=100).contains(&v)) {
+                    return Err(ApiError::invalid(format!("{f}.data.{k}"), format!("is {}: a cell holds 0-100 (occupancy) or -1 (unknown)", data.0[k])));
+                }
+                if !(0..=100).contains(occupied_threshold) {
+                    return Err(ApiError::invalid(format!("{f}.occupied_threshold"), format!("is {occupied_threshold}: must be 0-100")));
+                }
+                let far = [origin[0] + *width as f64 * resolution, origin[1] + *height as f64 * resolution];
+                point(&format!("{f}.origin"), &far).map_err(|_| ApiError::invalid(format!("{f}.resolution"), format!("the grid reaches {far:?}, beyond {MAX_MAGNITUDE:e} m")))?;
+                if let Some(b) = &w.bounds {
+                    if origin[0] < b.min[0] || origin[1] < b.min[1] || far[0] > b.max[0] || far[1] > b.max[1] {
+                        return Err(ApiError::invalid(
+                            f,
+                            format!("the grid covers {origin:?} to {far:?}, which overflows world.bounds ({:?} to {:?}): crop the grid or widen the bounds", b.min, b.max),
+                        ));
+                    }
+                }
+            }
+            ObstacleShape::Scan { origin, heading, angle_min, angle_increment, ranges, range_min, range_max } => {
+                point(&format!("{f}.origin"), origin)?;
+                finite(&format!("{f}.heading"), *heading)?;
+                finite(&format!("{f}.angle_min"), *angle_min)?;
+                finite(&format!("{f}.angle_increment"), *angle_increment)?;
+                non_negative(&format!("{f}.range_min"), *range_min)?;
+                positive(&format!("{f}.range_max"), *range_max)?;
+                if range_max <= range_min {
+                    return Err(ApiError::invalid(format!("{f}.range_max"), format!("must be above range_min ({range_min})")));
+                }
+                for (k, r) in ranges.iter().enumerate() {
+                    if let Some(r) = r {
+                        finite(&format!("{f}.ranges.{k}"), *r)?;
+                    }
+                }
+            }
+            ObstacleShape::Points { points } => {
+                for (k, p) in points.iter().enumerate() {
+                    point(&format!("{f}.points.{k}"), p)?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The sensed obstacles' totals against their caps (413 past them).
+fn sensed_caps(w: &WorldSpec, limits: &Limits) -> Check {
+    let (mut cells, mut rays, mut points) = (0usize, 0usize, 0usize);
+    for o in &w.obstacles {
+        match &o.shape {
+            ObstacleShape::OccupancyGrid { width, height, .. } => cells = cells.saturating_add(width.saturating_mul(*height)),
+            ObstacleShape::Scan { ranges, .. } => rays += ranges.len(),
+            ObstacleShape::Points { points: p } => points += p.len(),
+            _ => {}
+        }
+    }
+    for (what, n, cap) in [("grid cells", cells, limits.max_grid_cells), ("scan rays", rays, limits.max_scan_rays), ("points", points, limits.max_points)] {
+        if n > cap {
+            return Err(ApiError::too_large("world.obstacles", format!("{n} {what} in all, over the cap of {cap}")));
         }
     }
     Ok(())

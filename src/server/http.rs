@@ -14,7 +14,7 @@ use axum::routing::{get, post};
 use axum::Router;
 
 use super::Service;
-use super::pool::Source;
+use super::pool::{Lane, Source};
 use crate::api::{ApiError, Code, FleetRequest, PlanRequest, SimulateRequest, parse};
 
 mod web {
@@ -85,9 +85,9 @@ fn json_body(headers: &axum::http::HeaderMap) -> Result<(), ApiError> {
 
 /// What every planning route does before the work: a JSON body, a pool place, then the body read
 /// and parsed (in that order, so that a refusal costs nothing).
-async fn admitted<T: serde::de::DeserializeOwned>(svc: &Service, req: Request) -> Result<(super::pool::Slot, T), ApiError> {
+async fn admitted<T: serde::de::DeserializeOwned>(svc: &Service, lane: Lane, req: Request) -> Result<(super::pool::Slot, T), ApiError> {
     json_body(req.headers())?;
-    let slot = svc.admit(Source::Http)?;
+    let slot = svc.admit(lane, Source::Http)?;
     // The place is held while the body arrives: a client trickling it in gives the place back.
     let t = svc.config.read_timeout;
     let body = tokio::time::timeout(t, read_body(req.into_body(), svc.config.max_body_bytes))
@@ -98,24 +98,25 @@ async fn admitted<T: serde::de::DeserializeOwned>(svc: &Service, req: Request) -
 
 async fn plan(State(svc): State<Arc<Service>>, req: Request) -> Response {
     let r = async {
-        let (slot, req): (_, PlanRequest) = admitted(&svc, req).await?;
-        svc.run_in(slot, "/v1/plan", move |engine, _| engine.plan(&req)).await
+        let (slot, req): (_, PlanRequest) = admitted(&svc, Lane::Plan, req).await?;
+        let job = super::plan_job(&svc.config, req)?;
+        svc.run_in(slot, "/v1/plan", job).await
     };
     reply(r.await)
 }
 
 async fn simulate(State(svc): State<Arc<Service>>, req: Request) -> Response {
     let r = async {
-        let (slot, req): (_, SimulateRequest) = admitted(&svc, req).await?;
-        svc.run_in(slot, "/v1/simulate", move |engine, cancel| engine.simulate(&req, Some(cancel))).await
+        let (slot, req): (_, SimulateRequest) = admitted(&svc, Lane::Flight, req).await?;
+        svc.run_in(slot, "/v1/simulate", move |engine, cancel, _| engine.simulate(&req, Some(cancel))).await
     };
     reply(r.await)
 }
 
 async fn fleet(State(svc): State<Arc<Service>>, req: Request) -> Response {
     let r = async {
-        let (slot, req): (_, FleetRequest) = admitted(&svc, req).await?;
-        svc.run_in(slot, "/v1/fleet", move |engine, cancel| engine.fleet(&req, Some(cancel))).await
+        let (slot, req): (_, FleetRequest) = admitted(&svc, Lane::Flight, req).await?;
+        svc.run_in(slot, "/v1/fleet", move |engine, cancel, _| engine.fleet(&req, Some(cancel))).await
     };
     reply(r.await)
 }
@@ -133,7 +134,7 @@ async fn healthz() -> Response {
 }
 
 async fn metrics(State(svc): State<Arc<Service>>) -> Response {
-    let text = svc.metrics.render(&svc.pool, svc.engine.cache_stats());
+    let text = svc.metrics.render([&svc.plans, &svc.flights], svc.engine.cache_stats());
     ([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], text).into_response()
 }
 

@@ -1,5 +1,6 @@
 //! `hdwa serve`: the HTTP service (axum) and, beside it, the zenoh transport; both thin adapters over
-//! [`crate::api::Engine`] that share one bounded planning pool.
+//! [`crate::api::Engine`] that share two bounded planning pools, one per [`Lane`]: single plans and
+//! whole flights.
 
 pub mod connections;
 pub mod http;
@@ -14,11 +15,13 @@ use std::time::Duration;
 
 use crate::api::{ApiError, Code, Engine};
 use metrics::Metrics;
+pub use pool::Lane;
 use pool::{CancelOnDrop, Pool, Source};
 
 /// Service settings with safe defaults; every one is a flag of `hdwa serve`.
 #[derive(Clone, Debug)]
 pub struct Config {
+    /// Threads and queue places of each lane's pool.
     pub workers: usize,
     pub queue: usize,
     /// Largest share of the pool one transport may hold, 0..=1.
@@ -42,7 +45,7 @@ impl Default for Config {
             workers,
             queue: 4 * workers,
             source_share: 0.75,
-            max_body_bytes: 4 << 20,
+            max_body_bytes: 8 << 20,
             deadline: Duration::from_secs(60),
             token: None,
             metrics_need_token: false,
@@ -56,30 +59,42 @@ impl Default for Config {
 /// What every transport shares.
 pub struct Service {
     pub engine: Engine,
-    pub pool: Arc<Pool>,
+    /// Single planning cycles, and whole flights (simulations, fleets), each on threads of its own.
+    pub plans: Arc<Pool>,
+    pub flights: Arc<Pool>,
     pub metrics: Metrics,
     pub config: Config,
 }
 
 impl Service {
     pub fn new(engine: Engine, config: Config) -> Arc<Service> {
-        let pool = Pool::new(config.workers, config.queue, config.source_share);
-        Arc::new(Service { engine, pool, metrics: Metrics::default(), config })
+        let plans = Pool::new(Lane::Plan, config.workers, config.queue, config.source_share);
+        let flights = Pool::new(Lane::Flight, config.workers, config.queue, config.source_share);
+        Arc::new(Service { engine, plans, flights, metrics: Metrics::default(), config })
     }
 
-    /// Reserve a place on the pool for `source`, or the contract's `overloaded` error at once.
-    pub fn admit(&self, source: Source) -> Result<pool::Slot, ApiError> {
-        self.pool.reserve(source).map_err(|_| overloaded())
+    pub fn pool(&self, lane: Lane) -> &Arc<Pool> {
+        match lane {
+            Lane::Plan => &self.plans,
+            Lane::Flight => &self.flights,
+        }
     }
 
-    /// Run `work` on the pool with the deadline; the flag handed to `work` is set if the caller gives up.
+    /// Reserve a place on `lane`'s pool for `source`, or the contract's `overloaded` error at once.
+    pub fn admit(&self, lane: Lane, source: Source) -> Result<pool::Slot, ApiError> {
+        self.pool(lane).reserve(source).map_err(|_| overloaded())
+    }
+
+    /// Run `work` on `lane`'s pool with the deadline; the flag handed to `work` is set if the caller
+    /// gives up. `work` also gets how long it waited for a thread.
     pub async fn run<T: Send + 'static>(
         self: &Arc<Self>,
+        lane: Lane,
         source: Source,
         route: &'static str,
-        work: impl FnOnce(&Engine, &std::sync::atomic::AtomicBool) -> Result<T, ApiError> + Send + 'static,
+        work: impl FnOnce(&Engine, &std::sync::atomic::AtomicBool, Duration) -> Result<T, ApiError> + Send + 'static,
     ) -> Result<T, ApiError> {
-        let slot = self.admit(source)?;
+        let slot = self.admit(lane, source)?;
         self.run_in(slot, route, work).await
     }
 
@@ -88,19 +103,22 @@ impl Service {
         self: &Arc<Self>,
         slot: pool::Slot,
         route: &'static str,
-        work: impl FnOnce(&Engine, &std::sync::atomic::AtomicBool) -> Result<T, ApiError> + Send + 'static,
+        work: impl FnOnce(&Engine, &std::sync::atomic::AtomicBool, Duration) -> Result<T, ApiError> + Send + 'static,
     ) -> Result<T, ApiError> {
         let cancel = Arc::new(std::sync::atomic::AtomicBool::new(false));
         let _guard = CancelOnDrop(cancel.clone());
         let me = self.clone();
+        let lane = slot.lane();
         let began = std::time::Instant::now();
         let rx = slot
             .submit(move || {
+                let waited = began.elapsed();
+                me.metrics.waited(lane, waited.as_secs_f64());
                 // A job whose caller gave up while it queued (deadline, disconnect) never starts.
                 if cancel.load(std::sync::atomic::Ordering::Relaxed) {
                     return Err(ApiError::new(Code::Timeout, "the caller gave up before the job started"));
                 }
-                let r = work(&me.engine, &cancel);
+                let r = work(&me.engine, &cancel, waited);
                 me.metrics.work(route, began.elapsed().as_secs_f64());
                 r
             })
@@ -112,6 +130,28 @@ impl Service {
             Err(_) => Err(ApiError::new(Code::Timeout, format!("the request took longer than the deadline of {:?}", self.config.deadline))),
         }
     }
+}
+
+/// One plan as both transports run it: refused if it waited longer than its deadline for a thread
+/// (its state is stale by then), else planned and stamped with when and after how long a wait.
+pub fn plan_job(
+    config: &Config,
+    req: crate::api::PlanRequest,
+) -> Result<impl FnOnce(&Engine, &std::sync::atomic::AtomicBool, Duration) -> Result<crate::api::PlanReply, ApiError> + Send + 'static, ApiError> {
+    let deadline = Engine::check_timing(&req, config.deadline.as_secs_f64())?;
+    Ok(move |engine: &Engine, _: &std::sync::atomic::AtomicBool, waited: Duration| {
+        if waited.as_secs_f64() > deadline {
+            return Err(ApiError {
+                code: Code::Timeout,
+                message: format!("waited {:.3} s for a planning thread, past the plan's deadline of {deadline} s: plan a newer state", waited.as_secs_f64()),
+                field: Some("deadline".into()),
+            });
+        }
+        let mut reply = engine.plan(&req)?;
+        reply.computed_at = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).ok().map(|d| d.as_secs_f64());
+        reply.queued = Some(waited.as_secs_f64());
+        Ok(reply)
+    })
 }
 
 /// The contract's answer of a full pool (503 with Retry-After on HTTP).

@@ -2,6 +2,10 @@
 //! when every worker is busy and the queue is full, work is refused at once (the caller answers 503
 //! with Retry-After) instead of queueing without bound. Each source (HTTP, zenoh) may hold at most a
 //! share of the capacity, so a flood on one transport cannot starve the other.
+//!
+//! The service runs two pools, one per [`Lane`]: a control loop's plan never queues behind whole
+//! flights, and the flights' threads run at a lower scheduling priority, so that on a machine whose
+//! cores they fill a plan still gets a core when it needs one.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
@@ -16,7 +20,31 @@ pub enum Source {
     Zenoh = 1,
 }
 
+/// What kind of work a pool runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lane {
+    /// One planning cycle (/v1/plan, the zenoh plan queryable and stream): milliseconds, and late
+    /// is worthless.
+    Plan = 0,
+    /// Whole flights (/v1/simulate, /v1/fleet): seconds, and nobody's control loop waits on them.
+    Flight = 1,
+}
+
+impl Lane {
+    pub fn name(self) -> &'static str {
+        match self {
+            Lane::Plan => "plan",
+            Lane::Flight => "flight",
+        }
+    }
+}
+
+/// Niceness of the flight lane's threads (Linux: per thread): the scheduler then gives a plan
+/// thread about ten times their share of a core they contend for.
+const FLIGHT_NICENESS: i32 = 10;
+
 pub struct Pool {
+    pub lane: Lane,
     queue: SyncSender<Job>,
     in_flight: [AtomicUsize; 2],
     rejected: [AtomicUsize; 2],
@@ -38,6 +66,10 @@ pub struct Slot {
 }
 
 impl Slot {
+    pub fn lane(&self) -> Lane {
+        self.pool.lane
+    }
+
     /// Queue `work` in this place (see [`Pool::submit`]).
     pub fn submit<T: Send + 'static>(
         mut self,
@@ -86,15 +118,19 @@ impl Drop for CancelOnDrop {
 }
 
 impl Pool {
-    /// `workers` threads and room for `queue` waiting jobs; a source may hold `share` (0..=1) of it all.
-    pub fn new(workers: usize, queue: usize, share: f64) -> Arc<Pool> {
+    /// `workers` threads for `lane` and room for `queue` waiting jobs; a source may hold `share`
+    /// (0..=1) of it all.
+    pub fn new(lane: Lane, workers: usize, queue: usize, share: f64) -> Arc<Pool> {
         let (tx, rx) = sync_channel::<Job>(queue);
         let rx = Arc::new(Mutex::new(rx));
         for i in 0..workers {
             let rx = rx.clone();
             std::thread::Builder::new()
-                .name(format!("hdwa-plan-{i}"))
+                .name(format!("hdwa-{}-{i}", lane.name()))
                 .spawn(move || {
+                    if lane == Lane::Flight {
+                        lower_priority();
+                    }
                     loop {
                         let job = match rx.lock().unwrap_or_else(|p| p.into_inner()).recv() {
                             Ok(job) => job,
@@ -107,6 +143,7 @@ impl Pool {
         }
         let capacity = workers + queue;
         Arc::new(Pool {
+            lane,
             queue: tx,
             in_flight: Default::default(),
             rejected: Default::default(),
@@ -147,13 +184,23 @@ impl Pool {
     }
 }
 
+/// Lowers the calling thread's scheduling priority (on Linux the nice value is per thread). Best
+/// effort: elsewhere, or refused, the thread runs at the process's priority.
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: setpriority only reads its arguments; `who` 0 is the calling thread on Linux.
+    unsafe {
+        libc::setpriority(libc::PRIO_PROCESS, 0, FLIGHT_NICENESS);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn a_panicking_job_is_reported_and_the_pool_lives_on() {
-        let pool = Pool::new(1, 2, 1.0);
+        let pool = Pool::new(Lane::Plan, 1, 2, 1.0);
         let rx = pool.submit(Source::Http, || -> u32 { panic!("boom") }).unwrap();
         assert_eq!(rx.await.unwrap(), Err("boom".to_string()));
         let rx = pool.submit(Source::Http, || 7).unwrap();
@@ -164,7 +211,7 @@ mod tests {
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn a_full_pool_refuses_at_once_and_each_source_keeps_its_share() {
         // One worker, one queue slot: capacity 2, each source may hold 1 (share 0.5).
-        let pool = Pool::new(1, 1, 0.5);
+        let pool = Pool::new(Lane::Flight, 1, 1, 0.5);
         let (release_tx, release_rx) = std::sync::mpsc::channel::<()>();
         let (started_tx, started_rx) = std::sync::mpsc::channel::<()>();
         let busy = pool

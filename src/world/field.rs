@@ -6,8 +6,19 @@
 //! The planner only ever proves safety with numbers that are never larger than the truth.
 //! Values are capped at `cap` metres (the farthest distance any objective term looks at), which keeps
 //! the build local to each obstacle and is still a lower bound of the capped distance.
+//!
+//! Drawn shapes (circles, rectangles, polygons) are few and large: each is splatted onto the nodes
+//! near it, exactly. Sensed ones (grid cells, scan returns, points) are many and small: they go in
+//! through one distance transform of the grid (`sensed_layer`), linear in the node count.
 
-use super::{Bounds, World};
+use super::edt::distance_transform;
+use super::shape::Sensed;
+use super::{Bounds, Obstacle, World};
+
+/// Within this many nodes of a sensed obstacle the field holds exact distances; beyond, the
+/// transform's bound, which gives away up to sqrt(2) h more. At the default spacing (a sixth of the
+/// footprint radius) that is everywhere the footprint can touch, with two nodes to spare.
+const EXACT_BAND: f64 = 8.0;
 
 #[derive(Clone, Debug)]
 pub struct ClearanceField {
@@ -44,8 +55,9 @@ impl ClearanceField {
                 }
             }
         }
-        // Splat each obstacle onto the nodes within `cap` of its box: no node farther away can change.
-        for o in &world.obstacles {
+        // Splat each drawn obstacle onto the nodes within `cap` of its box: no node farther away can
+        // change.
+        for o in world.obstacles.iter().filter(|o| o.sensed().is_none()) {
             let a = o.aabb().expanded(cap + h);
             let i0 = (((a.min[0] - domain.min[0]) / h).floor().max(0.0)) as usize;
             let j0 = (((a.min[1] - domain.min[1]) / h).floor().max(0.0)) as usize;
@@ -61,6 +73,7 @@ impl ClearanceField {
                 }
             }
         }
+        sensed_layer(&mut values, world, &domain, h, (nx, ny), cap);
         ClearanceField {
             origin: domain.min,
             inv_h: 1.0 / h,
@@ -90,9 +103,13 @@ impl ClearanceField {
     /// obstacles is refused rather than tying up a worker for minutes.
     pub fn build_cost(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> f64 {
         let (domain, h) = Self::grid(world, cap, h_min, max_nodes);
-        world
+        let nodes = ((domain.max[0] - domain.min[0]) / h + 1.0) * ((domain.max[1] - domain.min[1]) / h + 1.0);
+        // Two transforms over every node and an exact look-up near the sensed obstacles.
+        let sensed = if world.obstacles.iter().any(|o| o.sensed().is_some()) { 4.0 * nodes } else { 0.0 };
+        sensed + world
             .obstacles
             .iter()
+            .filter(|o| o.sensed().is_none())
             .map(|o| {
                 let a = o.aabb().expanded(cap + h);
                 let dx = (a.max[0].min(domain.max[0]) - a.min[0].max(domain.min[0])).max(0.0);
@@ -103,7 +120,7 @@ impl ClearanceField {
                 };
                 (dx / h + 1.0) * (dy / h + 1.0) * edges
             })
-            .sum()
+            .sum::<f64>()
     }
 
     /// Memory held by the grid, bytes.
@@ -151,6 +168,72 @@ impl ClearanceField {
     }
 }
 
+/// Adds the sensed obstacles to `values`. Every node whose square (of side `h`, centred on it)
+/// meets a sensed obstacle is a seed, so every obstacle point is within h/sqrt(2) of a seed and a
+/// node at transform distance d is at least d - h/sqrt(2) clear. Nodes inside grid cells take minus
+/// their distance to the nearest node outside every cell (a free point, so no nearer than the
+/// depth). Within `EXACT_BAND` nodes, either way, the exact distance replaces the bound.
+fn sensed_layer(values: &mut [f32], world: &World, domain: &Bounds, h: f64, (nx, ny): (usize, usize), cap: f64) {
+    let sensed: Vec<&Obstacle> = world.obstacles.iter().filter(|o| o.sensed().is_some()).collect();
+    if sensed.is_empty() {
+        return;
+    }
+    let mut seed = vec![false; nx * ny];
+    let mut inside = vec![false; nx * ny];
+    // Node index range whose coordinate lies in [lo, hi] along an axis starting at `o` with `n` nodes.
+    let span = |lo: f64, hi: f64, o: f64, n: usize| {
+        let a = ((lo - o) / h - 1e-9).ceil().max(0.0) as usize;
+        let b = ((hi - o) / h + 1e-9).floor();
+        (a, if b < 0.0 { None } else { Some((b as usize).min(n - 1)) })
+    };
+    for o in &sensed {
+        match o.sensed().expect("filtered") {
+            Sensed::Points(points) => {
+                for p in points.iter() {
+                    let (i, j) = (((p[0] - domain.min[0]) / h).round(), ((p[1] - domain.min[1]) / h).round());
+                    if i >= 0.0 && j >= 0.0 && (i as usize) < nx && (j as usize) < ny {
+                        seed[i as usize * ny + j as usize] = true;
+                    }
+                }
+            }
+            Sensed::Cells(cells) => {
+                let r = cells.resolution;
+                for (ci, cj) in cells.occupied() {
+                    let [x0, y0] = cells.corner(ci, cj);
+                    let ((a0, Some(a1)), (b0, Some(b1))) = (span(x0 - h / 2.0, x0 + r + h / 2.0, domain.min[0], nx), span(y0 - h / 2.0, y0 + r + h / 2.0, domain.min[1], ny)) else { continue };
+                    let ((i0, i1), (j0, j1)) = (span(x0, x0 + r, domain.min[0], nx), span(y0, y0 + r, domain.min[1], ny));
+                    for a in a0..=a1 {
+                        for b in b0..=b1 {
+                            seed[a * ny + b] = true;
+                            inside[a * ny + b] |= a >= i0 && i1.is_some_and(|i1| a <= i1) && b >= j0 && j1.is_some_and(|j1| b <= j1);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let to_obstacle = distance_transform(&seed, nx, ny);
+    let to_free = inside.iter().any(|&i| i).then(|| distance_transform(&inside.iter().map(|i| !i).collect::<Vec<_>>(), nx, ny));
+    let exact = |k: usize| {
+        let (x, y) = (domain.min[0] + (k / ny) as f64 * h, domain.min[1] + (k % ny) as f64 * h);
+        sensed.iter().fold(f64::INFINITY, |best, o| if o.aabb().outside_distance(x, y) >= best { best } else { best.min(o.signed_distance(x, y)) })
+    };
+    let band = EXACT_BAND * h;
+    for (k, v) in values.iter_mut().enumerate() {
+        let bound = if inside[k] {
+            let d = to_free.as_ref().map_or(f64::INFINITY, |f| f[k] as f64 * h);
+            if d <= band || d.is_infinite() { exact(k) } else { -d }
+        } else {
+            let d = to_obstacle[k] as f64 * h;
+            if d - h * std::f64::consts::FRAC_1_SQRT_2 >= cap {
+                continue;
+            }
+            if d <= band { exact(k) } else { d - h * std::f64::consts::FRAC_1_SQRT_2 }
+        };
+        *v = v.min(bound.min(cap) as f32);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -178,5 +261,35 @@ mod tests {
         }
         // The slack is h/sqrt(2) = 0.177 m; interpolation error adds a little near corners.
         assert!(worst < 0.5, "field too pessimistic: {worst}");
+    }
+
+    /// Sensed obstacles through the distance transform: never above the exact distance anywhere,
+    /// and as close to it as the drawn shapes' splat within the exact band.
+    #[test]
+    fn a_sensed_field_is_a_lower_bound_and_exact_near_the_obstacles() {
+        use crate::world::GridData;
+        let (w, hgt) = (40, 30);
+        let data: Vec<i8> = (0..w * hgt).map(|k| if (k * 37) % 23 < 2 || (300..330).contains(&k) { 100 } else { 0 }).collect();
+        let obstacles = vec![
+            Obstacle::new(ObstacleShape::OccupancyGrid { origin: [-10.0, -5.0], resolution: 0.3, width: w, height: hgt, data: GridData(data), occupied_threshold: 65, unknown: Default::default() }).unwrap(),
+            Obstacle::new(ObstacleShape::Points { points: (0..200).map(|k| [8.0 + (k as f64 * 0.1).sin() * 5.0, 10.0 + k as f64 * 0.05]).collect() }).unwrap(),
+            Obstacle::new(ObstacleShape::Circle { center: [12.0, -8.0], radius: 2.0 }).unwrap(),
+        ];
+        let world = World::new(obstacles, Some(Bounds { min: [-20.0, -20.0], max: [20.0, 25.0] }));
+        let h = 0.1;
+        let field = ClearanceField::build(&world, 10.0, h, 1_000_000);
+        let mut worst_near: f64 = 0.0;
+        for k in 0..40_000 {
+            let x = -21.0 + 42.0 * ((k as f64 * 0.618_033_988_75) % 1.0);
+            let y = -21.0 + 47.0 * ((k as f64 * 0.414_213_562_37) % 1.0);
+            let exact = world.distance(x, y).min(10.0);
+            let lb = field.lower_bound(x, y);
+            assert!(lb <= exact + 1e-9, "at ({x}, {y}) field {lb} > exact {exact}");
+            if exact.abs() < 5.0 * h {
+                worst_near = worst_near.max(exact - lb);
+            }
+        }
+        // Within the band only the interpolation's slack and its error remain (as for drawn shapes).
+        assert!(worst_near < 2.0 * field.slack(), "near the obstacles the field gives away {worst_near} m");
     }
 }

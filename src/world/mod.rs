@@ -1,18 +1,23 @@
-//! Obstacle maps: circles, rotated rectangles and simple polygons (concave allowed), with optional map
-//! bounds that act as walls. Coordinates are world-frame metres (x north, y east).
+//! Obstacle maps: circles, rotated rectangles and simple polygons (concave allowed), and what sensors
+//! give (occupancy grids, range scans, point sets), with optional map bounds that act as walls.
+//! Coordinates are world-frame metres (x north, y east).
 //!
 //! Two ways to ask "how far is the nearest obstacle": [`World::distance`] is exact (parry2d, every
 //! obstacle) and referees the simulation; [`ClearanceField`] is a sampled lower bound built once per map
 //! that the planner uses millions of times per second.
 
+mod cells;
+mod edt;
 mod field;
 mod navigation;
+mod points;
 mod shape;
 mod traffic;
 
+pub use cells::{GridData, Unknown};
 pub use field::ClearanceField;
 pub use navigation::CostToGo;
-pub use shape::{Bounds, Obstacle, ObstacleShape};
+pub use shape::{Bounds, Obstacle, ObstacleShape, Sensed};
 pub use traffic::{Announced, Mover, Traffic, closest_between};
 
 /// An obstacle map.
@@ -48,6 +53,15 @@ impl World {
     pub fn extent(&self) -> Option<&Bounds> {
         self.extent.as_ref()
     }
+}
+
+/// The cells at Chebyshev distance exactly `k` from cell `c` of a square grid (just `c` for k = 0):
+/// the ring searches of grids and point buckets walk these outward from the query.
+pub(crate) fn ring((ci, cj): (i64, i64), k: i64) -> impl Iterator<Item = (i64, i64)> {
+    let sides = (-k..=k).flat_map(move |d| [(ci + d, cj - k), (ci + d, cj + k)]);
+    let ends = (-k + 1..k).flat_map(move |d| [(ci - k, cj + d), (ci + k, cj + d)]);
+    let centre = (k == 0).then_some((ci, cj));
+    centre.into_iter().chain(sides.chain(ends).filter(move |_| k > 0))
 }
 
 /// Grid spacing (m) for a `width` x `height` m domain: the finest from `h_min` up whose node count,

@@ -1,10 +1,14 @@
-//! One obstacle: its wire description and the parry2d shape that answers distance queries.
+//! One obstacle: its wire description and the geometry that answers distance queries (parry2d for
+//! the drawn shapes, ring searches for the sensors' grids and points).
 
 use parry2d_f64::math::{Isometry, Point, Vector};
 use parry2d_f64::query::PointQuery;
 use parry2d_f64::shape::{Cuboid, Polyline};
 use parry2d_f64::utils::point_in_poly2d;
 use serde::{Deserialize, Serialize};
+
+use super::cells::{Cells, GridData, Unknown, default_occupied_threshold};
+use super::points::{Points, scan_returns};
 
 /// An obstacle as it appears on the wire.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -15,6 +19,44 @@ pub enum ObstacleShape {
     Rectangle { center: [f64; 2], size: [f64; 2], #[serde(default)] rotation: f64 },
     /// A simple polygon (not self-intersecting), convex or concave, vertices in either order.
     Polygon { vertices: Vec<[f64; 2]> },
+    /// nav_msgs/OccupancyGrid in our frame (see `cells`): every cell at or above
+    /// `occupied_threshold` (0-100) is a square obstacle; unknown cells (-1) are free unless
+    /// `unknown` is `obstacle`.
+    OccupancyGrid {
+        origin: [f64; 2],
+        resolution: f64,
+        width: usize,
+        height: usize,
+        data: GridData,
+        #[serde(default = "default_occupied_threshold")]
+        occupied_threshold: i8,
+        #[serde(default)]
+        unknown: Unknown,
+    },
+    /// sensor_msgs/LaserScan's fields: each range in [range_min, range_max) is a point obstacle.
+    /// Angles (rad) are measured like heading, clockwise from the sensor's `heading`; `null` is no
+    /// return.
+    Scan {
+        origin: [f64; 2],
+        #[serde(default)]
+        heading: f64,
+        angle_min: f64,
+        angle_increment: f64,
+        ranges: Vec<Option<f64>>,
+        #[serde(default)]
+        range_min: f64,
+        range_max: f64,
+    },
+    /// Zero-size obstacles: the footprint keeps the clearance.
+    Points { points: Vec<[f64; 2]> },
+}
+
+impl ObstacleShape {
+    /// Whether this shape comes from a sensor (grid, scan, points): many small pieces, built into
+    /// the clearance field by a distance transform rather than one by one.
+    pub fn is_sensed(&self) -> bool {
+        matches!(self, ObstacleShape::OccupancyGrid { .. } | ObstacleShape::Scan { .. } | ObstacleShape::Points { .. })
+    }
 }
 
 /// Axis-aligned rectangle in world metres; as map bounds, a fence the footprint must stay inside.
@@ -59,6 +101,14 @@ enum Geometry {
     Circle { center: [f64; 2], radius: f64 },
     Rectangle { iso: Isometry<f64>, cuboid: Cuboid },
     Polygon { outline: Polyline, vertices: Vec<Point<f64>> },
+    Cells(Cells),
+    Points(Points),
+}
+
+/// What a sensed obstacle is made of, for the clearance field's distance transform.
+pub enum Sensed<'a> {
+    Cells(&'a Cells),
+    Points(&'a Points),
 }
 
 /// An obstacle ready for distance queries.
@@ -105,12 +155,41 @@ impl Obstacle {
                 }
                 (Geometry::Polygon { outline, vertices: pts }, b)
             }
+            ObstacleShape::OccupancyGrid { origin, resolution, width, height, data, occupied_threshold, unknown } => {
+                if data.0.len() != width * height {
+                    return Err(format!("data holds {} cells, not width * height = {}", data.0.len(), width * height));
+                }
+                let cells = Cells::new(*origin, *resolution, *width, *height, &data.0, *occupied_threshold, *unknown);
+                let b = cells.aabb().unwrap_or(Bounds { min: *origin, max: *origin });
+                (Geometry::Cells(cells), b)
+            }
+            ObstacleShape::Scan { origin, heading, angle_min, angle_increment, ranges, range_min, range_max } => {
+                let points = Points::new(scan_returns(*origin, *heading, *angle_min, *angle_increment, ranges, *range_min, *range_max));
+                let b = points.aabb().unwrap_or(Bounds { min: *origin, max: *origin });
+                (Geometry::Points(points), b)
+            }
+            ObstacleShape::Points { points } => {
+                let points = Points::new(points.clone());
+                let b = points.aabb().unwrap_or(Bounds { min: [0.0, 0.0], max: [0.0, 0.0] });
+                (Geometry::Points(points), b)
+            }
         };
         Ok(Obstacle { shape, geometry, aabb })
     }
 
+    /// Box around the obstacle. A grid with no occupied cell or a scan with no return has none to
+    /// speak of: then a point where it was given, which is infinitely far from everything.
     pub fn aabb(&self) -> Bounds {
         self.aabb
+    }
+
+    /// The cells or points of a sensed obstacle (grid, scan, points).
+    pub fn sensed(&self) -> Option<Sensed<'_>> {
+        match &self.geometry {
+            Geometry::Cells(c) => Some(Sensed::Cells(c)),
+            Geometry::Points(p) => Some(Sensed::Points(p)),
+            _ => None,
+        }
     }
 
     /// Centre and radius (m), if this is a circle: the shape whose distances have a closed form.
@@ -139,6 +218,8 @@ impl Obstacle {
                 let d = outline.distance_to_point(&Isometry::identity(), &p, false);
                 if point_in_poly2d(&p, vertices) { -d } else { d }
             }
+            Geometry::Cells(c) => c.signed_distance(x, y),
+            Geometry::Points(p) => p.distance(x, y),
         }
     }
 }

@@ -1,5 +1,9 @@
 // The web page, driven as a person would in Debian's chromium, against the real `hdwa serve`.
 // Run: node --test tests/browser/   (HDWA_BIN overrides the binary, default target/debug/hdwa)
+// The binary embeds web/ when it is built: one built before a page edit serves the old page, and
+// the run stops at the start saying so. HDWA_WEB_DIR=web serves the page's own files from that
+// folder instead (the service's /v1/ routes still from the binary), to try a page edit before a
+// rebuild.
 
 import { after, before, describe, it } from 'node:test';
 import assert from 'node:assert/strict';
@@ -13,6 +17,8 @@ const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..')
 const BIN = path.resolve(ROOT, process.env.HDWA_BIN || 'target/debug/hdwa');
 const SHOTS = path.join(ROOT, 'artifacts', 'screenshots');
 const FLY_TIMEOUT = 240_000;
+const WEB_DIR = process.env.HDWA_WEB_DIR ? path.resolve(ROOT, process.env.HDWA_WEB_DIR) : null;
+const PAGE_TYPES = { '.html': 'text/html; charset=utf-8', '.js': 'text/javascript; charset=utf-8', '.css': 'text/css; charset=utf-8' };
 
 let server;
 let serverLog = '';
@@ -50,6 +56,43 @@ function startServer() {
       reject(new Error(`the server exited (${code ?? sig}) before it was ready:\n${serverLog}`));
     });
   });
+}
+
+/** The page's own files under web/ (index.html, style.css, js/*.js), relative to it. */
+function pageFiles() {
+  const web = path.join(ROOT, 'web');
+  const out = [];
+  const walk = (dir) => {
+    for (const e of fs.readdirSync(dir, { withFileTypes: true })) {
+      const p = path.join(dir, e.name);
+      if (e.isDirectory()) walk(p);
+      else if (PAGE_TYPES[path.extname(e.name)]) out.push(path.relative(web, p).split(path.sep).join('/'));
+    }
+  };
+  walk(web);
+  return out;
+}
+
+/** Stops the run when the binary serves a page other than web/'s: its tests would test that one. */
+async function checkServedPage() {
+  const stale = [];
+  for (const f of pageFiles()) {
+    const res = await fetch(`${base}/${f}`);
+    const served = res.ok ? await res.text() : null;
+    if (served !== fs.readFileSync(path.join(ROOT, 'web', f), 'utf8')) stale.push(f);
+  }
+  if (stale.length) {
+    throw new Error(`${BIN} serves a page other than web/ (${stale.join(', ')}): it was built before the page changed. `
+      + 'Rebuild it (cargo build --bin hdwa), or set HDWA_WEB_DIR=web to serve the page from the work tree.');
+  }
+}
+
+/** A page file from WEB_DIR, for the route below. */
+function fromWebDir(route, url) {
+  const rel = decodeURIComponent(url.pathname).replace(/^\/+/, '') || 'index.html';
+  const file = path.resolve(WEB_DIR, rel);
+  if (!file.startsWith(WEB_DIR + path.sep) || !fs.existsSync(file)) return route.fulfill({ status: 404, body: `no ${rel} in ${WEB_DIR}` });
+  return route.fulfill({ status: 200, contentType: PAGE_TYPES[path.extname(file)] || 'application/octet-stream', body: fs.readFileSync(file) });
 }
 
 const shot = (name) => page.screenshot({ path: path.join(SHOTS, `${name}.png`) });
@@ -129,6 +172,83 @@ async function clickAt(p) {
   await page.mouse.up();
 }
 
+/** The colour [r, g, b] of the map canvas at client point p. */
+const rgbAt = async (p) => {
+  await nextFrame();
+  return page.evaluate(([x, y]) => {
+    const canvas = document.querySelector('#map');
+    const r = canvas.getBoundingClientRect();
+    const k = canvas.width / r.width;
+    return [...canvas.getContext('2d').getImageData(Math.round((x - r.left) * k), Math.round((y - r.top) * k), 1, 1).data.slice(0, 3)];
+  }, p);
+};
+
+/** The mean brightness (r + g + b) of the map canvas over a square of 2 half + 1 CSS pixels at client point p. */
+const meanBrightness = async (p, half) => {
+  await nextFrame();
+  return page.evaluate(([x, y, h]) => {
+    const canvas = document.querySelector('#map');
+    const r = canvas.getBoundingClientRect();
+    const k = canvas.width / r.width;
+    const n = Math.round((2 * h + 1) * k);
+    const d = canvas.getContext('2d').getImageData(Math.round((x - h - r.left) * k), Math.round((y - h - r.top) * k), n, n).data;
+    let sum = 0;
+    for (let i = 0; i < d.length; i += 4) sum += d[i] + d[i + 1] + d[i + 2];
+    return sum / (d.length / 4);
+  }, [p[0], p[1], half]);
+};
+
+/** Load a request or world through the Import / export dialog's upload, as a person picks a file. */
+async function upload(name, value) {
+  await page.click('#btn-json');
+  const [chooser] = await Promise.all([page.waitForEvent('filechooser'), page.click('#btn-upload')]);
+  await chooser.setFiles({ name, mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(value)) });
+  await page.waitForFunction(() => document.querySelector('#json-msg').textContent.length > 0, null, { timeout: 60_000 });
+  assert.equal(await page.textContent('#json-msg'), 'Loaded.');
+  assert.equal(await page.$eval('#json-dialog', (d) => d.open), false, 'the dialog stayed open');
+}
+
+/** Wait until every row of the results table has an outcome. */
+const flown = (n) => page.waitForFunction((k) => {
+  const cells = [...document.querySelectorAll('td[data-field="outcome"]')];
+  return cells.length === k && cells.every((c) => !/flying/.test(c.textContent));
+}, n, { timeout: FLY_TIMEOUT, polling: 250 });
+
+const base64 = (cells) => Buffer.from(cells.buffer, cells.byteOffset, cells.byteLength).toString('base64');
+
+/**
+ * A sensed world: an occupancy grid (1 m cells from [40, -60], 40 along x by 120 along y) with a
+ * wall at x 60..62 m broken by a 12 m gap at y -6..6 m, a strip at x 50..51 m below the occupied
+ * threshold and a block of unknown cells; a scan from [40, 0] looking north that sees the wall on
+ * both sides of the gap and nothing through it (its outer rays reach range_max: no return); and
+ * three points. The map's bounds are the grid's sides.
+ */
+function sensedWorld() {
+  const W = 40;
+  const H = 120;
+  const cells = new Int8Array(W * H);
+  for (let j = 0; j < H; j++) {
+    cells[j * W + 10] = 50;
+    if (Math.abs(-60 + j + 0.5) > 6) {
+      cells[j * W + 20] = 100;
+      cells[j * W + 21] = 100;
+    }
+  }
+  for (let i = 30; i < 36; i++) for (let j = 0; j < 10; j++) cells[j * W + i] = -1;
+  const grid = {
+    type: 'occupancy_grid', origin: [40, -60], resolution: 1, width: W, height: H, data: base64(cells), occupied_threshold: 65, unknown: 'free',
+  };
+  const ranges = [];
+  for (let k = 0; k < 37; k++) {
+    const a = -0.9 + k * 0.05;
+    ranges.push(Math.abs(20 * Math.tan(a)) < 6 ? null : Math.min(Number((20 / Math.cos(a)).toFixed(3)), 30));
+  }
+  const scan = { type: 'scan', origin: [40, 0], heading: 0, angle_min: -0.9, angle_increment: 0.05, ranges, range_min: 0, range_max: 30 };
+  const points = { type: 'points', points: [[100, 30], [100.5, 30], [101, 30]] };
+  // The bounds meet the grid's sides: the gap is the only way north.
+  return { grid, scan, points, cells, world: { obstacles: [grid, scan, points], bounds: { min: [-20, -60], max: [150, 60] } } };
+}
+
 const MODE_COLOR = { holonomic: '#1f6fd1', nonholonomic: '#e07b00', hybrid: '#1a9a4b' };
 const outcomeCell = (mode) => `td[data-mode="${mode}"][data-field="outcome"]`;
 const near = (a, b, tol) => Math.abs(a - b) <= tol;
@@ -137,6 +257,7 @@ describe('web page', { timeout: 600_000 }, () => {
   before(async () => {
     fs.mkdirSync(SHOTS, { recursive: true });
     base = await startServer();
+    if (!WEB_DIR) await checkServedPage();
     browser = await chromium.launch({
       executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
       args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
@@ -155,6 +276,7 @@ describe('web page', { timeout: 600_000 }, () => {
     await page.route('**/*', (route) => {
       const url = new URL(route.request().url());
       const local = ['127.0.0.1', 'localhost', '[::1]'].includes(url.hostname) || ['data:', 'blob:'].includes(url.protocol);
+      if (local && WEB_DIR && url.origin === base && !url.pathname.startsWith('/v1/')) return fromWebDir(route, url);
       if (local) return route.continue();
       external.push(url.href);
       return route.abort();
@@ -517,6 +639,133 @@ describe('web page', { timeout: 600_000 }, () => {
     // Back to the default: the blank choice leaves the field out, and the service flies the lags.
     await page.selectOption('select[data-field="vehicle.model"]', '');
     assert.equal((await exported()).vehicle.model, undefined);
+  });
+
+  it('imports a sensed world, shows its grid, scan and points, and flies through the grid\'s gap', async () => {
+    const { grid, scan, points, cells, world } = sensedWorld();
+    const legend = (i) => page.textContent(`#legend [data-sensed="${i}"]`);
+    const occupied = cells.filter((v) => v >= 65).length;
+    const unknown = cells.filter((v) => v < 0).length;
+    const returns = scan.ranges.filter((r) => r !== null && r < scan.range_max).length;
+    const gridText = `#1 occupancy grid: 40 × 120 cells of 1 m: ${occupied} occupied, ${unknown} unknown (free)`;
+
+    // Pasted: the grid alone, its cells a JSON list. It replaces the map; the page keeps the cells as base64.
+    await page.click('#btn-json');
+    await page.fill('#json-text', JSON.stringify({ ...grid, data: [...cells] }));
+    await page.click('#btn-load');
+    assert.equal(await page.textContent('#json-msg'), 'Loaded.');
+    assert.deepEqual((await exported()).world, { obstacles: [grid] });
+    assert.equal(await legend(0), gridText);
+
+    // Uploaded: the whole world, grid, scan and points. Export writes them back as they came.
+    await upload('sensed-world.json', { world });
+    assert.deepEqual((await exported()).world, world);
+    assert.equal(await legend(0), gridText);
+    assert.equal(await legend(1), `#2 scan: ${returns} returns of ${scan.ranges.length} rays, range 30 m`);
+    assert.equal(await legend(2), '#3 points: 3 points');
+
+    // Place the start south-west of the wall, aimed north, and the goal beyond it: the straight
+    // line between them meets the wall 40 m west of the gap.
+    const S = [0, -40];
+    const G = [120, -40];
+    await page.click('[data-tool="start"]');
+    await drag(await toClient(S), await toClient([S[0] + 20, S[1]]));
+    await page.click('[data-tool="goal"]');
+    await clickAt(await toClient(G));
+    await page.click('#btn-fit');
+    let d = await exported();
+    assert.ok(Math.hypot(d.start.position[0] - S[0], d.start.position[1] - S[1]) < 1 && near(d.start.heading, 0, 0.05), JSON.stringify(d.start));
+    assert.ok(Math.hypot(d.goal.position[0] - G[0], d.goal.position[1] - G[1]) < 1, JSON.stringify(d.goal));
+
+    // What the map shows: the wall's cells dark, the gap and the strip under the threshold blank,
+    // the unknown block in between (faint and hatched), a dot in the scan's colour at a return.
+    const wall = [await pixel(await toClient([61, 40])), await pixel(await toClient([61, -40]))];
+    const gap = await pixel(await toClient([61, 2.5])); // off y = 0, the axis line
+    const strip = await pixel(await toClient([50.5, 30]));
+    const unknownShade = await meanBrightness(await toClient([73, -55]), 4);
+    const free = await meanBrightness(await toClient([45, -55]), 4);
+    console.log('sensed map brightness:', { wall, gap, strip, unknownShade, free });
+    assert.ok(wall.every((b) => b < 450), `wall cells ${wall}`);
+    assert.ok(gap > 600 && strip > 600, `the gap ${gap}, the strip below the threshold ${strip}`);
+    assert.ok(unknownShade < free - 30 && unknownShade > Math.max(...wall) + 100, `unknown ${unknownShade}, free ${free}, wall ${wall}`);
+    const k = 34; // a ray 0.8 rad east of north: its return is on the wall's face, 20.6 m east
+    const a = scan.angle_min + k * scan.angle_increment;
+    const ret = [scan.origin[0] + scan.ranges[k] * Math.cos(a), scan.origin[1] + scan.ranges[k] * Math.sin(a)];
+    const dot = await rgbAt(await toClient(ret));
+    assert.ok(dot.every((c, i) => near(c, [0x00, 0x83, 0x8f][i], 12)), `the scan return at ${ret} is drawn ${dot}`);
+    assert.ok(await pixelsOf('#00838f', 6) > 5 * returns, 'too few scan-coloured pixels');
+    assert.ok(await pixel(await toClient(points.points[1])) < 300, 'the points are not drawn');
+
+    // Fly the three modes: each request carries the sensed obstacles unchanged.
+    for (const m of ['holonomic', 'nonholonomic', 'hybrid']) await page.check(`#mode-${m}`);
+    const replies = [];
+    const onResponse = (r) => { if (r.url().endsWith('/v1/simulate')) replies.push(r); };
+    page.on('response', onResponse);
+    await page.click('#btn-fly');
+    await flown(3);
+    page.off('response', onResponse);
+    assert.equal(replies.length, 3);
+    const outcomes = {};
+    for (const r of replies) {
+      const req = JSON.parse(r.request().postData());
+      assert.deepEqual(req.world, world, `the ${req.planner.mode} request changed the world`);
+      assert.equal(r.status(), 200, await r.text());
+      const body = await r.json();
+      outcomes[req.planner.mode] = body.outcome;
+      assert.equal((await page.textContent(outcomeCell(req.planner.mode))).trim(), body.outcome);
+      if (body.outcome !== 'reached') continue;
+      // Where it crossed the wall's rows, it was in the gap.
+      const across = body.trajectory.filter((p) => p.position[0] >= 59 && p.position[0] <= 63);
+      assert.ok(across.length > 0 && across.every((p) => Math.abs(p.position[1]) < 6),
+        `${req.planner.mode} crossed x 59..63 at y ${across.map((p) => p.position[1].toFixed(1))}`);
+    }
+    console.log('sensed world outcomes:', outcomes);
+    assert.equal(outcomes.hybrid, 'reached', `hybrid: ${outcomes.hybrid}; page says: ${await page.textContent('#fly-error')}`);
+    assert.ok(Object.values(outcomes).every((o) => !['collided', 'error'].includes(o)), JSON.stringify(outcomes));
+    await pause();
+    await shot('09-sensed');
+
+    // The scan is selected by a click on a return, deleted whole, and the deletion undone.
+    await page.click('[data-tool="select"]');
+    await clickAt(await toClient(ret));
+    const sel = await selection();
+    assert.equal(sel.title, 'Obstacle #2: scan');
+    assert.match(sel.note, new RegExp(`^${returns} returns of 37 rays`));
+    await page.click('#btn-delete-selected');
+    assert.deepEqual((await exported()).world.obstacles.map((o) => o.type), ['occupancy_grid', 'points']);
+    await page.keyboard.press('Control+z');
+    assert.deepEqual((await exported()).world, world);
+  });
+
+  it('draws a 2000 x 2000 occupancy grid and redraws it as the view zooms', async () => {
+    const N = 2000; // 10 cm cells: 200 m square, a checkerboard of 10 m blocks
+    const cells = new Int8Array(N * N);
+    for (let j = 0; j < N; j++) for (let i = 0; i < N; i++) if ((Math.floor(i / 100) + Math.floor(j / 100)) % 2 === 0) cells[j * N + i] = 100;
+    const grid = { type: 'occupancy_grid', origin: [0, -100], resolution: 0.1, width: N, height: N, data: base64(cells) };
+    await upload('large-grid.json', { world: { obstacles: [grid] } });
+    assert.equal(await page.textContent('#legend [data-sensed="0"]'), `#1 occupancy grid: 2000 × 2000 cells of 0.1 m: ${N * N / 2} occupied`);
+    // Blocks (4, 14) and (5, 15) are occupied, (5, 14) and (4, 15) free.
+    const shades = [];
+    for (const p of [[45, 45], [55, 55], [55, 45], [45, 55]]) shades.push(await pixel(await toClient(p)));
+    assert.ok(shades[0] < 450 && shades[1] < 450 && shades[2] > 600 && shades[3] > 600, `block shades ${shades}`);
+    // Zoom in and out with the wheel (as many steps each way): every redraw shows the same blocks.
+    await page.evaluate(async () => {
+      const c = document.querySelector('#map');
+      const r = c.getBoundingClientRect();
+      for (let k = 0; k < 12; k++) {
+        c.dispatchEvent(new WheelEvent('wheel', {
+          deltaY: k % 2 ? 300 : -300, clientX: r.left + r.width / 2, clientY: r.top + r.height / 2, bubbles: true, cancelable: true,
+        }));
+        await new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)));
+      }
+    });
+    const again = [];
+    for (const p of [[45, 45], [55, 55], [55, 45], [45, 55]]) again.push(await pixel(await toClient(p)));
+    assert.ok(again[0] < 450 && again[1] < 450 && again[2] > 600 && again[3] > 600, `block shades after zooming ${again}`);
+    await shot('10-large-grid');
+    // An empty map for the steps below (and no 5 MB world in their requests).
+    await page.click('#btn-new');
+    assert.equal((await exported()).world.obstacles.length, 0);
   });
 
   it('shows a service error next to the field at fault', async () => {

@@ -13,7 +13,7 @@ import { Charts } from './charts.js';
 import { HeatMap } from './heatmap.js';
 import { JsonDialog } from './io.js';
 import { MODES } from './modes.js';
-import { EMPTY_DOC, fromRequest } from './request.js';
+import { EMPTY_DOC, fromRequest, fromWorld } from './request.js';
 import { createFlights } from './flight.js';
 import { installMapFields } from './mapfields.js';
 import { renderClosest, renderLegend, renderResults } from './results.js';
@@ -60,7 +60,7 @@ function fitView() {
   let box;
   if (b) box = [b.min[0], b.min[1], b.max[0], b.max[1]];
   else {
-    const boxes = doc.world.obstacles.map(obstacleBox);
+    const boxes = doc.world.obstacles.map(obstacleBox).filter(Boolean);
     const pts = doc.vehicles.flatMap((v) => [v.start.position, v.goal.position]);
     boxes.push(...pts.map((p) => [p[0] - 10, p[1] - 10, p[0] + 10, p[1] + 10]));
     box = [0, 1, 2, 3].map((k) => (k < 2 ? Math.min : Math.max)(...boxes.map((x) => x[k])));
@@ -102,7 +102,8 @@ const flights = createFlights({
 // The page around the map, redone where the state it shows changed (prev {} at start: all of it).
 function chrome(st, prev) {
   if (st.flights !== prev.flights) renderResults($('results'), st, (id) => flights.whyAt(id));
-  if (st.flights !== prev.flights || st.why !== prev.why || st.showPredicted !== prev.showPredicted || st.stale !== prev.stale) {
+  if (st.flights !== prev.flights || st.why !== prev.why || st.showPredicted !== prev.showPredicted || st.stale !== prev.stale
+    || st.doc.world.obstacles !== prev.doc?.world.obstacles) {
     renderLegend($('legend'), st);
   }
   if (st.flights !== prev.flights || st.time !== prev.time) charts.draw(st.flights, st.time);
@@ -120,8 +121,18 @@ store.subscribe(chrome);
 
 // ---- Loading a request (a scenario, a file) ----
 
-/** Returns a problem in words, or null. */
+/** Returns a problem in words, or null. A world alone (a sensor's map, say) replaces the map's
+ * world and keeps the vehicles and settings, for a person to place the start and goal in it. */
 function loadRequest(v) {
+  const w = fromWorld(v);
+  if (w) {
+    if (w.problem) return w.problem;
+    flights.clear();
+    flights.clearErrors();
+    store.commit((doc) => { doc.world = w.world; }, { sel: null });
+    fitView();
+    return null;
+  }
   const { doc, vehicle, planner, problem } = fromRequest(v);
   if (problem) return problem;
   settings.load(vehicle, planner);

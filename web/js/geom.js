@@ -2,6 +2,8 @@
 // Angles (heading, rectangle rotation) are radians, 0 = north, positive clockwise,
 // so the unit vector of angle a is [cos a, sin a].
 
+import { hitSensed, isSensed, sensedBox } from './sensed.js';
+
 export const DEG = Math.PI / 180;
 export const KT = 1852 / 3600; // one knot in m/s
 
@@ -61,6 +63,7 @@ export function outline(o) {
 
 /** Is p inside the obstacle or within tol metres of its outline? */
 export function hitObstacle(o, p, tol) {
+  if (isSensed(o)) return hitSensed(o, p, tol);
   if (o.type === 'circle') return dist(p, o.center) <= o.radius + tol;
   if (o.type === 'rectangle') {
     const [u, v] = rectLocal(o, p);
@@ -85,8 +88,9 @@ export function obstacleCenter(o) {
   return o.vertices.reduce((s, v) => [s[0] + v[0] / n, s[1] + v[1] / n], [0, 0]);
 }
 
-/** Axis-aligned box around an obstacle: [minx, miny, maxx, maxy]. */
+/** Axis-aligned box around an obstacle: [minx, miny, maxx, maxy], or null (an empty point set). */
 export function obstacleBox(o) {
+  if (isSensed(o)) return sensedBox(o);
   if (o.type === 'circle') {
     const [x, y] = o.center;
     return [x - o.radius, y - o.radius, x + o.radius, y + o.radius];

@@ -1,8 +1,11 @@
 // Undo and redo of the map (obstacles, bounds, start, goal, time budget) as JSON snapshots.
+// A snapshot of a map with a large occupancy grid is megabytes (4 million cells are 5.3 MB of
+// base64), so the history also keeps to a budget of characters: the oldest steps go first.
 
 export class History {
-  constructor(limit = 200) {
+  constructor(limit = 200, maxChars = 100e6) {
     this.limit = limit;
+    this.maxChars = maxChars;
     this.states = [];
     this.index = -1;
   }
@@ -18,7 +21,8 @@ export class History {
     if (s === this.states[this.index]) return false;
     this.states.length = this.index + 1;
     this.states.push(s);
-    if (this.states.length > this.limit) this.states.shift();
+    let chars = this.states.reduce((n, x) => n + x.length, 0);
+    while (this.states.length > 1 && (this.states.length > this.limit || chars > this.maxChars)) chars -= this.states.shift().length;
     this.index = this.states.length - 1;
     return true;
   }

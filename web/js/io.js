@@ -1,5 +1,9 @@
 // Import and export of the map as the contract's request JSON (/v1/simulate for one vehicle,
 // /v1/fleet for several): a file download and upload, the clipboard, and a text box to paste into.
+// A request may hold sensed obstacles (an occupancy grid, a scan, points: sensed.js) besides
+// drawn shapes: they are imported, drawn and written back as they came.
+
+import { SENSED, SENSED_LABEL, sensedProblem } from './sensed.js';
 
 export class JsonDialog {
   /** getRequest() -> { path, body }: the request and where it goes. */
@@ -95,8 +99,34 @@ export function normaliseRequest(v) {
   if (!r.world || !Array.isArray(r.world.obstacles)) return { problem: 'The request has no world.obstacles list.' };
   if (!start || !Array.isArray(start.position)) return { problem: 'The request has no start (position, heading, velocity).' };
   if (!r.goal || !Array.isArray(r.goal.position)) return { problem: 'The request has no goal (position, radius).' };
-  for (const [i, o] of r.world.obstacles.entries()) {
-    if (!['circle', 'rectangle', 'polygon'].includes(o && o.type)) return { problem: `Obstacle #${i + 1} has an unknown type.` };
-  }
+  const problem = obstaclesProblem(r.world.obstacles);
+  if (problem) return { problem };
   return { request: { ...r, start } };
+}
+
+/** What is wrong with a list of obstacles, in words, or null. */
+export function obstaclesProblem(obstacles) {
+  for (const [i, o] of obstacles.entries()) {
+    if (!['circle', 'rectangle', 'polygon', ...SENSED].includes(o && o.type)) return `Obstacle #${i + 1} has an unknown type.`;
+    const problem = SENSED.includes(o.type) && sensedProblem(o);
+    if (problem) return `Obstacle #${i + 1} (${SENSED_LABEL[o.type]}): ${problem}.`;
+  }
+  return null;
+}
+
+/**
+ * A world without vehicles (a sensor's map to fly in): { world: { obstacles, bounds? } },
+ * { obstacles, bounds? }, a list of obstacles or one obstacle. Returns { world } (bounds null
+ * when it has none: the old ones may not hold the new map), { problem }, or null when v is not
+ * a world alone (a request, say).
+ */
+export function worldOnly(v) {
+  if (!v || typeof v !== 'object') return null;
+  let w = null;
+  if (Array.isArray(v)) w = { obstacles: v };
+  else if (typeof v.type === 'string') w = { obstacles: [v] };
+  else if (!['start', 'state', 'goal', 'vehicles', 'request'].some((k) => k in v)) w = Array.isArray(v.obstacles) ? v : v.world;
+  if (!w || typeof w !== 'object' || !Array.isArray(w.obstacles)) return null;
+  const problem = obstaclesProblem(w.obstacles);
+  return problem ? { problem } : { world: { obstacles: w.obstacles, bounds: w.bounds || null } };
 }

@@ -3,6 +3,7 @@
 // a handle is grabbed exactly where it is drawn.
 
 import { dirOf, dist, hitObstacle, rectCorners } from './geom.js';
+import { isSensed } from './sensed.js';
 
 const HANDLE_PX = 7;
 
@@ -24,7 +25,7 @@ export function handlesFor(state, cam) {
     return [{ id: 'goalRadius', p: [g.position[0], g.position[1] + g.radius] }];
   }
   const o = state.doc.world.obstacles[s.index];
-  if (!o) return [];
+  if (!o || isSensed(o)) return []; // a sensed obstacle is kept as sensed: nothing to drag
   if (o.type === 'circle') return [{ id: 'radius', p: [o.center[0], o.center[1] + o.radius] }];
   if (o.type === 'polygon') return o.vertices.map((p, i) => ({ id: 'vertex', i, p }));
   const hs = rectCorners(o).map((p, i) => ({ id: 'corner', i, p }));

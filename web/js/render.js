@@ -1,12 +1,14 @@
-// Draws the map from the state alone: grid, bounds, obstacles, goals, starts, flown
-// trajectories, the vehicles at the playback time, the "why" rollout, the shape being drawn and
-// the selection's handles. A pure function of (canvas context, camera, state).
+// Draws the map from the state alone: grid, bounds, obstacles (the sensed ones by drawsensed.js),
+// goals, starts, flown trajectories, the vehicles at the playback time, the "why" rollout, the
+// shape being drawn and the selection's handles. A pure function of (canvas context, camera, state).
 
 import { dirOf, fmt, rectCorners } from './geom.js';
 import { drawGrid } from './view.js';
 import { arrowLength, handlesFor } from './picking.js';
 import { stateAt } from './playback.js';
 import { startColour, goalColour } from './modes.js';
+import { isSensed } from './sensed.js';
+import { drawSensed } from './drawsensed.js';
 
 const SELECTED = '#c2185b';
 
@@ -21,7 +23,8 @@ export function render(ctx, cam, state) {
   state.doc.world.obstacles.forEach((o, i) => {
     const selected = sel && sel.kind === 'obstacle' && sel.index === i;
     const bad = errorTarget && errorTarget.kind === 'obstacle' && errorTarget.index === i;
-    if (o.velocity) drawMoving(ctx, cam, o, state.time || 0, selected, bad);
+    if (isSensed(o)) drawSensed(ctx, cam, o, bad ? '#c00' : selected ? SELECTED : null);
+    else if (o.velocity) drawMoving(ctx, cam, o, state.time || 0, selected, bad);
     else drawObstacle(ctx, cam, o, selected, bad);
   });
   const vs = state.doc.vehicles;

@@ -2,8 +2,9 @@
 // Pure functions: the page's state in, JSON out.
 
 import { clone } from './geom.js';
-import { normaliseRequest } from './io.js';
+import { normaliseRequest, worldOnly } from './io.js';
 import { MODES } from './modes.js';
+import { storedObstacle } from './sensed.js';
 
 export const EMPTY_DOC = {
   world: { obstacles: [], bounds: { min: [-50, -150], max: [350, 150] } },
@@ -46,6 +47,19 @@ const vehicleOf = (start, goal, mode) => ({
   mode: MODES.includes(mode) ? mode : 'hybrid',
 });
 
+/** A request's obstacles as the map keeps them (a grid's cells as base64: sensed.js). */
+const obstaclesOf = (w) => w.obstacles.map((o) => clone(storedObstacle(o)));
+
+/**
+ * A world without vehicles (see io.js worldOnly) as the map's world: { world }, { problem }, or
+ * null when v is something else.
+ */
+export function fromWorld(v) {
+  const w = worldOnly(v);
+  if (!w || w.problem) return w;
+  return { world: { obstacles: obstaclesOf(w.world), bounds: w.world.bounds ? clone(w.world.bounds) : null } };
+}
+
 /**
  * A request (a /v1/simulate or /v1/plan request, a scenario file, or a /v1/fleet request) as
  * { doc, vehicle, planner } for the page, or { problem } in words.
@@ -55,7 +69,7 @@ export function fromRequest(v) {
   const { request: r, problem } = normaliseRequest(v);
   if (problem) return { problem };
   const doc = {
-    world: { obstacles: clone(r.world.obstacles), bounds: r.world.bounds ? clone(r.world.bounds) : null },
+    world: { obstacles: obstaclesOf(r.world), bounds: r.world.bounds ? clone(r.world.bounds) : null },
     vehicles: [vehicleOf(r.start, r.goal, r.planner?.mode)],
   };
   if (r.max_time !== undefined) doc.max_time = r.max_time;
@@ -70,7 +84,7 @@ function fromFleet(r) {
     if (problem) return { problem: `Vehicle ${i + 1}: ${problem}` };
   }
   const doc = {
-    world: { obstacles: clone(r.world.obstacles), bounds: r.world.bounds ? clone(r.world.bounds) : null },
+    world: { obstacles: obstaclesOf(r.world), bounds: r.world.bounds ? clone(r.world.bounds) : null },
     vehicles: vs.map((m) => vehicleOf(m.start, m.goal, m.planner?.mode)),
   };
   if (r.max_time !== undefined) doc.max_time = r.max_time;

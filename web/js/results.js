@@ -1,8 +1,10 @@
 // What the flights came to, as DOM: the result table under the Fly button, a fleet's closest
-// approach and the map's legend. All drawn from the state alone.
+// approach and the map's legend (which also says what the sensed obstacles hold: a grid's cells
+// are too many to read off the map). All drawn from the state alone.
 
 import { fmt } from './geom.js';
 import { MODE_LABEL } from './modes.js';
+import { SENSED_LABEL, describeSensed, isSensed } from './sensed.js';
 
 /** A colour swatch: a mode's (styled by CSS) or a fleet vehicle's. */
 function swatch(f) {
@@ -68,6 +70,15 @@ export function renderResults(table, state, onWhy) {
 
 export function renderLegend(el, state) {
   el.innerHTML = '';
+  state.doc.world.obstacles.forEach((o, i) => {
+    if (!isSensed(o)) return;
+    const d = document.createElement('div');
+    d.dataset.sensed = String(i);
+    const sw = document.createElement('i');
+    sw.className = `sw sensed ${o.type}`;
+    d.append(sw, `#${i + 1} ${SENSED_LABEL[o.type]}: ${describeSensed(o)}`);
+    el.append(d);
+  });
   for (const f of state.flights) {
     if (!f.reply) continue;
     const d = document.createElement('div');
@@ -81,7 +92,7 @@ export function renderLegend(el, state) {
     d.append('chosen rollout (why)');
     el.append(d);
   }
-  if (state.stale && el.childElementCount) {
+  if (state.stale && state.flights.some((f) => f.reply)) {
     const d = document.createElement('div');
     d.className = 'muted';
     d.textContent = 'map changed since this flight: fly again';

@@ -1,8 +1,10 @@
 // The selection panel: exact numbers for the selected obstacle (its velocity too, for one that
 // moves), the start or the goal, with rotation and heading in degrees and a delete button. Edits
-// here are undo steps too.
+// here are undo steps too. A sensed obstacle (grid, scan, points) has no numbers to edit: the
+// panel says what it holds and offers the delete.
 
 import { DEG, fmtShort, round } from './geom.js';
+import { SENSED_LABEL, describeSensed, isSensed } from './sensed.js';
 
 const num = (label, value, unit, set, extra = {}) => ({ label, value, unit, set, ...extra });
 
@@ -61,6 +63,12 @@ function fieldsFor(state) {
   if (!o) return null;
   const at = (d) => d.world.obstacles[s.index];
   const path = `world.obstacles.${s.index}`;
+  if (isSensed(o)) {
+    return {
+      title: `Obstacle #${s.index + 1}: ${SENSED_LABEL[o.type]}`, path, deletable: true, fields: [],
+      note: `${describeSensed(o)}. Sensed: flown and exported as imported; the tools do not edit it.`,
+    };
+  }
   const title = `Obstacle #${s.index + 1}: ${o.type}`;
   if (o.type === 'circle') {
     return {

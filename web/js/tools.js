@@ -4,6 +4,7 @@
 
 import { DEG, angleTo, clone, dist, rectCorners, roundPt, round, translateObstacle } from './geom.js';
 import { handlesFor, hitTest } from './picking.js';
+import { isSensed } from './sensed.js';
 
 export const TOOLS = {
   select: 'Select, move and resize (drag empty space to pan)',
@@ -106,6 +107,7 @@ function cursorAt(state, cam, s) {
   if (!h) return 'grab';
   if (h.kind === 'handle') return h.handle.id === 'rotate' || h.handle.id === 'heading' ? 'alias' : 'crosshair';
   if (h.kind === 'trajectory') return 'help';
+  if (h.kind === 'obstacle' && isSensed(state.doc.world.obstacles[h.index])) return 'pointer';
   return 'move';
 }
 
@@ -162,6 +164,8 @@ function startDrag(store, cam, s, w, onWhy) {
   if (hit.kind === 'handle') return handleDrag(store, hit.handle, base, commit);
   const sel = hit.kind === 'obstacle' ? { kind: 'obstacle', index: hit.index } : { kind: hit.kind, vehicle: hit.vehicle };
   store.set({ sel });
+  // A sensed obstacle is selected (to delete it) but stays where the sensor put it: the drag pans.
+  if (hit.kind === 'obstacle' && isSensed(state.doc.world.obstacles[hit.index])) return { type: 'pan', last: s };
   // Move the whole item by the drag.
   const item = (doc) => (hit.kind === 'obstacle' ? doc.world.obstacles[hit.index] : doc.vehicles[hit.vehicle][hit.kind]);
   const orig = clone(item(state.doc));

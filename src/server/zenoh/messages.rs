@@ -104,8 +104,11 @@ pub fn world_bytes(w: &WorldSpec) -> usize {
         .iter()
         .map(|o| match &o.shape {
             ObstacleShape::Polygon { vertices } => vertices.len(),
+            ObstacleShape::Points { points } => points.len(),
+            ObstacleShape::Scan { ranges, .. } => ranges.len(),
             _ => 0,
         })
         .sum();
-    std::mem::size_of::<WorldSpec>() + w.obstacles.len() * std::mem::size_of::<crate::api::ObstacleSpec>() + vertices * std::mem::size_of::<[f64; 2]>()
+    let cells: usize = w.obstacles.iter().map(|o| if let ObstacleShape::OccupancyGrid { data, .. } = &o.shape { data.0.len() } else { 0 }).sum();
+    std::mem::size_of::<WorldSpec>() + w.obstacles.len() * std::mem::size_of::<crate::api::ObstacleSpec>() + vertices * std::mem::size_of::<[f64; 2]>() + cells
 }

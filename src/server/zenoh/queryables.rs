@@ -17,7 +17,7 @@ use zenoh::query::Query;
 
 use crate::api::{ApiError, FleetRequest, PlanRequest, SimulateRequest, parse};
 use crate::server::Service;
-use crate::server::pool::Source;
+use crate::server::pool::{Lane, Source};
 
 #[derive(Clone, Copy, Debug)]
 enum Route {
@@ -94,13 +94,14 @@ async fn answer(svc: Arc<Service>, route: Route, key: KeyExpr<'static>, query: Q
 
 async fn plan(svc: &Arc<Service>, body: &[u8]) -> Result<String, ApiError> {
     let req: PlanRequest = parse(body)?;
+    let job = crate::server::plan_job(&svc.config, req)?;
     // Serialised on the worker too: a reply can be large (`evaluation`, long trajectories).
-    svc.run(Source::Zenoh, "zenoh/plan", move |engine, _| engine.plan(&req).map(|r| to_json(&r))).await
+    svc.run(Lane::Plan, Source::Zenoh, "zenoh/plan", move |engine, cancel, waited| job(engine, cancel, waited).map(|r| to_json(&r))).await
 }
 
 async fn simulate(svc: &Arc<Service>, body: &[u8]) -> Result<String, ApiError> {
     let req: SimulateRequest = parse(body)?;
-    svc.run(Source::Zenoh, "zenoh/simulate", move |engine, cancel| engine.simulate(&req, Some(cancel)).map(|r| to_json(&r))).await
+    svc.run(Lane::Flight, Source::Zenoh, "zenoh/simulate", move |engine, cancel, _| engine.simulate(&req, Some(cancel)).map(|r| to_json(&r))).await
 }
 
 fn to_json<T: serde::Serialize>(v: &T) -> String {
@@ -109,5 +110,5 @@ fn to_json<T: serde::Serialize>(v: &T) -> String {
 
 async fn fleet(svc: &Arc<Service>, body: &[u8]) -> Result<String, ApiError> {
     let req: FleetRequest = parse(body)?;
-    svc.run(Source::Zenoh, "zenoh/fleet", move |engine, cancel| engine.fleet(&req, Some(cancel)).map(|r| to_json(&r))).await
+    svc.run(Lane::Flight, Source::Zenoh, "zenoh/fleet", move |engine, cancel, _| engine.fleet(&req, Some(cancel)).map(|r| to_json(&r))).await
 }

@@ -27,7 +27,7 @@ use crate::api::{ApiError, PlanReply, PlanRequest, StateSpec, parse};
 use crate::server::Service;
 use crate::server::intents::{self, Board};
 use crate::world::Announced;
-use crate::server::pool::Source;
+use crate::server::pool::{Lane, Source};
 use crate::server::vehicles::{self, Bounds, Filed, Job, Store};
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -368,10 +368,10 @@ impl Streams {
                 Some(e) => Err(e),
                 None => {
                     self.svc
-                        .run(Source::Zenoh, "zenoh/stream", move |engine, _| {
+                        .run(Lane::Plan, Source::Zenoh, "zenoh/stream", move |engine, _, _| {
                             // The world is copied here, on the worker, not on the runtime.
                             let near = others.iter().map(|i| i.on_clock(t)).collect();
-                            let req = PlanRequest { vehicle: cx.vehicle, planner: cx.planner, world: (*cx.world).clone(), state, goal: cx.goal, evaluation: false };
+                            let req = PlanRequest { vehicle: cx.vehicle, planner: cx.planner, world: (*cx.world).clone(), state, goal: cx.goal, evaluation: false, stamp, deadline: None };
                             engine.plan_among(&req, near)
                         })
                         .await

@@ -1,0 +1,101 @@
+//! What a new map costs: sensed maps built from nothing (a 2000 x 2000 costmap at 0.05 m, a lidar
+//! scan of 1,000 rays), a plan on a map never seen before against one on a held map (narrow
+//! passage, s-passage), and a robot's cycle that brings a new occupancy grid every time.
+//!
+//! cargo bench --bench maps
+
+use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
+use hybrid_dwa::api::{Engine, ObstacleSpec, PlanRequest, StateSpec, WorldSpec};
+use hybrid_dwa::rollout::Goal;
+use hybrid_dwa::scenarios;
+use hybrid_dwa::suite::{Rng, small_vehicle};
+use hybrid_dwa::world::{Bounds, GridData, Obstacle, ObstacleShape};
+
+/// A `w` x `h` costmap of `r` m cells from `origin`, with round posts of 0.15 m diameter about
+/// every `spacing` m (jittered by a fixed seed), as a lidar-built costmap of a cluttered field holds.
+fn costmap(origin: [f64; 2], w: usize, h: usize, r: f64, spacing: f64, seed: u64) -> ObstacleShape {
+    let mut data = vec![0i8; w * h];
+    let mut rng = Rng::new(seed);
+    let (mut x, post) = (spacing / 2.0, 0.075);
+    while x < w as f64 * r {
+        let mut y = spacing / 2.0;
+        while y < h as f64 * r {
+            let (cx, cy) = (x + rng.range(-0.3, 0.3) * spacing, y + rng.range(-0.3, 0.3) * spacing);
+            let (i0, i1) = (((cx - post) / r).floor().max(0.0) as usize, (((cx + post) / r).ceil() as usize).min(w));
+            let (j0, j1) = (((cy - post) / r).floor().max(0.0) as usize, (((cy + post) / r).ceil() as usize).min(h));
+            for j in j0..j1 {
+                for i in i0..i1 {
+                    if ((i as f64 + 0.5) * r - cx).hypot((j as f64 + 0.5) * r - cy) <= post + r / 2.0 {
+                        data[j * w + i] = 100;
+                    }
+                }
+            }
+            y += spacing;
+        }
+        x += spacing;
+    }
+    ObstacleShape::OccupancyGrid { origin, resolution: r, width: w, height: h, data: GridData(data), occupied_threshold: 65, unknown: Default::default() }
+}
+
+/// A 360-degree scan of `n` rays from the origin, returns from a ring of posts 5-15 m out.
+fn scan(n: usize) -> ObstacleShape {
+    let inc = std::f64::consts::TAU / n as f64;
+    let ranges = (0..n).map(|k| ((k % 7) != 0).then(|| 5.0 + 10.0 * ((k as f64 * 0.618) % 1.0))).collect();
+    ObstacleShape::Scan { origin: [0.0, 0.0], heading: 0.0, angle_min: 0.0, angle_increment: inc, ranges, range_min: 0.1, range_max: 30.0 }
+}
+
+fn builds(c: &mut Criterion) {
+    let mut group = c.benchmark_group("map_build");
+    group.sample_size(10);
+    let big = costmap([0.0, 0.0], 2000, 2000, 0.05, 1.0, 1);
+    group.bench_function("grid-2000x2000-0.05m/obstacle", |b| b.iter(|| Obstacle::new(std::hint::black_box(big.clone()))));
+    // The whole map as a robot's request builds it: the obstacle and the clearance field at the
+    // robot's spacing (a fresh engine each time: nothing held).
+    let robot = small_vehicle();
+    let world = WorldSpec { obstacles: vec![ObstacleSpec::from(big)], bounds: None };
+    let field = |world: &WorldSpec| Engine::default().map(world, 10.0, hybrid_dwa::scaling::field_spacing(&robot)).expect("valid map");
+    group.bench_function("grid-2000x2000-0.05m/map", |b| b.iter(|| field(&world)));
+    let world = WorldSpec { obstacles: vec![ObstacleSpec::from(scan(1000))], bounds: None };
+    group.bench_function("scan-1000-rays/map", |b| b.iter(|| field(&world)));
+    group.finish();
+}
+
+/// One /v1/plan through the engine on a map it holds, and on the same map new to it.
+fn new_against_held(c: &mut Criterion) {
+    let mut group = c.benchmark_group("plan_map");
+    group.sample_size(20);
+    for name in ["narrow-passage", "s-passage"] {
+        let req = scenarios::by_name(name).expect("built-in").request.plan_at_start();
+        let held = Engine::default();
+        held.plan(&req).expect("valid");
+        group.bench_function(BenchmarkId::new("held", name), |b| b.iter(|| held.plan(std::hint::black_box(&req))));
+        group.bench_function(BenchmarkId::new("new", name), |b| b.iter_batched(Engine::default, |e| e.plan(&req), BatchSize::SmallInput));
+    }
+    group.finish();
+}
+
+/// A robot (0.25 m footprint, 2 m/s) in a 4.5 m wide, 12 m long field of posts, its costmap of
+/// 0.05 m cells new at every cycle.
+fn robot_cycle(c: &mut Criterion) {
+    let mut group = c.benchmark_group("plan_new_grid");
+    group.sample_size(20);
+    let grid = costmap([0.0, -2.25], 240, 90, 0.05, 0.9, 7);
+    let req = PlanRequest {
+        vehicle: small_vehicle(),
+        planner: Default::default(),
+        world: WorldSpec { obstacles: vec![ObstacleSpec::from(grid)], bounds: Some(Bounds { min: [-1.0, -2.25], max: [13.0, 2.25] }) },
+        state: StateSpec { position: [-0.5, 0.0], heading: 0.0, velocity: Default::default() },
+        goal: Goal { position: [12.5, 0.0], radius: 0.5 },
+        evaluation: false,
+        stamp: None,
+        deadline: None,
+    };
+    let held = Engine::default();
+    held.plan(&req).expect("valid");
+    group.bench_function("robot-posts/held", |b| b.iter(|| held.plan(std::hint::black_box(&req))));
+    group.bench_function("robot-posts/new", |b| b.iter_batched(Engine::default, |e| e.plan(&req), BatchSize::SmallInput));
+    group.finish();
+}
+
+criterion_group!(benches, builds, new_against_held, robot_cycle);
+criterion_main!(benches);

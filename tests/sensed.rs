@@ -1,0 +1,249 @@
+//! Obstacles in the shapes sensors give, over HTTP as a ground station or a companion computer sends
+//! them: an occupancy grid (nav_msgs layout, base64 or an array), a range scan (LaserScan's fields)
+//! and a point set, mixed with drawn shapes; each flown through, each bad input refused by name.
+
+mod common;
+
+use common::{Server, post};
+use hybrid_dwa::api::Limits;
+use hybrid_dwa::server::Config;
+use serde_json::{Value, json};
+
+fn client() -> reqwest::Client {
+    reqwest::Client::new()
+}
+
+/// The paper vehicle's footprint radius, m (the default).
+const RADIUS: f64 = 1.5;
+
+/// A 1 m grid of 100 x 120 cells from (0, -60): a wall two cells thick at x in [40, 42] with a
+/// 10 m gap at y in [-5, 5], and unknown (-1) cells in a block east of it. Returns the data and the
+/// occupied cells' squares (x0, y0) for an independent check.
+fn walled_grid() -> (Vec<i8>, Vec<(f64, f64)>) {
+    let (w, h) = (100usize, 120usize);
+    let mut data = vec![0i8; w * h];
+    let mut occupied = Vec::new();
+    for j in 0..h {
+        for i in 0..w {
+            let (x, y) = (i as f64, -60.0 + j as f64);
+            if (40.0..42.0).contains(&x) && !(-5.0..5.0).contains(&y) {
+                data[j * w + i] = 100;
+                occupied.push((x, y));
+            } else if (60.0..70.0).contains(&x) && (30.0..40.0).contains(&y) {
+                data[j * w + i] = -1;
+            }
+        }
+    }
+    (data, occupied)
+}
+
+fn base64(bytes: &[i8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for c in bytes.chunks(3) {
+        let n = (c[0] as u8 as u32) << 16 | (*c.get(1).unwrap_or(&0) as u8 as u32) << 8 | *c.get(2).unwrap_or(&0) as u8 as u32;
+        for k in 0..4 {
+            out.push(if k <= c.len() { A[(n >> (18 - 6 * k)) as usize & 63] as char } else { '=' });
+        }
+    }
+    out
+}
+
+fn grid(data: Value) -> Value {
+    json!({"type": "occupancy_grid", "origin": [0, -60], "resolution": 1.0, "width": 100, "height": 120, "data": data})
+}
+
+fn flight(obstacles: Value) -> Value {
+    json!({
+        "world": {"obstacles": obstacles, "bounds": {"min": [-10, -70], "max": [110, 70]}},
+        "start": {"position": [5, 30]},
+        "goal": {"position": [90, -30]},
+        "planner": {"mode": "hybrid"},
+        "max_time": 120,
+    })
+}
+
+/// Smallest distance from the trajectory's positions to `squares` (unit squares by corner) and to
+/// `points`, measured here, not by the service.
+fn clearance(r: &Value, squares: &[(f64, f64)], points: &[[f64; 2]]) -> f64 {
+    let mut best = f64::INFINITY;
+    for p in r["trajectory"].as_array().unwrap() {
+        let (x, y) = (p["position"][0].as_f64().unwrap(), p["position"][1].as_f64().unwrap());
+        for &(x0, y0) in squares {
+            let dx = (x0 - x).max(x - x0 - 1.0).max(0.0);
+            let dy = (y0 - y).max(y - y0 - 1.0).max(0.0);
+            best = best.min(dx.hypot(dy));
+        }
+        for q in points {
+            best = best.min((q[0] - x).hypot(q[1] - y));
+        }
+    }
+    best
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_occupancy_grid_is_flown_through_its_gap_in_base64_or_as_an_array() {
+    let s = Server::default().await;
+    let (data, squares) = walled_grid();
+    let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &flight(json!([grid(json!(base64(&data)))]))).await;
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(r["outcome"], "reached", "{}", r["outcome"]);
+    let own = clearance(&r, &squares, &[]);
+    assert!(own > RADIUS, "the footprint came within {own} m of a cell's centre line");
+    // The service's exact clearance is measured from the same squares.
+    let reported = r["min_clearance"].as_f64().unwrap();
+    assert!(reported > 0.0 && reported <= own - RADIUS + 1e-6, "reported {reported}, measured {}", own - RADIUS);
+    // The wall is in the way: without it the flight is another one.
+    let (_, _, free) = post(&client(), &s.url("/v1/simulate"), &flight(json!([]))).await;
+    assert_ne!(free["trajectory"], r["trajectory"]);
+    // The same cells as a JSON array of ints: the same map, the same flight.
+    let array = json!(data.iter().map(|&v| v as i64).collect::<Vec<_>>());
+    let (status, _, same) = post(&client(), &s.url("/v1/simulate"), &flight(json!([grid(array)]))).await;
+    assert_eq!(status, 200);
+    assert_eq!(same["trajectory"], r["trajectory"]);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn grid_cells_are_exact_squares_and_unknown_cells_are_free_unless_asked() {
+    let s = Server::default().await;
+    let (data, _) = walled_grid();
+    let plan_at = |position: [f64; 2], unknown: Option<&str>| {
+        let mut g = grid(json!(base64(&data)));
+        if let Some(u) = unknown {
+            g["unknown"] = json!(u);
+        }
+        let mut f = flight(json!([g]));
+        let m = f.as_object_mut().unwrap();
+        m.remove("max_time");
+        m.insert("state".into(), json!({"position": position}));
+        m.remove("start");
+        f
+    };
+    // The wall's face is at x = 40: a footprint centred 1.45 m short of it overlaps, 1.55 m does not.
+    let (status, _, r) = post(&client(), &s.url("/v1/plan"), &plan_at([38.55, 20.0], None)).await;
+    assert_eq!((status, r["error"]["field"].as_str()), (400, Some("state.position")), "{r}");
+    let (status, _, r) = post(&client(), &s.url("/v1/plan"), &plan_at([38.45, 20.0], None)).await;
+    assert_eq!(status, 200, "{r}");
+    // Unknown cells: free by default, an obstacle when the grid says so.
+    let (status, _, r) = post(&client(), &s.url("/v1/plan"), &plan_at([65.0, 35.0], None)).await;
+    assert_eq!(status, 200, "{r}");
+    let (status, _, r) = post(&client(), &s.url("/v1/plan"), &plan_at([65.0, 35.0], Some("obstacle"))).await;
+    assert_eq!((status, r["error"]["field"].as_str()), (400, Some("state.position")), "{r}");
+    // A threshold above every cell: nothing is occupied.
+    let mut body = plan_at([38.55, 20.0], None);
+    body["world"]["obstacles"][0]["occupied_threshold"] = json!(100);
+    body["world"]["obstacles"][0]["data"] = json!(base64(&data.iter().map(|&v| if v == 100 { 99 } else { v }).collect::<Vec<_>>()));
+    assert_eq!(post(&client(), &s.url("/v1/plan"), &body).await.0, 200);
+}
+
+/// A wall of returns across the way: 181 rays over 180 degrees from a sensor at (30, 0) facing
+/// north, each reaching the line x = 50 except through a gap; the rest of the scan sees nothing.
+fn wall_scan() -> (Value, Vec<[f64; 2]>) {
+    let (origin, n) = ([30.0, 0.0], 181);
+    let (angle_min, inc) = (-std::f64::consts::FRAC_PI_2, std::f64::consts::PI / 180.0);
+    let mut ranges = Vec::new();
+    let mut points = Vec::new();
+    for k in 0..n {
+        let a: f64 = angle_min + k as f64 * inc;
+        let r = 20.0 / a.cos();
+        let y = origin[1] + r * a.sin();
+        if a.cos() > 0.2 && r < 60.0 && !(-6.0..6.0).contains(&y) {
+            ranges.push(json!(r));
+            points.push([origin[0] + r * a.cos(), y]);
+        } else {
+            ranges.push(Value::Null);
+        }
+    }
+    let scan = json!({"type": "scan", "origin": origin, "heading": 0.0, "angle_min": angle_min, "angle_increment": inc, "ranges": ranges, "range_max": 60.0});
+    (scan, points)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_scan_and_a_point_set_are_flown_around_mixed_with_drawn_shapes() {
+    let s = Server::default().await;
+    let (scan, returns) = wall_scan();
+    assert!(returns.len() > 40, "{} returns", returns.len());
+    // A drawn post beside the scan's gap, and a point cloud of a second wall farther on.
+    let cloud: Vec<[f64; 2]> = (0..400).map(|k| [75.0, -70.0 + k as f64 * 0.25]).filter(|p| !(-40.0..-28.0).contains(&p[1])).collect();
+    let obstacles = json!([scan, {"type": "circle", "center": [50, 10], "radius": 2}, {"type": "points", "points": cloud}]);
+    let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &flight(obstacles)).await;
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(r["outcome"], "reached", "{}", r["outcome"]);
+    let mut all = returns.clone();
+    all.extend(&cloud);
+    let own = clearance(&r, &[], &all);
+    assert!(own > RADIUS, "the footprint's centre came within {own} m of a return");
+    // A footprint over a return is refused at the start.
+    let mut body = flight(json!([{"type": "points", "points": [[5.5, 30.0]]}]));
+    assert_eq!(post(&client(), &s.url("/v1/simulate"), &body).await.2["error"]["field"], "start.position");
+    body["world"]["obstacles"][0]["points"] = json!([[5.0, 31.6]]);
+    assert_eq!(post(&client(), &s.url("/v1/simulate"), &body).await.0, 200);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_sensed_input_gets_a_400_naming_the_field() {
+    let s = Server::default().await;
+    let (data, _) = walled_grid();
+    let with = |obstacle: Value| flight(json!([{"type": "circle", "center": [50, 50], "radius": 1}, obstacle]));
+    let g = grid(json!(base64(&data)));
+    let edit = |f: &dyn Fn(&mut Value)| {
+        let mut o = g.clone();
+        f(&mut o);
+        with(o)
+    };
+    let (scan, _) = wall_scan();
+    let scan_with = |f: &dyn Fn(&mut Value)| {
+        let mut o = scan.clone();
+        f(&mut o);
+        with(o)
+    };
+    let cases: Vec<(&str, Value, &str)> = vec![
+        ("data not width * height", edit(&|o| o["width"] = json!(99)), "world.obstacles.1.data"),
+        ("bad base64", edit(&|o| o["data"] = json!("AAAA*AAA")), "world.obstacles.1.data"),
+        ("an int out of int8", edit(&|o| o["data"] = json!([0, 300])), "world.obstacles.1.data.1"),
+        ("a cell above 100", edit(&|o| o["data"] = json!(base64(&[120; 12000]))), "world.obstacles.1.data.0"),
+        ("zero resolution", edit(&|o| o["resolution"] = json!(0)), "world.obstacles.1.resolution"),
+        ("negative resolution", edit(&|o| o["resolution"] = json!(-0.05)), "world.obstacles.1.resolution"),
+        ("zero width", edit(&|o| { o["width"] = json!(0); o["data"] = json!(""); }), "world.obstacles.1.width"),
+        ("threshold over 100", edit(&|o| o["occupied_threshold"] = json!(101)), "world.obstacles.1.occupied_threshold"),
+        ("unknown unknown", edit(&|o| o["unknown"] = json!("maybe")), "world.obstacles.1.unknown"),
+        ("a grid past the bounds", edit(&|o| o["origin"] = json!([20, -60])), "world.obstacles.1"),
+        ("a moving grid", edit(&|o| o["velocity"] = json!([1, 0])), "world.obstacles.1.velocity"),
+        ("a range of the wrong type", scan_with(&|o| o["ranges"][3] = json!("far")), "world.obstacles.1.ranges.3"),
+        ("range_max under range_min", scan_with(&|o| o["range_min"] = json!(70)), "world.obstacles.1.range_max"),
+        ("a non-finite angle", scan_with(&|o| o["angle_increment"] = json!(1e300)), "world.obstacles.1.angle_increment"),
+        ("a point of three numbers", with(json!({"type": "points", "points": [[1, 2], [1, 2, 3]]})), "world.obstacles.1.points.1"),
+        ("a huge point", with(json!({"type": "points", "points": [[1, 2], [1e300, 2]]})), "world.obstacles.1.points.1.0"),
+    ];
+    for (what, body, field) in cases {
+        let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &body).await;
+        assert_eq!(status, 400, "{what}: {r}");
+        assert_eq!(r["error"]["field"], field, "{what}: {r}");
+    }
+    // A range JSON can write but f64 cannot hold.
+    let text = serde_json::to_string(&with(scan.clone())).unwrap().replacen("null", "1e999", 1);
+    let r = client().post(s.url("/v1/simulate")).header("content-type", "application/json").body(text).send().await.unwrap();
+    assert_eq!(r.status(), 400);
+    let v: Value = r.json().await.unwrap();
+    assert!(v["error"]["field"].as_str().unwrap().starts_with("world.obstacles.1.ranges."), "{v}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sensed_obstacles_have_caps_of_their_own() {
+    let limits = Limits { max_grid_cells: 10_000, max_scan_rays: 100, max_points: 50, ..Limits::default() };
+    let s = Server::start(limits, Config::default()).await;
+    let (data, _) = walled_grid();
+    let (scan, _) = wall_scan();
+    let points: Vec<[f64; 2]> = (0..51).map(|k| [80.0, k as f64]).collect();
+    for (what, obstacles) in [
+        ("12000 cells", json!([grid(json!(base64(&data)))])),
+        ("181 rays", json!([scan])),
+        ("51 points", json!([{"type": "points", "points": points}])),
+        ("two point sets of 30", json!([{"type": "points", "points": &points[..30]}, {"type": "points", "points": &points[21..]}])),
+    ] {
+        let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &flight(obstacles)).await;
+        assert_eq!((status, r["error"]["field"].as_str()), (413, Some("world.obstacles")), "{what}: {r}");
+    }
+    let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &flight(json!([{"type": "points", "points": &points[..50]}]))).await;
+    assert_eq!(status, 200, "{r}");
+}
