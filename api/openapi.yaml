@@ -215,6 +215,15 @@ components:
         tau_y: { type: number, exclusiveMinimum: 0, maximum: 60, default: 2.0, description: "Lateral-speed response time constant, s." }
         tau_omega: { type: number, exclusiveMinimum: 0, maximum: 60, default: 0.5, description: "Turn-rate response time constant, s." }
         model: { enum: [lags, state_space], default: lags, description: "The response model (README, 'The state-space model'). lags (default): a rate-limited first-order lag per channel (tau_x, tau_y, tau_omega). state_space: the paper's lateral-directional model (Eq. 1 at hover, Eq. 3 in forward flight) with a Yamaha R-MAX's hover derivatives, closed by TRC and yaw-rate loops below transition_speed and bank-to-turn with turn coordination above it; tau_y and tau_omega set its loop time constants, and its bank and roll rate are carried by the simulator but not on the wire (a state from the wire starts at trim). Each candidate then steps the whole model: a hybrid cycle costs several times as much. Left out of replies when lags." }
+        sensor:
+          type: object
+          additionalProperties: false
+          required: [fov, range, rays]
+          description: "A planar range sensor (a lidar) at the vehicle's centre, looking along its heading. In /v1/simulate the planner then knows only what the sensor has seen so far (its returns, and the bounds); contact is judged against the true map, and the reply's `seen` lists the returns. Ignored by /v1/plan (the request's map is what is known); refused in /v1/fleet."
+          properties:
+            fov: { type: number, exclusiveMinimum: 0, maximum: 6.283185307179587, description: "Field of view, rad, centred on the heading." }
+            range: { type: number, exclusiveMinimum: 0, maximum: 1000000, description: "Farthest return, m." }
+            rays: { type: integer, minimum: 1, maximum: 10000, description: "Rays spread evenly over the field of view." }
     Weights:
       type: object
       description: "Term weights of J = sum weight * term (paper Eq. 8, Table 2), keyed by term name. The names and their default weights are the ones GET /v1/objectives lists (a name serves every objective that has a term of that name); a term left out takes its default, and a name no objective has is refused (400, field planner.weights.<name>, the message listing the known names)."
@@ -473,6 +482,14 @@ components:
         path_length: { type: number, description: "m" }
         min_clearance: { type: number, description: "Smallest exact footprint clearance along the flown path, m (at most 1e6)." }
         trajectory: { type: array, items: { $ref: "#/components/schemas/TrajectoryPoint" } }
+        seen:
+          type: object
+          additionalProperties: false
+          required: [points, t]
+          description: "With vehicle.sensor: the sensor's returns (one per cell of half the clearance field's spacing), points[k] first seen at t[k] s."
+          properties:
+            points: { type: array, items: { $ref: "#/components/schemas/Point" } }
+            t: { type: array, items: { type: number } }
         stats:
           type: object
           additionalProperties: false

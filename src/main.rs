@@ -54,7 +54,7 @@ enum Cmd {
         /// Maps per family.
         #[arg(long, default_value_t = 20)]
         maps: usize,
-        /// Only these families, separated by commas (forest, city, corridor, wall, dead_end, posts, s_passage; or encounters, the one with moving obstacles, which runs only when named)
+        /// Only these families, separated by commas (forest, city, corridor, wall, dead_end, posts, s_passage; or encounters, the one with moving obstacles, and barn, the one flown with the map revealed by a lidar, which run only when named)
         #[arg(long)]
         family: Option<String>,
         /// Only this mode; the hybrid's dominance needs all three.

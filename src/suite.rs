@@ -11,7 +11,7 @@ use crate::planner::PlannerParams;
 use crate::rollout::Goal;
 use crate::scaling;
 use crate::sim::Outcome;
-use crate::vehicle::{ResponseModel, Vehicle, Velocity};
+use crate::vehicle::{RangeSensor, ResponseModel, Vehicle, Velocity};
 use crate::window::Mode;
 use crate::world::{Bounds, ClearanceField, CostToGo, Obstacle, ObstacleShape, World};
 
@@ -55,6 +55,10 @@ pub enum Family {
     /// timed to cross the straight line from start to goal about when a vehicle flying it would be
     /// there: crossing, head-on and overtaking encounters. Not in [`Family::ALL`] (the still maps).
     Encounters,
+    /// A BARN-like cluttered corridor: a 4.5 m square of 0.15 m cells across a 4.5 m wide corridor,
+    /// filled by a cellular automaton and sent as an occupancy grid, flown by a ground robot whose
+    /// map is what its lidar has seen ([`barn_robot`]). Not in [`Family::ALL`].
+    Barn,
 }
 
 impl Family {
@@ -62,6 +66,8 @@ impl Family {
         [Family::Forest, Family::City, Family::Corridor, Family::Wall, Family::DeadEnd, Family::Posts, Family::SPassage];
     /// Families whose maps have moving obstacles.
     pub const MOVING: [Family; 1] = [Family::Encounters];
+    /// Families flown with the map revealed by a range sensor.
+    pub const SENSED: [Family; 1] = [Family::Barn];
     pub fn name(self) -> &'static str {
         match self {
             Family::Forest => "forest",
@@ -72,15 +78,17 @@ impl Family {
             Family::Posts => "posts",
             Family::SPassage => "s_passage",
             Family::Encounters => "encounters",
+            Family::Barn => "barn",
         }
     }
     pub fn by_name(name: &str) -> Option<Family> {
-        Family::ALL.into_iter().chain(Family::MOVING).find(|f| f.name() == name)
+        Family::ALL.into_iter().chain(Family::MOVING).chain(Family::SENSED).find(|f| f.name() == name)
     }
     /// The vehicle that flies this family's maps.
     pub fn vehicle(self) -> Vehicle {
         match self {
             Family::Posts => small_vehicle(),
+            Family::Barn => barn_robot(),
             _ => Vehicle::default(),
         }
     }
@@ -103,6 +111,42 @@ pub fn small_vehicle() -> Vehicle {
         tau_omega: 0.3,
         ..Vehicle::default()
     }
+}
+
+/// A ground robot of the BARN Challenge's size (a 0.508 x 0.430 m body, flown as its 0.333 m
+/// circumscribed circle: footprints are circles) at 2 m/s, with a 270-degree lidar of 10 m and one
+/// ray per degree.
+pub fn barn_robot() -> Vehicle {
+    Vehicle { radius: 0.333, sensor: Some(RangeSensor { fov: 270f64.to_radians(), range: 10.0, rays: 270 }), ..small_vehicle() }
+}
+
+/// The BARN family's field: `BARN_CELLS` x `BARN_CELLS` cells of `BARN_CELL` m from (0, -2.25).
+const BARN_CELLS: usize = 30;
+const BARN_CELL: f64 = 0.15;
+const BARN_BOUNDS: Bounds = Bounds { min: [-2.2, -2.25], max: [6.3, 2.25] };
+
+/// A cellular-automaton field of posts, as the BARN worlds were made: cells filled at random with
+/// a drawn density, then smoothed one to three times (a free cell fills with 5 or more of its 8
+/// neighbours filled, a filled one stays with 1 or more: lone cells vanish, crowded ground closes
+/// into walls, and the density stays near the drawn one, 10-30 %).
+fn cellular_field(rng: &mut Rng) -> Vec<i8> {
+    let n = BARN_CELLS;
+    let fill = rng.range(0.12, 0.30);
+    let mut filled: Vec<bool> = (0..n * n).map(|_| rng.range(0.0, 1.0) < fill).collect();
+    for _ in 0..rng.range(1.0, 4.0) as usize {
+        let around = |i: usize, j: usize, f: &[bool]| {
+            let mut k = 0;
+            for (di, dj) in [(-1i64, -1i64), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)] {
+                let (a, b) = (i as i64 + di, j as i64 + dj);
+                if a >= 0 && b >= 0 && (a as usize) < n && (b as usize) < n && f[b as usize * n + a as usize] {
+                    k += 1;
+                }
+            }
+            k
+        };
+        filled = (0..n * n).map(|k| { let c = around(k % n, k / n, &filled); if filled[k] { c >= 1 } else { c >= 5 } }).collect();
+    }
+    filled.into_iter().map(|f| if f { 100 } else { 0 }).collect()
 }
 
 const LENGTH: f64 = 260.0;
@@ -251,6 +295,11 @@ fn obstacles(family: Family, rng: &mut Rng) -> (Vec<ObstacleShape>, Bounds) {
             let (lo, hi) = (side * (near - 6.0 * near_rows as f64), side * (far + 24.0));
             bounds = Bounds { min: [PAPER_BOUNDS.min[0], lo.min(hi)], max: [PAPER_BOUNDS.max[0], lo.max(hi)] };
         }
+        Family::Barn => {
+            let data = crate::world::GridData(cellular_field(rng));
+            out.push(ObstacleShape::OccupancyGrid { origin: [0.0, BARN_BOUNDS.min[1]], resolution: BARN_CELL, width: BARN_CELLS, height: BARN_CELLS, data, occupied_threshold: 65, unknown: Default::default() });
+            bounds = BARN_BOUNDS;
+        }
         Family::Encounters => {
             for _ in 0..rng.range(10.0, 25.0) as usize {
                 out.push(circle(rng.range(30.0, LENGTH - 30.0), rng.range(-70.0, 70.0), rng.range(1.5, 3.0)));
@@ -288,6 +337,7 @@ fn movers(family: Family, rng: &mut Rng, start: [f64; 2], goal: [f64; 2]) -> Vec
 fn ends(family: Family, rng: &mut Rng) -> ([f64; 2], [f64; 2]) {
     match family {
         Family::Posts => ([0.0, rng.range(-1.0, 1.0)], [10.0, rng.range(-1.0, 1.0)]),
+        Family::Barn => ([-1.0, rng.range(-1.0, 1.0)], [5.6, rng.range(-1.0, 1.0)]),
         // Close to y = 0, so that the corridor's offset is its offset from the start-goal line.
         Family::SPassage => ([0.0, rng.range(-5.0, 5.0)], [LENGTH - 10.0, rng.range(-5.0, 5.0)]),
         _ => ([0.0, rng.range(-10.0, 10.0)], [LENGTH - 10.0, rng.range(-15.0, 15.0)]),
@@ -340,9 +390,12 @@ const MAX_ATTEMPTS: usize = 1000;
 /// tried on vehicles the suite was not built around.
 pub fn generate_for(family: Family, seed: u64, index: usize, vehicle: &Vehicle) -> Result<Scenario, String> {
     let vehicle = vehicle.clone();
-    let margin = margin(&vehicle);
+    // The BARN worlds are kept where a disc a few centimetres wider than the footprint passes (as
+    // the BARN Challenge's were): cluttered, not the wide lanes the other families keep.
+    let margin = if family == Family::Barn { vehicle.radius / 6.0 } else { margin(&vehicle) };
     let (speed, goal_radius, max_time) = match family {
         Family::Posts => (0.0, 0.3, 120.0),
+        Family::Barn => (0.0, 0.3, 60.0),
         Family::SPassage => (0.0, 5.0, 300.0),
         _ => (5.0_f64.min(vehicle.vx_max), 5.0, 300.0),
     };
@@ -683,6 +736,26 @@ mod tests {
         let req = generate_for(Family::Forest, 97, 0, &slow).unwrap().request;
         let distance = (req.goal.position[0] - req.start.position[0]).hypot(req.goal.position[1] - req.start.position[1]);
         assert!(req.max_time >= 3.0 * distance / 0.7, "{} s for {distance} m at 0.7 m/s", req.max_time);
+    }
+
+    /// The BARN family: an occupancy grid of the field's cells, varied from map to map, and the
+    /// robot with its lidar on; a flight of it reaches with the map revealed as it goes.
+    #[test]
+    fn barn_maps_are_cellular_grids_flown_with_the_sensor_on() {
+        let mut densities = Vec::new();
+        for index in 0..4 {
+            let req = generate(Family::Barn, 3, index).request;
+            assert!(req.vehicle.sensor.is_some());
+            let [o] = &req.world.obstacles[..] else { panic!("one grid") };
+            let ObstacleShape::OccupancyGrid { width, height, data, .. } = &o.shape else { panic!("a grid") };
+            assert_eq!((*width, *height, data.0.len()), (BARN_CELLS, BARN_CELLS, BARN_CELLS * BARN_CELLS));
+            densities.push(data.0.iter().filter(|&&v| v == 100).count());
+        }
+        assert!(densities.iter().all(|&d| d > 20) && densities.windows(2).any(|w| w[0] != w[1]), "{densities:?}");
+        let req = generate(Family::Barn, 3, 0).request;
+        let reply = Engine::default().simulate(&req, None).unwrap();
+        assert_eq!(reply.outcome, Outcome::Reached);
+        assert!(reply.seen.is_some_and(|s| !s.points.is_empty()));
     }
 
     #[test]

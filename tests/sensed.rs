@@ -247,3 +247,43 @@ async fn sensed_obstacles_have_caps_of_their_own() {
     let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &flight(json!([{"type": "points", "points": &points[..50]}]))).await;
     assert_eq!(status, 200, "{r}");
 }
+
+/// A flight with a lidar on board (`vehicle.sensor`): the planner knows only the returns seen so
+/// far, the referee knows the true grid. The flight still passes the gap clear of every cell, and
+/// the reply says what was seen and when.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_flight_with_a_range_sensor_plans_on_what_it_has_seen() {
+    let s = Server::default().await;
+    let (data, squares) = walled_grid();
+    let mut body = flight(json!([grid(json!(base64(&data)))]));
+    body["vehicle"] = json!({"sensor": {"fov": 270f64.to_radians(), "range": 40.0, "rays": 270}});
+    let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &body).await;
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(r["outcome"], "reached", "{}", r["outcome"]);
+    assert!(clearance(&r, &squares, &[]) > RADIUS);
+    let points = r["seen"]["points"].as_array().unwrap();
+    let t: Vec<f64> = r["seen"]["t"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect();
+    assert_eq!(points.len(), t.len());
+    assert!(points.len() > 50, "{} returns", points.len());
+    assert!(t.windows(2).all(|w| w[0] <= w[1]) && t[0] == 0.0 && *t.last().unwrap() > 0.0, "seen as the flight went on");
+    // Every return lies on an occupied cell's surface (within the tracer's millimetre).
+    for p in points {
+        let (x, y) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+        let d = squares.iter().map(|&(x0, y0)| (x0 - x).max(x - x0 - 1.0).max(0.0).hypot((y0 - y).max(y - y0 - 1.0).max(0.0))).fold(f64::INFINITY, f64::min);
+        assert!(d < 2e-3, "a return at ({x}, {y}) is {d} m off every cell");
+    }
+    // Handed the whole map, the same vehicle flies another flight.
+    let (_, _, whole) = post(&client(), &s.url("/v1/simulate"), &flight(json!([grid(json!(base64(&data)))]))).await;
+    assert!(whole.get("seen").is_none());
+    assert_ne!(whole["trajectory"], r["trajectory"]);
+    // A sensor that cannot be built is refused by name.
+    for (field, sensor) in [
+        ("vehicle.sensor.fov", json!({"fov": 7.0, "range": 30, "rays": 10})),
+        ("vehicle.sensor.range", json!({"fov": 3.0, "range": 0, "rays": 10})),
+        ("vehicle.sensor.rays", json!({"fov": 3.0, "range": 30, "rays": 0})),
+    ] {
+        body["vehicle"]["sensor"] = sensor;
+        let (status, _, e) = post(&client(), &s.url("/v1/simulate"), &body).await;
+        assert_eq!((status, e["error"]["field"].as_str()), (400, Some(field)), "{e}");
+    }
+}

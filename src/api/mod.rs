@@ -3,6 +3,7 @@
 
 mod cache;
 pub mod error;
+mod sensing;
 pub mod types;
 pub mod validate;
 
@@ -122,8 +123,7 @@ impl Engine {
     pub fn map(&self, spec: &WorldSpec, reach: f64, spacing: f64) -> Result<Arc<Map>, ApiError> {
         let spacing = spacing.max(self.limits.field_spacing);
         validate::world(spec, &self.limits)?;
-        // The field's reach is rounded up so that nearby settings share one map.
-        let reach = (reach.max(10.0) / 10.0).ceil() * 10.0;
+        let reach = field_reach(reach);
         // Moving obstacles are not part of the map: they are elsewhere on every request.
         let spec = &spec.still();
         let mut key = serde_json::to_vec(spec).expect("world serialises");
@@ -219,6 +219,12 @@ impl Engine {
         validate::state("start", &req.start, &req.vehicle, &map.world, &traffic)?;
         validate::goal(&req.goal, &map.world)?;
         validate::max_time(req.max_time, req.planner.dt, &self.limits)?;
+        if let Some(sensor) = req.vehicle.sensor {
+            let (flight, objective, seen) = sensing::fly(self, req, &map, &traffic, sensor, cancel);
+            let mut reply = simulate_reply(&objective, &flight);
+            reply.seen = Some(Seen { points: seen.points, t: seen.t });
+            return Ok(reply);
+        }
         let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
         let flight = sim::simulate(
             &mut planner,
@@ -253,6 +259,9 @@ impl Engine {
         let mut moving = Traffic::default();
         for (i, m) in req.vehicles.iter().enumerate() {
             let under = |e: ApiError| within(&format!("vehicles.{i}"), e);
+            if m.vehicle.sensor.is_some() {
+                return Err(ApiError::invalid(format!("vehicles.{i}.vehicle.sensor"), "a simulated range sensor flies in /v1/simulate and the suite; a fleet's vehicles are handed the whole map"));
+            }
             let (map, traffic) = self.prepare(&m.vehicle, &m.planner, &req.world).map_err(under)?;
             validate::state("start", &m.start, &m.vehicle, &map.world, &traffic).map_err(under)?;
             validate::goal(&m.goal, &map.world).map_err(under)?;
@@ -311,6 +320,12 @@ fn traffic(world: &WorldSpec) -> Result<Traffic, ApiError> {
         }
     }
     Ok(Traffic::new(movers))
+}
+
+/// The clearance field's reach (m) for a wanted one: rounded up to 10 m, so that nearby settings
+/// share one map.
+fn field_reach(reach: f64) -> f64 {
+    (reach.max(10.0) / 10.0).ceil() * 10.0
 }
 
 /// Clearances are reported up to this many metres: a map with no obstacle and no bounds is this
@@ -395,5 +410,6 @@ pub fn simulate_reply(objective: &Objective, f: &sim::Flight) -> SimulateReply {
             max_speed: f.top_speed(),
             max_lateral_speed: f.max_lateral_speed(),
         },
+        seen: None,
     }
 }

@@ -297,4 +297,14 @@ pub struct SimulateReply {
     pub min_clearance: f64,
     pub trajectory: Vec<TrajectoryPoint>,
     pub stats: SimStats,
+    /// With `vehicle.sensor`: what the sensor saw, each return with the time it was first seen.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seen: Option<Seen>,
+}
+
+/// The returns of a simulated range sensor: `points[k]` first seen at `t[k]` s.
+#[derive(Clone, Debug, Serialize)]
+pub struct Seen {
+    pub points: Vec<[f64; 2]>,
+    pub t: Vec<f64>,
 }

@@ -16,6 +16,8 @@ type Check = Result<(), ApiError>;
 const MAX_MAGNITUDE: f64 = 1.0e6;
 /// Fastest vehicle the service plans for, m/s (three times the speed of sound: no VTOL aircraft).
 const MAX_SPEED: f64 = 1000.0;
+/// Most rays of a simulated range sensor: a dense 2D lidar has a few thousand.
+const MAX_SENSOR_RAYS: usize = 10_000;
 /// Slowest response lag, s: a vehicle that takes longer to follow a command cannot be planned for
 /// with a braking check that must finish, and a lag of 1e6 s made one cycle step for minutes.
 const MAX_LAG: f64 = 60.0;
@@ -69,6 +71,16 @@ pub fn vehicle(v: &Vehicle) -> Check {
         return Err(ApiError::invalid("vehicle.transition_speed", "must not exceed vehicle.vx_max"));
     }
     positive("vehicle.radius", v.radius)?;
+    if let Some(s) = &v.sensor {
+        positive("vehicle.sensor.fov", s.fov)?;
+        if s.fov > std::f64::consts::TAU + 1e-9 {
+            return Err(ApiError::invalid("vehicle.sensor.fov", format!("{} rad is more than all round (2 pi)", s.fov)));
+        }
+        positive("vehicle.sensor.range", s.range)?;
+        if s.rays == 0 || s.rays > MAX_SENSOR_RAYS {
+            return Err(ApiError::invalid("vehicle.sensor.rays", format!("must be 1 to {MAX_SENSOR_RAYS}, got {}", s.rays)));
+        }
+    }
     for (name, speed) in [("vehicle.vx_max", v.vx_max), ("vehicle.vy_max", v.vy_max)] {
         if speed > MAX_SPEED {
             return Err(ApiError::too_large(name, format!("must be at most {MAX_SPEED} m/s")));

@@ -38,6 +38,22 @@ pub struct Vehicle {
     /// replies when it is the default, so that replies for the lags stay the bytes they were.
     #[serde(skip_serializing_if = "ResponseModel::is_lags")]
     pub model: ResponseModel,
+    /// A range sensor on board (a lidar): in a simulated flight, the planner knows only what it has
+    /// seen so far. Left out: the planner is handed the whole map.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<RangeSensor>,
+}
+
+/// A planar range sensor at the vehicle's centre, looking along its heading.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSensor {
+    /// Field of view, rad, centred on the heading (up to 2 pi, all round).
+    pub fov: f64,
+    /// Farthest return, m.
+    pub range: f64,
+    /// Rays spread evenly over the field of view.
+    pub rays: usize,
 }
 
 /// The response models a request can choose.
@@ -84,6 +100,7 @@ impl Default for Vehicle {
             tau_y: 2.0,
             tau_omega: 0.5,
             model: ResponseModel::Lags,
+            sensor: None,
         }
     }
 }

@@ -21,6 +21,6 @@ pub mod response;
 pub mod state;
 
 pub use braking::{braking_distance_bound, braking_time_bound};
-pub use limits::{G, ResponseModel, Vehicle};
+pub use limits::{G, RangeSensor, ResponseModel, Vehicle};
 pub use response::Response;
 pub use state::{Attitude, Command, Pose, State, Velocity, wrap_angle};

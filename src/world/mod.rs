@@ -11,6 +11,7 @@ mod edt;
 mod field;
 mod navigation;
 mod points;
+pub mod raycast;
 mod shape;
 mod traffic;
 
@@ -45,6 +46,17 @@ impl World {
                 continue;
             }
             best = best.min(o.signed_distance(x, y));
+        }
+        best
+    }
+
+    /// Distance (m) from `(x, y)` to the nearest obstacle, the bounds left out (what a sensor sees).
+    pub fn obstacle_distance(&self, x: f64, y: f64) -> f64 {
+        let mut best = f64::INFINITY;
+        for o in &self.obstacles {
+            if o.aabb().outside_distance(x, y) < best {
+                best = best.min(o.signed_distance(x, y));
+            }
         }
         best
     }
