@@ -58,7 +58,9 @@ fn main() {
 
         let req = hybrid_dwa::scenarios::by_name("narrow-passage").unwrap().request.plan_at_start();
         let body = serde_json::to_string(&req).unwrap();
+        // The engine's reply, and the two the service adds to it (when, and after how long a wait).
         let expected = serde_json::to_string(&Engine::default().plan(&req).unwrap()).unwrap();
+        let stamped = |len: usize| len > expected.len() + r#","computed_at":0,"queued":0"#.len() - 2;
 
         let over_zenoh = |body: String| async {
             let replies = querier.get().payload(body).await.unwrap();
@@ -75,8 +77,8 @@ fn main() {
 
         // Warm up: the map cache, connections, allocators.
         for _ in 0..20 {
-            assert_eq!(over_zenoh(body.clone()).await, expected.len());
-            assert_eq!(over_http(body.clone()).await, expected.len());
+            assert!(stamped(over_zenoh(body.clone()).await), "a plan reply over zenoh");
+            assert!(stamped(over_http(body.clone()).await), "a plan reply over HTTP");
         }
         // The transport alone: a request refused at parsing (no planning, no pool), an error reply.
         let (mut ze, mut he) = (Vec::with_capacity(n), Vec::with_capacity(n));

@@ -217,7 +217,7 @@ fn last_resort(rollouts: &[(Rollout, Score)], order: &[usize], moving: bool) -> 
 fn evade(setup: &RolloutSetup, start: &Pose, start_lb: f64, rollouts: &[(Rollout, Score)], order: &[usize]) -> Option<usize> {
     let cooperative = Traffic { movers: Vec::new(), announced: setup.traffic.announced.clone() };
     let still = RolloutSetup { traffic: &cooperative, traffic_speed: cooperative.top_speed(), ..*setup };
-    let enough = setup.response.vehicle.radius + 1e-6;
+    let enough = setup.response.vehicle.keep_out() + 1e-6;
     let mut order = order.to_vec();
     // A stable sort: within each class, `order`'s ranking stands.
     let class = |i: usize| {

@@ -258,7 +258,7 @@ impl RolloutSetup<'_> {
         mut record: impl FnMut(&State),
         mut next_pose: impl FnMut(usize) -> Pose,
     ) -> Rollout {
-        let radius = self.response.vehicle.radius;
+        let radius = self.response.vehicle.keep_out();
         let field = self.field;
         let mut pose = *start;
         let mut first = *start;
@@ -438,7 +438,7 @@ impl RolloutSetup<'_> {
     /// control period later (with static lower bounds `da`, `db` at its ends)? One test for the
     /// braking check and a rollout's first period.
     fn segment_clear(&self, a: (f64, f64), b: (f64, f64), ta: f64, da: f64, db: f64) -> bool {
-        let radius = self.response.vehicle.radius;
+        let radius = self.response.vehicle.keep_out();
         let lb = |x: f64, y: f64| self.field.lower_bound(x, y);
         da > radius
             && db > radius
@@ -457,7 +457,7 @@ impl RolloutSetup<'_> {
     /// Does no moving obstacle, as predicted, come over the footprint at rest at `p` from time `t`
     /// (s) through the refuge? Distances below `enough` (m) are refined.
     pub fn sheltered(&self, p: (f64, f64), t: f64, enough: f64) -> bool {
-        let radius = self.response.vehicle.radius;
+        let radius = self.response.vehicle.keep_out();
         self.traffic.movers.iter().all(|m| m.segment_clearance(p, t, p, t + self.refuge, enough, CLEARANCE_TOL) > radius)
     }
 
@@ -484,7 +484,7 @@ impl RolloutSetup<'_> {
     /// what a moving obstacle does to a vehicle at rest is beyond any braking (passive safety). The
     /// early "yes" then also needs the nearest one farther than it can come while the vehicle brakes.
     pub fn can_brake(&self, from: &Pose, t_from: f64, fallback: &Command) -> bool {
-        let radius = self.response.vehicle.radius;
+        let radius = self.response.vehicle.keep_out();
         let field = self.field;
         let lb = |x: f64, y: f64| field.lower_bound(x, y);
         let max_steps = braking_steps(&self.response.vehicle, self.response.dt);

@@ -287,3 +287,28 @@ async fn a_flight_with_a_range_sensor_plans_on_what_it_has_seen() {
         assert_eq!((status, e["error"]["field"].as_str()), (400, Some(field)), "{e}");
     }
 }
+
+/// `vehicle.margin`: a hard keep-out beyond the footprint. The flight through the grid's gap keeps
+/// at least that much clearance all along (clearances are still reported from the footprint),
+/// where without it the vehicle passes nearer.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_margin_is_kept_all_along_a_flight() {
+    let s = Server::default().await;
+    let (data, squares) = walled_grid();
+    let body = flight(json!([grid(json!(base64(&data)))]));
+    let (_, _, free) = post(&client(), &s.url("/v1/simulate"), &body).await;
+    let near = free["min_clearance"].as_f64().unwrap();
+    let margin = 2.0;
+    assert!(near < margin, "without a margin the flight passes {near} m from the wall");
+    let mut kept = body.clone();
+    kept["vehicle"] = json!({"margin": margin});
+    let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &kept).await;
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(r["outcome"], "reached", "{}", r["outcome"]);
+    let reported = r["min_clearance"].as_f64().unwrap();
+    assert!(reported >= margin - 1e-6, "the flight came within {reported} m, inside its {margin} m margin");
+    assert!(clearance(&r, &squares, &[]) - RADIUS >= margin - 1e-6);
+    kept["vehicle"]["margin"] = json!(-1);
+    let (status, _, e) = post(&client(), &s.url("/v1/simulate"), &kept).await;
+    assert_eq!((status, e["error"]["field"].as_str()), (400, Some("vehicle.margin")), "{e}");
+}

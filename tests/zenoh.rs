@@ -141,11 +141,12 @@ async fn twenty_states_get_twenty_commands_in_order() {
         publisher.put(state_msg(&req, state, seq, seq == 0)).await.unwrap();
         let s = tokio::time::timeout(WAIT, commands.recv_async()).await.expect("a command in time").unwrap();
         let v = payload(&s);
-        // Exactly the /v1/plan reply for this state, plus seq and instance.
+        // Exactly the /v1/plan reply for this state, plus seq and instance, stamped as the
+        // service stamps every plan (when, and after how long a wait).
         let mut plan = req.plan_at_start();
         plan.state = state;
         let direct = as_received(&Engine::default().plan(&plan).unwrap());
-        let mut stripped = v.clone();
+        let mut stripped = unstamped(&v.to_string());
         stripped.as_object_mut().unwrap().remove("seq");
         stripped.as_object_mut().unwrap().remove("instance");
         assert_eq!(stripped, direct, "seq {seq}");

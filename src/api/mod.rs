@@ -336,7 +336,7 @@ pub const MAX_REPORTED_CLEARANCE: f64 = 1.0e6;
 pub fn planner_for(vehicle: &crate::vehicle::Vehicle, params: &crate::planner::PlannerParams, map: &Map, goal: &crate::rollout::Goal) -> Planner {
     let navigation = crate::objective::composition(params.objective)
         .navigation
-        .then(|| map.navigation(goal.position, vehicle.radius, params.clearance_scale(vehicle), crate::scaling::navigation_spacing(vehicle)));
+        .then(|| map.navigation(goal.position, vehicle.keep_out(), params.clearance_scale(vehicle), crate::scaling::navigation_spacing(vehicle)));
     Planner::with_navigation(vehicle, params, navigation)
 }
 

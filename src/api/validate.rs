@@ -71,6 +71,7 @@ pub fn vehicle(v: &Vehicle) -> Check {
         return Err(ApiError::invalid("vehicle.transition_speed", "must not exceed vehicle.vx_max"));
     }
     positive("vehicle.radius", v.radius)?;
+    non_negative("vehicle.margin", v.margin)?;
     if let Some(s) = &v.sensor {
         positive("vehicle.sensor.fov", s.fov)?;
         if s.fov > std::f64::consts::TAU + 1e-9 {

@@ -189,7 +189,7 @@ impl Arrival {
                 // stalled robots among posts (seed 141, posts 17 -> 11 of 20 arrivals); walking on
                 // regardless left the tiny vehicle at the wall's end.
                 blocked += h;
-                if blocked > 2.0 * self.response.vehicle.radius {
+                if blocked > 2.0 * self.response.vehicle.keep_out() {
                     return None;
                 }
             } else {

@@ -148,10 +148,15 @@ pub fn plan_job(
             });
         }
         let mut reply = engine.plan(&req)?;
-        reply.computed_at = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).ok().map(|d| d.as_secs_f64());
+        reply.computed_at = unix_now();
         reply.queued = Some(waited.as_secs_f64());
         Ok(reply)
     })
+}
+
+/// Seconds since the Unix epoch (UTC), as replies stamp them.
+pub fn unix_now() -> Option<f64> {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).ok().map(|d| d.as_secs_f64())
 }
 
 /// The contract's answer of a full pool (503 with Retry-After on HTTP).

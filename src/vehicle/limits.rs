@@ -30,6 +30,11 @@ pub struct Vehicle {
     pub transition_speed: f64,
     /// Footprint radius, m: clearance is measured from this circle.
     pub radius: f64,
+    /// Keep-out distance beyond the footprint, m: the planner keeps at least this much clearance
+    /// (its braking check proves the footprint widened by it clear), like nav2's inflation radius
+    /// but hard. Clearances are still reported from the footprint. Left out: 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub margin: f64,
     /// Time constants of the response lags, s (ours, not the paper's).
     pub tau_x: f64,
     pub tau_y: f64,
@@ -42,6 +47,17 @@ pub struct Vehicle {
     /// seen so far. Left out: the planner is handed the whole map.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensor: Option<RangeSensor>,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+impl Vehicle {
+    /// Radius (m) of the disc the planner keeps clear: the footprint widened by the margin.
+    pub fn keep_out(&self) -> f64 {
+        self.radius + self.margin
+    }
 }
 
 /// A planar range sensor at the vehicle's centre, looking along its heading.
@@ -96,6 +112,7 @@ impl Default for Vehicle {
             bank_max: 20f64.to_radians(),
             transition_speed: 15.0,
             radius: 1.5,
+            margin: 0.0,
             tau_x: 1.0,
             tau_y: 2.0,
             tau_omega: 0.5,

@@ -39,7 +39,7 @@ impl ClearanceField {
     /// when the map has no bounds (beyond that, the distance to the extent is the bound). The grid
     /// spacing is the finest from `h_min` metres up that keeps the node count under `max_nodes`.
     pub fn build(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> Self {
-        let (domain, h) = Self::grid(world, cap, h_min, max_nodes);
+        let (domain, h, lattice) = Self::grid(world, cap, h_min, max_nodes);
         let w = domain.max[0] - domain.min[0];
         let hgt = domain.max[1] - domain.min[1];
         let nx = (w / h).ceil() as usize + 1;
@@ -73,7 +73,7 @@ impl ClearanceField {
                 }
             }
         }
-        sensed_layer(&mut values, world, &domain, h, (nx, ny), cap);
+        sensed_layer(&mut values, world, lattice, &domain, h, (nx, ny), cap);
         ClearanceField {
             origin: domain.min,
             inv_h: 1.0 / h,
@@ -89,20 +89,22 @@ impl ClearanceField {
         }
     }
 
-    fn grid(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> (Bounds, f64) {
+    /// The field's domain and spacing, and the grid whose lattice they lie on, if one does.
+    fn grid(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> (Bounds, f64, Option<&super::cells::Cells>) {
         let domain = match (&world.bounds, world.extent()) {
             (Some(b), _) => *b,
             (None, Some(e)) => e.expanded(cap),
             (None, None) => Bounds { min: [-1.0, -1.0], max: [1.0, 1.0] },
         };
-        (domain, super::grid_spacing(domain.max[0] - domain.min[0], domain.max[1] - domain.min[1], h_min, max_nodes))
+        let h = super::grid_spacing(domain.max[0] - domain.min[0], domain.max[1] - domain.min[1], h_min, max_nodes);
+        aligned(world, &domain, h, max_nodes).map_or((domain, h, None), |(c, d, h)| (d, h, Some(c)))
     }
 
     /// What [`build`](Self::build) would cost, in distance evaluations weighted by the obstacle's
     /// edge count: checked against a cap before building, so that a map of huge or intricate
     /// obstacles is refused rather than tying up a worker for minutes.
     pub fn build_cost(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> f64 {
-        let (domain, h) = Self::grid(world, cap, h_min, max_nodes);
+        let (domain, h, _) = Self::grid(world, cap, h_min, max_nodes);
         let nodes = ((domain.max[0] - domain.min[0]) / h + 1.0) * ((domain.max[1] - domain.min[1]) / h + 1.0);
         // Two transforms over every node and an exact look-up near the sensed obstacles.
         let sensed = if world.obstacles.iter().any(|o| o.sensed().is_some()) { 4.0 * nodes } else { 0.0 };
@@ -168,13 +170,92 @@ impl ClearanceField {
     }
 }
 
-/// Adds the sensed obstacles to `values`. Every node whose square (of side `h`, centred on it)
+/// The largest occupancy grid of `world` and the field's domain and spacing laid on its lattice: a
+/// spacing `r / m` (m whole) no coarser than `h`, and the domain's corner moved down onto a cell
+/// corner. On such a field every cell corner is a node, and the nearest point of a cell's square
+/// to a node is a node too (the node clamped into the square), so a distance transform of the
+/// nodes in occupied squares gives exact distances, with no search. None if no grid is there or the
+/// finer lattice would pass `max_nodes`.
+fn aligned<'a>(world: &'a World, domain: &Bounds, h: f64, max_nodes: usize) -> Option<(&'a super::cells::Cells, Bounds, f64)> {
+    let cells = world
+        .obstacles
+        .iter()
+        .filter_map(|o| match o.sensed() {
+            Some(Sensed::Cells(c)) => Some(c),
+            _ => None,
+        })
+        .max_by_key(|c| c.width * c.height)?;
+    let r = cells.resolution;
+    let h = r / (r / h - 1e-9).ceil();
+    let snap = |lo: f64, o: f64| o + ((lo - o) / h).floor() * h;
+    let d = Bounds { min: [snap(domain.min[0], cells.origin[0]), snap(domain.min[1], cells.origin[1])], max: domain.max };
+    let nodes = ((d.max[0] - d.min[0]) / h).ceil() * ((d.max[1] - d.min[1]) / h).ceil();
+    (nodes <= max_nodes as f64).then_some((cells, d, h))
+}
+
+/// The aligned grid's share of the field (see [`aligned`]): exact distances at every node, out of
+/// two transforms. A node on a square (closed) of an occupied cell is at 0 or inside; one on no
+/// square of a free cell (nor beyond the grid, where all is free) is inside, at minus its distance
+/// to the nearest node that is.
+fn aligned_layer(values: &mut [f32], cells: &super::cells::Cells, domain: &Bounds, h: f64, (nx, ny): (usize, usize), cap: f64) {
+    let r = cells.resolution;
+    // The cells whose closed squares hold a coordinate g (in cells): one, or two on a cell edge.
+    let around = |g: f64, n: usize| {
+        let k = g.round();
+        let (lo, hi) = if (g - k).abs() < 1e-6 { (k - 1.0, k) } else { (g.floor(), g.floor()) };
+        (lo, hi, n)
+    };
+    let mut on_occupied = vec![false; nx * ny];
+    let mut on_free = vec![false; nx * ny];
+    for i in 0..nx {
+        let (i0, i1, w) = around((domain.min[0] + i as f64 * h - cells.origin[0]) / r, cells.width);
+        for j in 0..ny {
+            let (j0, j1, hgt) = around((domain.min[1] + j as f64 * h - cells.origin[1]) / r, cells.height);
+            let k = i * ny + j;
+            for ci in [i0, i1] {
+                for cj in [j0, j1] {
+                    let inside = ci >= 0.0 && cj >= 0.0 && (ci as usize) < w && (cj as usize) < hgt;
+                    if inside && cells.is_occupied(ci as usize, cj as usize) {
+                        on_occupied[k] = true;
+                    } else {
+                        on_free[k] = true;
+                    }
+                }
+            }
+        }
+    }
+    let to_occupied = distance_transform(&on_occupied, nx, ny);
+    let inside: Vec<bool> = on_free.iter().map(|f| !f).collect();
+    let to_free = inside.iter().any(|&i| i).then(|| distance_transform(&on_free, nx, ny));
+    for (k, v) in values.iter_mut().enumerate() {
+        let d = match &to_free {
+            Some(f) if inside[k] => -(f[k] as f64) * h,
+            _ => to_occupied[k] as f64 * h,
+        };
+        *v = v.min(d.min(cap) as f32);
+    }
+}
+
+/// Adds the sensed obstacles to `values`: the grid the field lies on (`lattice`) exactly, by
+/// [`aligned_layer`]; every other one as follows. Every node whose square (of side `h`, centred on it)
 /// meets a sensed obstacle is a seed, so every obstacle point is within h/sqrt(2) of a seed and a
 /// node at transform distance d is at least d - h/sqrt(2) clear. Nodes inside grid cells take minus
 /// their distance to the nearest node outside every cell (a free point, so no nearer than the
 /// depth). Within `EXACT_BAND` nodes, either way, the exact distance replaces the bound.
-fn sensed_layer(values: &mut [f32], world: &World, domain: &Bounds, h: f64, (nx, ny): (usize, usize), cap: f64) {
-    let sensed: Vec<&Obstacle> = world.obstacles.iter().filter(|o| o.sensed().is_some()).collect();
+fn sensed_layer(values: &mut [f32], world: &World, lattice: Option<&super::cells::Cells>, domain: &Bounds, h: f64, (nx, ny): (usize, usize), cap: f64) {
+    // The grid the field lies on takes the exact transform; the rest the bound and the band.
+    if let Some(cells) = lattice {
+        aligned_layer(values, cells, domain, h, (nx, ny), cap);
+    }
+    let sensed: Vec<&Obstacle> = world
+        .obstacles
+        .iter()
+        .filter(|o| match o.sensed() {
+            Some(Sensed::Cells(c)) => !lattice.is_some_and(|l| std::ptr::eq(l, c)),
+            Some(Sensed::Points(_)) => true,
+            None => false,
+        })
+        .collect();
     if sensed.is_empty() {
         return;
     }
@@ -274,8 +355,13 @@ mod tests {
             Obstacle::new(ObstacleShape::OccupancyGrid { origin: [-10.0, -5.0], resolution: 0.3, width: w, height: hgt, data: GridData(data), occupied_threshold: 65, unknown: Default::default() }).unwrap(),
             Obstacle::new(ObstacleShape::Points { points: (0..200).map(|k| [8.0 + (k as f64 * 0.1).sin() * 5.0, 10.0 + k as f64 * 0.05]).collect() }).unwrap(),
             Obstacle::new(ObstacleShape::Circle { center: [12.0, -8.0], radius: 2.0 }).unwrap(),
+            // A second grid, off the first one's lattice: through the bound and the band.
+            Obstacle::new(ObstacleShape::OccupancyGrid { origin: [-17.03, 10.01], resolution: 0.23, width: 12, height: 9, data: GridData((0..108).map(|k| if k % 5 < 2 { 100 } else { 0 }).collect()), occupied_threshold: 65, unknown: Default::default() }).unwrap(),
         ];
         let world = World::new(obstacles, Some(Bounds { min: [-20.0, -20.0], max: [20.0, 25.0] }));
+        let (domain, spacing, lattice) = ClearanceField::grid(&world, 10.0, 0.1, 1_000_000);
+        assert!(lattice.is_some_and(|c| c.resolution == 0.3) && (spacing - 0.1).abs() < 1e-12, "the field lies on the larger grid");
+        assert!(((domain.min[0] + 10.0) / 0.1 - ((domain.min[0] + 10.0) / 0.1).round()).abs() < 1e-6);
         let h = 0.1;
         let field = ClearanceField::build(&world, 10.0, h, 1_000_000);
         let mut worst_near: f64 = 0.0;
@@ -287,6 +373,18 @@ mod tests {
             assert!(lb <= exact + 1e-9, "at ({x}, {y}) field {lb} > exact {exact}");
             if exact.abs() < 5.0 * h {
                 worst_near = worst_near.max(exact - lb);
+            }
+        }
+        // At the nodes near the obstacles the field holds the exact distance (the lattice's grid by
+        // the transform, the rest through the band).
+        for i in (0..400).step_by(7) {
+            for j in (0..450).step_by(5) {
+                let (x, y) = (domain.min[0] + i as f64 * spacing, domain.min[1] + j as f64 * spacing);
+                let exact = world.distance(x, y);
+                if exact.abs() < 0.5 {
+                    let node = field.lower_bound(x, y) + field.slack();
+                    assert!((node - exact).abs() < 1e-4, "node ({x}, {y}) holds {node}, the exact distance is {exact}");
+                }
             }
         }
         // Within the band only the interpolation's slack and its error remain (as for drawn shapes).

@@ -250,6 +250,7 @@ function sensedWorld() {
 }
 
 const MODE_COLOR = { holonomic: '#1f6fd1', nonholonomic: '#e07b00', hybrid: '#1a9a4b' };
+const SEEN_COLOUR = '#d500f9'; // the page's colour of a lidar's returns (web/js/drawseen.js)
 const outcomeCell = (mode) => `td[data-mode="${mode}"][data-field="outcome"]`;
 const near = (a, b, tol) => Math.abs(a - b) <= tol;
 
@@ -639,6 +640,117 @@ describe('web page', { timeout: 600_000 }, () => {
     // Back to the default: the blank choice leaves the field out, and the service flies the lags.
     await page.selectOption('select[data-field="vehicle.model"]', '');
     assert.equal((await exported()).vehicle.model, undefined);
+  });
+
+  it('flies with a lidar on the vehicle and plays back what it had seen', async () => {
+    // The narrow passage, from the repository's scenario file, uploaded as a person would.
+    const scenario = JSON.parse(fs.readFileSync(path.join(ROOT, 'web', 'scenarios', 'narrow-passage.json'), 'utf8'));
+    await upload('narrow-passage.json', scenario);
+    const tick = '#sensor-on';
+    const field = (name) => `input[data-field="vehicle.sensor.${name}"]`;
+    const fieldValues = async () => {
+      const out = {};
+      for (const k of ['fov', 'range', 'rays']) out[k] = await page.inputValue(field(k));
+      return out;
+    };
+    assert.equal(await page.isChecked(tick), false, 'a scenario without a sensor loaded with the lidar ticked');
+    assert.equal(await page.isDisabled(field('range')), true, 'the sensor fields are live with the sensor off');
+    assert.equal((await exported()).vehicle?.sensor, undefined);
+
+    // Tick it: the defaults, a 270° lidar of 30 m and 270 rays, the fov sent in radians.
+    await page.check(tick);
+    assert.deepEqual(await fieldValues(), { fov: '270', range: '30', rays: '270' });
+    assert.deepEqual((await exported()).vehicle.sensor, { fov: (270 * Math.PI) / 180, range: 30, rays: 270 });
+    // Far enough to see the passage's posts before they are close (30 m at up to 30 m/s is not).
+    await page.fill(field('range'), '80');
+    const sensor = { fov: (270 * Math.PI) / 180, range: 80, rays: 270 };
+    assert.deepEqual((await exported()).vehicle.sensor, sensor);
+
+    // Fly the hybrid mode alone: the request carries the sensor, the reply what it saw.
+    await page.check('#mode-hybrid');
+    for (const m of ['holonomic', 'nonholonomic']) await page.uncheck(`#mode-${m}`);
+    const flownReq = page.waitForRequest((r) => r.url().endsWith('/v1/simulate'));
+    const replied = page.waitForResponse((r) => r.url().endsWith('/v1/simulate'), { timeout: FLY_TIMEOUT });
+    await page.click('#btn-fly');
+    assert.deepEqual(JSON.parse((await flownReq).postData()).vehicle.sensor, sensor);
+    const res = await replied;
+    assert.equal(res.status(), 200, await res.text());
+    const reply = await res.json();
+    await flown(1);
+    const { seen } = reply;
+    const N = seen?.points?.length ?? 0;
+    console.log('lidar flight:', reply.outcome, 'in', reply.time, 's;', N, 'returns, first at', seen?.t?.[0], 's');
+    assert.ok(N > 100, `the reply has ${N} seen points`);
+    assert.equal(seen.t.length, N);
+    assert.ok(seen.t.every((t, k) => k === 0 || t >= seen.t[k - 1]), 'seen.t is not in time order');
+    assert.equal((await page.textContent(outcomeCell('hybrid'))).trim(), reply.outcome);
+    assert.ok(!['collided', 'error'].includes(reply.outcome), `outcome ${reply.outcome}`);
+    // The table and the legend say it flew on what its lidar saw.
+    assert.equal(await page.textContent('#results tr[data-mode="hybrid"] .tag.seen'), 'lidar');
+    const readout = () => page.textContent('#legend [data-seen="hybrid"]');
+    const count = async () => {
+      const m = /^lidar: (\d+) of (\d+) returns seen$/.exec(await readout());
+      assert.ok(m, `the legend reads: ${await readout()}`);
+      return [Number(m[1]), Number(m[2])];
+    };
+
+    // Scrubbed: at the end every return shows; before the first was seen, none; in between, those
+    // seen by then, fewer on the canvas too. The times scrubbed to lie between two returns' times.
+    await pause();
+    const duration = reply.trajectory[reply.trajectory.length - 1].t;
+    await scrub(duration);
+    assert.deepEqual(await count(), [N, N]);
+    const atEnd = await pixelsOf(SEEN_COLOUR, 6);
+    await shot('11-lidar-end');
+    if (seen.t[0] > 0) {
+      await scrub(seen.t[0] / 2);
+      assert.deepEqual(await count(), [0, N]);
+      assert.equal(await pixelsOf(SEEN_COLOUR, 6), 0, 'returns drawn before any was seen');
+    }
+    let k = Math.floor(N / 3);
+    while (k < N && seen.t[k] === seen.t[k - 1]) k += 1;
+    assert.ok(k < N && seen.t[k] < duration, `no time between the returns' times to scrub to (k ${k} of ${N})`);
+    const early = (seen.t[k - 1] + seen.t[k]) / 2;
+    await scrub(early);
+    assert.deepEqual(await count(), [k, N]);
+    const atEarly = await pixelsOf(SEEN_COLOUR, 6);
+    console.log(`seen-coloured pixels: ${atEarly} at ${early.toFixed(2)} s (${k} returns), ${atEnd} at the end (${N})`);
+    assert.ok(atEarly > 0 && atEarly < atEnd, `seen-coloured pixels ${atEarly} at ${early} s, ${atEnd} at the end`);
+    await shot('12-lidar-early');
+
+    // "why?" asks about the map the planner had then: the returns seen by that step, and the bounds.
+    const asked = page.waitForRequest((r) => r.url().endsWith('/v1/plan'));
+    const answered = page.waitForResponse((r) => r.url().endsWith('/v1/plan'));
+    await page.click('button[data-why="hybrid"]');
+    const why = JSON.parse((await asked).postData());
+    assert.equal((await answered).status(), 200);
+    assert.deepEqual(why.world.obstacles.map((o) => o.type), ['points']);
+    const known = why.world.obstacles[0].points.length;
+    assert.ok(known > 0 && known <= k, `the "why" map holds ${known} returns, ${k} were seen by ${early} s`);
+    assert.deepEqual(why.world.obstacles[0].points, seen.points.slice(0, known));
+    assert.deepEqual(why.world.bounds, scenario.request.world.bounds);
+    await page.waitForFunction(() => /candidates admissible/.test(document.querySelector('#why-info').textContent), null, { timeout: 60_000 });
+
+    // A request with a sensor imports with it ticked, and exports it unchanged.
+    const request = { ...(await exported()), vehicle: { ...scenario.request.vehicle, sensor: { fov: 2 * Math.PI, range: 45.5, rays: 720 } } };
+    await upload('lidar-request.json', request);
+    assert.equal(await page.isChecked(tick), true);
+    assert.deepEqual(await fieldValues(), { fov: '360', range: '45.5', rays: '720' });
+    assert.deepEqual((await exported()).vehicle.sensor, request.vehicle.sensor);
+    await page.$eval('#sensor', (e) => e.scrollIntoView({ block: 'center' }));
+    await shot('13-lidar-settings');
+
+    // A fleet flies without it: /v1/fleet refuses a sensor.
+    await page.click('#btn-add-vehicle');
+    const fleet = await exported();
+    assert.equal(await page.textContent('#json-endpoint'), '/v1/fleet');
+    assert.deepEqual(fleet.vehicles.map((v) => v.vehicle.sensor), [undefined, undefined]);
+    await page.click('[data-remove="2"]');
+    assert.deepEqual((await exported()).vehicle.sensor, request.vehicle.sensor);
+
+    // Off again for the steps below: the request has no sensor.
+    await page.uncheck(tick);
+    assert.equal((await exported()).vehicle.sensor, undefined);
   });
 
   it('imports a sensed world, shows its grid, scan and points, and flies through the grid\'s gap', async () => {

@@ -6,7 +6,7 @@ import { createStore } from './store.js';
 import { Camera } from './view.js';
 import { TOOLS, closePolygon, installTools, setTool } from './tools.js';
 import { render } from './render.js';
-import { Settings, weightFields } from './settings.js';
+import { SENSOR, SENSOR_FIELDS, Settings, weightFields } from './settings.js';
 import { SelectionPanel } from './selection.js';
 import { Playback } from './playback.js';
 import { Charts } from './charts.js';
@@ -16,7 +16,7 @@ import { MODES } from './modes.js';
 import { EMPTY_DOC, fromRequest, fromWorld } from './request.js';
 import { createFlights } from './flight.js';
 import { installMapFields } from './mapfields.js';
-import { renderClosest, renderLegend, renderResults } from './results.js';
+import { renderClosest, renderLegend, renderResults, renderSeenCounts } from './results.js';
 import { installVehicles } from './vehicles.js';
 import { clone, fmt, obstacleBox } from './geom.js';
 
@@ -80,6 +80,7 @@ function deleteSelected() {
 const settings = new Settings($('vehicle-fields'), $('planner-fields'), () => {
   store.set({ radius: settings.read().vehicle.radius ?? 1.5 });
 });
+settings.addGroup(SENSOR, { tick: $('sensor-on'), body: $('sensor-fields'), err: $('sensor-error') }, SENSOR_FIELDS);
 new SelectionPanel($('selection-body'), store, deleteSelected);
 installMapFields(store, $('sec-map'), $);
 installVehicles(store, { list: $('vehicle-list'), add: $('btn-add-vehicle'), note: $('fleet-note'), modes: $('modes') });
@@ -106,7 +107,10 @@ function chrome(st, prev) {
     || st.doc.world.obstacles !== prev.doc?.world.obstacles) {
     renderLegend($('legend'), st);
   }
-  if (st.flights !== prev.flights || st.time !== prev.time) charts.draw(st.flights, st.time);
+  if (st.flights !== prev.flights || st.time !== prev.time) {
+    charts.draw(st.flights, st.time);
+    renderSeenCounts($('legend'), st);
+  }
   if (st.closest !== prev.closest) renderClosest($('closest'), $('closest-text'), st);
   if (st.tool !== prev.tool) {
     for (const b of document.querySelectorAll('#toolbar [data-tool]')) b.setAttribute('aria-pressed', String(b.dataset.tool === st.tool));

@@ -8,6 +8,7 @@ import { fleetRequest, simulateRequest } from './request.js';
 import { fieldLabel } from './settings.js';
 import { terms } from './heatmap.js';
 import { stepIndexAt } from './playback.js';
+import { knownWorld } from './seen.js';
 
 /**
  * store: the page's store; settings: the settings panel; playback, heat: those views;
@@ -103,7 +104,10 @@ export function createFlights({ store, settings, playback, heat, els }) {
     const t0 = performance.now();
     const doc = store.get().doc;
     const req = fleetRequest(doc, settings.read(), els.objective.value);
-    els.status.textContent = `flying a fleet of ${doc.vehicles.length}…`;
+    // The fleet's request leaves the sensor out (request.js): say so, so a ticked lidar that did
+    // not fly is not taken for one that did.
+    const unsensed = settings.read().vehicle.sensor ? ' on the true map (a fleet flies without the lidar)' : '';
+    els.status.textContent = `flying a fleet of ${doc.vehicles.length}${unsensed}…`;
     const row = (v, i) => ({ id: `vehicle-${i + 1}`, vehicle: i, mode: v.mode, colour: vehicleColour(i) });
     store.set({ flights: doc.vehicles.map((v, i) => ({ ...row(v, i), pending: true })) });
     const res = await api.fleet(req);
@@ -112,7 +116,7 @@ export function createFlights({ store, settings, playback, heat, els }) {
       els.status.textContent = 'the map changed: that flight was dropped';
       return;
     }
-    els.status.textContent = `done in ${fmt((performance.now() - t0) / 1000, 1)} s`;
+    els.status.textContent = `done in ${fmt((performance.now() - t0) / 1000, 1)} s${unsensed}`;
     const radius = store.get().radius;
     if (!res.ok) {
       store.set({ flights: doc.vehicles.map((v, i) => ({ ...row(v, i), request: req.vehicles[i], error: res.error })) });
@@ -137,7 +141,9 @@ export function createFlights({ store, settings, playback, heat, els }) {
     const mode = f.mode;
     const state = { position: step.position, heading: step.heading, velocity: step.velocity };
     const r = f.request;
-    const req = { vehicle: r.vehicle, planner: r.planner, world: r.world, state, goal: r.goal, evaluation: true };
+    // A sensed flight planned on what it had seen by then: ask about that map, not the true one.
+    const world = f.reply.seen ? knownWorld(r.world, f.reply.seen, step.t) : r.world;
+    const req = { vehicle: r.vehicle, planner: r.planner, world, state, goal: r.goal, evaluation: true };
     const why = { id, index, state, t: step.t };
     store.set({ why });
     playback.pause();

@@ -25,7 +25,7 @@ export class JsonDialog {
     this.els.error.textContent = '';
     const path = this.getPath();
     this.els.endpoint.textContent = path;
-    this.els.what.textContent = path === '/v1/fleet' ? 'every vehicle, each in its mode' : 'mode: the hybrid one when ticked';
+    this.els.what.textContent = path === '/v1/fleet' ? 'every vehicle, each in its mode; a fleet takes no range sensor' : 'mode: the hybrid one when ticked';
     this.els.curl.textContent = `curl -s -X POST ${location.origin}${path} -H 'content-type: application/json' -d @hdwa-request.json`;
     this.els.dialog.showModal();
   }

@@ -1,6 +1,7 @@
 // Draws the map from the state alone: grid, bounds, obstacles (the sensed ones by drawsensed.js),
-// goals, starts, flown trajectories, the vehicles at the playback time, the "why" rollout, the
-// shape being drawn and the selection's handles. A pure function of (canvas context, camera, state).
+// what a flight's lidar had seen by the playback time (drawseen.js), goals, starts, flown
+// trajectories, the vehicles at the playback time, the "why" rollout, the shape being drawn and
+// the selection's handles. A pure function of (canvas context, camera, state).
 
 import { dirOf, fmt, rectCorners } from './geom.js';
 import { drawGrid } from './view.js';
@@ -9,6 +10,7 @@ import { stateAt } from './playback.js';
 import { startColour, goalColour } from './modes.js';
 import { isSensed } from './sensed.js';
 import { drawSensed } from './drawsensed.js';
+import { drawSeen, drawSensorViews } from './drawseen.js';
 
 const SELECTED = '#c2185b';
 
@@ -27,6 +29,8 @@ export function render(ctx, cam, state) {
     else if (o.velocity) drawMoving(ctx, cam, o, state.time || 0, selected, bad);
     else drawObstacle(ctx, cam, o, selected, bad);
   });
+  drawSensorViews(ctx, cam, state);
+  drawSeen(ctx, cam, state);
   const vs = state.doc.vehicles;
   const picked = (kind, v) => sel && sel.kind === kind && sel.vehicle === v;
   // A lone goal keeps its light green disc; a fleet's are tinted with their vehicle's colour.

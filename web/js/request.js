@@ -31,10 +31,17 @@ export function simulateRequest(doc, settings, objective, mode) {
   return req;
 }
 
+/** The vehicle of a fleet: without the range sensor, which /v1/fleet refuses (its vehicles fly
+ * on the true map, each told of the others' paths; a sensed map is one flight's alone). */
+function fleetVehicle(settings) {
+  const { sensor, ...vehicle } = clone(settings.vehicle);
+  return vehicle;
+}
+
 /** The /v1/fleet request of every vehicle, each in its own mode. */
 export function fleetRequest(doc, settings, objective) {
   const vehicles = doc.vehicles.map((v) => ({
-    vehicle: clone(settings.vehicle), planner: plannerFor(settings, objective, v.mode), start: clone(v.start), goal: clone(v.goal),
+    vehicle: fleetVehicle(settings), planner: plannerFor(settings, objective, v.mode), start: clone(v.start), goal: clone(v.goal),
   }));
   const req = { world: world(doc), vehicles };
   if (doc.max_time !== undefined) req.max_time = doc.max_time;

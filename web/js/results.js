@@ -1,10 +1,15 @@
 // What the flights came to, as DOM: the result table under the Fly button, a fleet's closest
 // approach and the map's legend (which also says what the sensed obstacles hold: a grid's cells
-// are too many to read off the map). All drawn from the state alone.
+// are too many to read off the map, and how many returns a flight's lidar had seen by the
+// playback time). All drawn from the state alone.
 
-import { fmt } from './geom.js';
+import { DEG, fmt } from './geom.js';
 import { MODE_LABEL } from './modes.js';
 import { SENSED_LABEL, describeSensed, isSensed } from './sensed.js';
+import { seenCount, seenOf, sensorOf } from './seen.js';
+
+/** A sensor in words: "270° lidar, 30 m, 270 rays". */
+const sensorText = (s) => `${fmt(s.fov / DEG, 0)}° lidar, ${fmt(s.range, 0)} m, ${s.rays} rays`;
 
 /** A colour swatch: a mode's (styled by CSS) or a fleet vehicle's. */
 function swatch(f) {
@@ -35,6 +40,15 @@ export function renderResults(table, state, onWhy) {
     };
     const name = document.createElement('td');
     name.append(swatch(f), f.vehicle === undefined ? f.mode : `${f.vehicle + 1} (${f.mode})`);
+    const sensor = sensorOf(f);
+    if (sensor) {
+      // It flew on what its lidar had seen, not on the map drawn: its numbers are of that flight.
+      const tag = document.createElement('span');
+      tag.className = 'tag seen';
+      tag.textContent = 'lidar';
+      tag.title = `Flew on the map its ${sensorText(sensor)} had seen: ${seenOf(f.reply.seen).n} returns`;
+      name.append(' ', tag);
+    }
     tr.append(name);
     if (f.pending) {
       cell('outcome', 'flying…');
@@ -85,6 +99,16 @@ export function renderLegend(el, state) {
     const who = f.vehicle === undefined ? MODE_LABEL[f.mode] : `Vehicle ${f.vehicle + 1} (${f.mode})`;
     d.append(swatch(f), `${who}: ${f.reply.outcome}, ${fmt(f.reply.time, 1)} s`);
     el.append(d);
+    const sensor = sensorOf(f);
+    if (!sensor) continue;
+    // Filled in by renderSeenCounts as the playback runs.
+    const s = document.createElement('div');
+    s.dataset.seen = f.id;
+    s.title = `${who} flew on the map its ${sensorText(sensor)} had seen`;
+    const sw = document.createElement('i');
+    sw.className = 'sw seen';
+    s.append(sw, document.createElement('span'));
+    el.append(s);
   }
   if (state.why && state.why.reply && state.showPredicted) {
     const d = document.createElement('div');
@@ -97,6 +121,15 @@ export function renderLegend(el, state) {
     d.className = 'muted';
     d.textContent = 'map changed since this flight: fly again';
     el.append(d);
+  }
+}
+
+/** Each sensed flight's legend line: the returns its lidar had seen by the playback time. */
+export function renderSeenCounts(el, state) {
+  for (const f of state.flights) {
+    const span = el.querySelector(`[data-seen="${f.id}"] span`);
+    if (!span) continue;
+    span.textContent = `lidar: ${seenCount(f, state.time)} of ${seenOf(f.reply.seen).n} returns seen`;
   }
 }
 

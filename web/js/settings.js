@@ -31,6 +31,15 @@ export const VEHICLE_FIELDS = [
   ], 'default: lags'),
 ];
 
+// The vehicle's range sensor (a planar lidar at its centre, along its heading): an optional
+// object of the request, sent while its tick is on (Settings.addGroup). Defaults: a 270° lidar.
+export const SENSOR = 'vehicle.sensor';
+export const SENSOR_FIELDS = [
+  F('vehicle.sensor.fov', 'Field of view', '°', DEG, 270 * DEG, 1),
+  F('vehicle.sensor.range', 'Range', 'm', 1, 30),
+  F('vehicle.sensor.rays', 'Rays', '', 1, 270, 0),
+];
+
 export const PLANNER_FIELDS = [
   X('planner.speed_resolution', 'Speed resolution', 'm/s', 1, 'blank: follows the vehicle (1 m/s for the default one)'),
   { ...F('planner.turn_rate_resolution', 'Turn-rate resolution', '°/s', DEG, 1 * DEG, 1), blank: true, hint: 'blank: ω max / 20' },
@@ -40,7 +49,7 @@ export const PLANNER_FIELDS = [
   X('planner.clearance_scale', 'Clearance scale', 'm', 4, 'blank: 8/3 of the footprint radius'),
 ];
 
-const ALL = [...VEHICLE_FIELDS, ...PLANNER_FIELDS];
+const ALL = [...VEHICLE_FIELDS, ...SENSOR_FIELDS, ...PLANNER_FIELDS];
 const WEIGHT = 'planner.weights.';
 const weightField = (name, weight) => F(`${WEIGHT}${name}`, `Weight: ${name}`, '', 1, weight);
 
@@ -81,6 +90,7 @@ export function fieldLabel(path) {
   const f = ALL.find((x) => x.path === path);
   if (f) return f.label;
   if (path.startsWith(WEIGHT)) return weightField(path.slice(WEIGHT.length), 0).label;
+  if (path === SENSOR || path.endsWith(`.${SENSOR}`)) return 'the range sensor';
   const m = /^world\.obstacles\.(\d+)/.exec(path);
   if (m) return `obstacle #${Number(m[1]) + 1}`;
   if (path.startsWith('start')) return 'the start';
@@ -105,6 +115,7 @@ function choice(f) {
 export class Settings {
   constructor(vehicleEl, plannerEl, onChange) {
     this.inputs = new Map();
+    this.groups = new Map(); // path -> { tick, err }: optional objects (addGroup)
     this.onChange = onChange;
     this.build(vehicleEl, VEHICLE_FIELDS);
     this.plannerEl = plannerEl;
@@ -117,6 +128,29 @@ export class Settings {
     this.build(this.plannerEl, fresh);
     const src = this.extra || { vehicle: {}, planner: {} };
     for (const f of fresh) this.fill(this.inputs.get(f.path), src);
+  }
+
+  /**
+   * An optional object of the request at `path` (the vehicle's sensor): `fields` in `body`, sent
+   * while the checkbox `tick` is on and left out while it is off (its fields greyed, keeping
+   * their values for the next tick). err: where an error about the object as a whole shows.
+   */
+  addGroup(path, { tick, body, err }, fields) {
+    this.build(body, fields);
+    this.groups.set(path, { tick, err });
+    tick.dataset.field = path;
+    tick.addEventListener('change', () => {
+      this.showGroups();
+      this.clearErrors();
+      this.onChange?.();
+    });
+    this.showGroups();
+  }
+
+  showGroups() {
+    for (const [path, { tick }] of this.groups) {
+      for (const { f, input } of this.inputs.values()) if (f.path.startsWith(`${path}.`)) input.disabled = !tick.checked;
+    }
   }
 
   build(parent, fields) {
@@ -179,6 +213,8 @@ export class Settings {
     this.extra = JSON.parse(JSON.stringify(src));
     delete this.extra.planner.mode;
     for (const entry of this.inputs.values()) this.fill(entry, src);
+    for (const [path, { tick }] of this.groups) tick.checked = typeof getPath(src, path) === 'object' && getPath(src, path) !== null;
+    this.showGroups();
     this.clearErrors();
   }
 
@@ -209,6 +245,7 @@ export class Settings {
       if (input.dataset.wire === '' || input.dataset.wire === undefined) deletePath(out, f.path);
       else setPath(out, f.path, f.options ? input.dataset.wire : Number(input.dataset.wire));
     }
+    for (const [path, { tick }] of this.groups) if (!tick.checked) deletePath(out, path);
     return out;
   }
 
@@ -221,11 +258,19 @@ export class Settings {
 
   clearErrors() {
     for (const path of this.inputs.keys()) this.clearError(path);
+    for (const { err } of this.groups.values()) err.textContent = '';
   }
 
   /** Show an error under the field named by a dotted path; false when no such field is here. */
   showError(path, message) {
     if (!path) return false;
+    const group = this.groups.get(path);
+    if (group) {
+      group.err.textContent = message;
+      group.tick.closest('details')?.setAttribute('open', '');
+      group.tick.scrollIntoView({ block: 'nearest' });
+      return true;
+    }
     const e = this.inputs.get(path) || [...this.inputs.values()].find((x) => path.startsWith(`${x.f.path}.`));
     if (!e) return false;
     e.err.textContent = message;

@@ -368,11 +368,14 @@ impl Streams {
                 Some(e) => Err(e),
                 None => {
                     self.svc
-                        .run(Lane::Plan, Source::Zenoh, "zenoh/stream", move |engine, _, _| {
+                        .run(Lane::Plan, Source::Zenoh, "zenoh/stream", move |engine, _, waited| {
                             // The world is copied here, on the worker, not on the runtime.
                             let near = others.iter().map(|i| i.on_clock(t)).collect();
                             let req = PlanRequest { vehicle: cx.vehicle, planner: cx.planner, world: (*cx.world).clone(), state, goal: cx.goal, evaluation: false, stamp, deadline: None };
-                            engine.plan_among(&req, near)
+                            let (mut reply, path) = engine.plan_among(&req, near)?;
+                            reply.computed_at = crate::server::unix_now();
+                            reply.queued = Some(waited.as_secs_f64());
+                            Ok((reply, path))
                         })
                         .await
                 }

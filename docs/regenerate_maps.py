@@ -1,0 +1,92 @@
+#!/usr/bin/env python3
+"""Rewrites the figure tables of docs/maps.md from runs, between their <!-- NAME --> and
+<!-- /NAME --> markers:
+
+  python3 docs/regenerate_maps.py bench   # runs `cargo bench --bench maps`, reads criterion's medians
+  python3 docs/regenerate_maps.py suite   # runs `hdwa suite --family barn` with the sensor on and off
+
+`suite` flies target/debug/hdwa (HDWA_BIN overrides it; outcomes are simulated time, so any build
+of the same source gives the same table)."""
+
+import json
+import os
+import pathlib
+import re
+import subprocess
+import sys
+import tempfile
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+DOC = ROOT / "docs" / "maps.md"
+
+# criterion id -> what it measures
+BENCHES = [
+    ("map_build/grid-2000x2000-0.05m/obstacle", "a 2000 x 2000 costmap of 0.05 m cells: the obstacle (cells and their index)"),
+    ("map_build/grid-2000x2000-0.05m/map", "the same, with its clearance field at a 0.25 m robot's spacing (nothing held)"),
+    ("map_build/scan-1000-rays/map", "a 1,000-ray scan: obstacle and field (nothing held)"),
+    ("plan_map/held/narrow-passage", "/v1/plan through the engine, narrow passage, map held"),
+    ("plan_map/new/narrow-passage", "the same, map new to the engine (field and navigation built)"),
+    ("plan_map/held/s-passage", "/v1/plan, s-passage, map held"),
+    ("plan_map/new/s-passage", "the same, map new"),
+    ("plan_new_grid/robot-posts/held", "a robot (0.25 m) among posts, 0.05 m costmap of 240 x 90 cells, map held"),
+    ("plan_new_grid/robot-posts/new", "the same with a new costmap every cycle"),
+]
+
+SEEDS = [1, 2, 3]
+MAPS = 20
+# The BARN robot without its sensor: `hdwa suite --vehicle` replaces the family's vehicle.
+NO_SENSOR = {"vx_max": 2, "vx_min": 0, "vy_max": 1, "ax_max": 1, "ay_max": 1, "omega_max": 1.57, "omega_dot_max": 3,
+             "transition_speed": 1, "radius": 0.333, "tau_x": 0.5, "tau_y": 0.7, "tau_omega": 0.3}
+
+
+def replace(name, table):
+    text = DOC.read_text()
+    pattern = re.compile(rf"(<!-- {name} -->\n).*?(<!-- /{name} -->)", re.S)
+    if not pattern.search(text):
+        sys.exit(f"docs/maps.md has no <!-- {name} --> ... <!-- /{name} --> markers")
+    DOC.write_text(pattern.sub(lambda m: m.group(1) + table + m.group(2), text))
+
+
+def fmt(ns):
+    return f"{ns / 1e6:.1f} ms" if ns >= 1e5 else f"{ns / 1e3:.0f} us"
+
+
+def bench():
+    subprocess.run(["cargo", "bench", "--bench", "maps"], cwd=ROOT, check=True)
+    rows = ["| bench | what | median |", "|---|---|---|"]
+    for bid, what in BENCHES:
+        est = json.loads((ROOT / "target" / "criterion" / bid / "new" / "estimates.json").read_text())
+        rows.append(f"| `{bid}` | {what} | {fmt(est['median']['point_estimate'])} |")
+    replace("bench", "\n".join(rows) + "\n")
+
+
+def suite():
+    hdwa = os.environ.get("HDWA_BIN", str(ROOT / "target" / "debug" / "hdwa"))
+    totals = {}
+    for label, extra in [("sensor on", []), ("sensor off (whole map)", ["--vehicle", json.dumps(NO_SENSOR)])]:
+        for seed in SEEDS:
+            with tempfile.NamedTemporaryFile(suffix=".csv") as out:
+                subprocess.run([hdwa, "suite", "--seed", str(seed), "--maps", str(MAPS), "--family", "barn", "--threads", "2",
+                                "--flights", out.name, *extra], cwd=ROOT, check=True, capture_output=True)
+                csv = pathlib.Path(out.name).read_text()
+            for line in csv.splitlines():
+                f = line.split(",")
+                if len(f) < 7 or f[0] != "barn":
+                    continue
+                t = totals.setdefault((label, f[2]), {"n": 0, "reached": 0, "collided": 0, "ratios": []})
+                t["n"] += 1
+                t["reached"] += f[3] == "reached"
+                t["collided"] += f[3] == "collided"
+                if f[3] == "reached":
+                    t["ratios"].append(float(f[4]) / float(f[6]))
+    rows = ["| map | mode | reached | collided | median time / t_lb (reached) |", "|---|---|---|---|---|"]
+    for (label, mode), t in totals.items():
+        r = sorted(t["ratios"])
+        median = r[len(r) // 2] if r else float("nan")
+        rows.append(f"| {label} | {mode} | {t['reached']}/{t['n']} | {t['collided']} | {median:.2f} |")
+    seeds = ", ".join(map(str, SEEDS))
+    replace("suite", f"`hdwa suite --family barn --maps {MAPS}`, seeds {seeds}:\n\n" + "\n".join(rows) + "\n")
+
+
+if __name__ == "__main__":
+    {"bench": bench, "suite": suite}[sys.argv[1] if len(sys.argv) > 1 else sys.exit(__doc__)]()
