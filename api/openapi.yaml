@@ -215,7 +215,7 @@ components:
         tau_y: { type: number, exclusiveMinimum: 0, maximum: 60, default: 2.0, description: "Lateral-speed response time constant, s." }
         tau_omega: { type: number, exclusiveMinimum: 0, maximum: 60, default: 0.5, description: "Turn-rate response time constant, s." }
         model: { enum: [lags, state_space], default: lags, description: "The response model (README, 'The state-space model'). lags (default): a rate-limited first-order lag per channel (tau_x, tau_y, tau_omega). state_space: the paper's lateral-directional model (Eq. 1 at hover, Eq. 3 in forward flight) with a Yamaha R-MAX's hover derivatives, closed by TRC and yaw-rate loops below transition_speed and bank-to-turn with turn coordination above it; tau_y and tau_omega set its loop time constants, and its bank and roll rate are carried by the simulator but not on the wire (a state from the wire starts at trim). Each candidate then steps the whole model: a hybrid cycle costs several times as much. Left out of replies when lags." }
-        margin: { type: number, minimum: 0, default: 0, maximum: 1000000, description: "Keep-out distance beyond the footprint, m: the planner keeps at least this much clearance (its braking check proves the footprint widened by it clear), like nav2's inflation radius but hard. Clearances are still reported from the footprint; a state inside the margin is planned out of it, not refused." }
+        margin: { type: number, minimum: 0, default: 0, maximum: 1000000, description: "Keep-out distance beyond the footprint, m (at most ten footprint radii; 413 past it): the planner keeps at least this much clearance (its braking check proves the footprint widened by it clear), like nav2's inflation radius but hard. Clearances are still reported from the footprint; a state inside the margin is planned out of it, not refused." }
         sensor:
           type: object
           additionalProperties: false
@@ -371,7 +371,7 @@ components:
         goal: { $ref: "#/components/schemas/Goal" }
         evaluation: { type: boolean, default: false, description: "Also return every evaluated candidate with its terms (the evaluation map; with the default coarse-to-fine search, the candidates it reached)." }
         stamp: { type: number, minimum: 0, maximum: 1.0e11, description: "When the state was measured, seconds since the Unix epoch (UTC); echoed in the reply." }
-        deadline: { type: number, exclusiveMinimum: 0, maximum: 60, description: "Longest wait for a planning thread, s (at most the service's deadline, 60 s by default): a plan that cannot start within it is answered 504 timeout naming `deadline`. Left out: three control periods (3 * planner.dt). Plans run on threads of their own, never behind simulations or fleets." }
+        deadline: { type: number, minimum: 0.01, maximum: 60, description: "Longest wait for a planning thread, s (0.01 s, the shortest dt, to the service's deadline, 60 s by default): a plan that cannot start within it is answered 504 timeout naming `deadline`. Left out: three control periods (3 * planner.dt). Plans run on threads of their own, never behind simulations or fleets." }
     SimulateRequest:
       type: object
       additionalProperties: false

@@ -756,6 +756,13 @@ mod tests {
         let reply = Engine::default().simulate(&req, None).unwrap();
         assert_eq!(reply.outcome, Outcome::Reached);
         assert!(reply.seen.is_some_and(|s| !s.points.is_empty()));
+        // Planning on the returns alone, this robot turned round a post into one the first had
+        // hidden (collided at 6.0 s); it may count only on space its rays have swept.
+        let mut req = generate(Family::Barn, 1, 8).request;
+        req.planner.mode = Mode::Nonholonomic;
+        let reply = Engine::default().simulate(&req, None).unwrap();
+        assert_ne!(reply.outcome, Outcome::Collided, "min clearance {}", reply.min_clearance);
+        assert!(reply.min_clearance > 0.0);
     }
 
     #[test]

@@ -100,13 +100,13 @@ async fn a_plan_that_cannot_start_within_its_deadline_is_refused_not_answered_la
     }
     assert!(started(), "the slow plan never started");
     let mut quick = plan_request("aligned");
-    quick["deadline"] = json!(0.001);
+    quick["deadline"] = json!(0.01);
     let (status, _, r) = post(&c, &s.url("/v1/plan"), &quick).await;
     assert_eq!((status, r["error"]["field"].as_str()), (504, Some("deadline")), "{r}");
     let (status, _, r) = slow_job.await.unwrap();
     assert_eq!(status, 200, "{r}");
     // Bad deadlines and stamps are refused by name.
-    for (field, value) in [("deadline", json!(0)), ("deadline", json!(1e6)), ("stamp", json!(-1))] {
+    for (field, value) in [("deadline", json!(0)), ("deadline", json!(0.005)), ("deadline", json!(1e6)), ("stamp", json!(-1))] {
         let mut body = plan_request("aligned");
         body[field] = value;
         let (status, _, r) = post(&c, &s.url("/v1/plan"), &body).await;

@@ -154,3 +154,33 @@ async fn a_state_assuming_another_context_is_refused_naming_context() {
     assert_eq!(st.send(msg(3, v2)).await.expect("context 2 resent")["context"], 2);
     t.close().await;
 }
+
+/// A stored context takes what the vehicle's sensors see with each state (`sensed`): it replaces
+/// the world's sensed obstacles and keeps its drawn shapes and bounds, without the world resent.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_stored_world_takes_sensed_updates_without_being_resent() {
+    let port = free_port();
+    let (_svc, t) = instance("r5", "only", port, &[]).await;
+    let a = Station::new(port, "r5", "a").await;
+    let first = a.send(msg(0, context())).await.expect("the context is stored");
+    // A point set straight ahead of the vehicle (the aligned start heads north at [0, 0]): the
+    // same state, planned on the updated world, gets another command.
+    let ahead: Vec<[f64; 2]> = (0..40).map(|k| [25.0, -10.0 + k as f64 * 0.5]).collect();
+    let seen = a.send(msg(1, json!({"sensed": [{"type": "points", "points": ahead}]}))).await.expect("planned on the update");
+    assert_ne!(seen["command"], first["command"], "the sensed wall changed nothing");
+    let held = t.stream_stats().context_bytes;
+    // The next update replaces the last one: an empty scan leaves the drawn world alone.
+    let cleared = a.send(msg(2, json!({"sensed": []}))).await.expect("planned on the drawn world");
+    assert_eq!(cleared["command"], first["command"]);
+    assert!(t.stream_stats().context_bytes < held, "the update's points were let go");
+    // A drawn shape is no sensed obstacle; a bad grid is named inside `sensed`.
+    let e = a.send(msg(3, json!({"sensed": [{"type": "circle", "center": [30, 0], "radius": 1}]}))).await.unwrap_err();
+    assert_eq!(field(&e), "sensed.0", "{e}");
+    let e = a.send(msg(4, json!({"sensed": [{"type": "occupancy_grid", "origin": [20, -5], "resolution": 1, "width": 3, "height": 3, "data": [0, 100]}]}))).await.unwrap_err();
+    assert_eq!(field(&e), "sensed.0.data", "{e}");
+    // Without a stored world there is nothing to update.
+    let b = Station::new(port, "r5", "b").await;
+    let e = b.send(msg(0, json!({"sensed": []}))).await.unwrap_err();
+    assert_eq!(field(&e), "world", "{e}");
+    t.close().await;
+}

@@ -52,6 +52,7 @@ impl Aircraft {
             context: None,
             goal: first.then_some(self.goal),
             world: first.then(|| world.clone()),
+            sensed: None,
             vehicle: first.then(|| self.vehicle.clone()),
             planner: first.then(|| self.planner.clone()),
         };

@@ -169,7 +169,7 @@ impl Engine {
     fn prepare(&self, vehicle: &crate::vehicle::Vehicle, planner: &crate::planner::PlannerParams, world: &WorldSpec) -> Result<(Arc<Map>, Traffic), ApiError> {
         validate::vehicle(vehicle)?;
         validate::planner(planner, vehicle, &self.limits)?;
-        let map = self.map(world, planner.clearance_horizon(vehicle) + vehicle.radius, crate::scaling::field_spacing(vehicle))?;
+        let map = self.map(world, planner.clearance_horizon(vehicle) + vehicle.keep_out(), crate::scaling::field_spacing(vehicle))?;
         Ok((map, traffic(world)?))
     }
 
@@ -187,8 +187,10 @@ impl Engine {
             }
         }
         if let Some(d) = req.deadline {
-            if !(d.is_finite() && d > 0.0 && d <= cap) {
-                return Err(ApiError::invalid("deadline", format!("must be a number of seconds above 0 and at most {cap} (the service's deadline), got {d}")));
+            // Under the shortest control period the service plans for, a deadline would refuse
+            // plans that merely took their turn.
+            if !(d.is_finite() && d >= MIN_DEADLINE && d <= cap) {
+                return Err(ApiError::invalid("deadline", format!("must be a number of seconds from {MIN_DEADLINE} to {cap} (the service's deadline), got {d}")));
             }
         }
         // The default follows planner.dt, which the plan itself validates.
@@ -321,6 +323,9 @@ fn traffic(world: &WorldSpec) -> Result<Traffic, ApiError> {
     }
     Ok(Traffic::new(movers))
 }
+
+/// Shortest plan deadline a request may give, s: the shortest `planner.dt`.
+pub const MIN_DEADLINE: f64 = 0.01;
 
 /// The clearance field's reach (m) for a wanted one: rounded up to 10 m, so that nearby settings
 /// share one map.

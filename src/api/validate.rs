@@ -16,6 +16,8 @@ type Check = Result<(), ApiError>;
 const MAX_MAGNITUDE: f64 = 1.0e6;
 /// Fastest vehicle the service plans for, m/s (three times the speed of sound: no VTOL aircraft).
 const MAX_SPEED: f64 = 1000.0;
+/// Widest keep-out margin, in footprint radii.
+const MAX_MARGIN_RADII: f64 = 10.0;
 /// Most rays of a simulated range sensor: a dense 2D lidar has a few thousand.
 const MAX_SENSOR_RAYS: usize = 10_000;
 /// Slowest response lag, s: a vehicle that takes longer to follow a command cannot be planned for
@@ -72,6 +74,11 @@ pub fn vehicle(v: &Vehicle) -> Check {
     }
     positive("vehicle.radius", v.radius)?;
     non_negative("vehicle.margin", v.margin)?;
+    // A keep-out wider than this is no margin but another vehicle: it sizes the field's reach and
+    // the navigation function's search from a pocket, whose cost grows with it.
+    if v.margin > MAX_MARGIN_RADII * v.radius {
+        return Err(ApiError::too_large("vehicle.margin", format!("must be at most {MAX_MARGIN_RADII} footprint radii ({} m), got {} m", MAX_MARGIN_RADII * v.radius, v.margin)));
+    }
     if let Some(s) = &v.sensor {
         positive("vehicle.sensor.fov", s.fov)?;
         if s.fov > std::f64::consts::TAU + 1e-9 {

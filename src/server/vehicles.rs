@@ -196,6 +196,18 @@ impl Store {
             );
             return Filed::Refused(ApiError::invalid("seq", text));
         }
+        // A sensed update replaces the sensed part of the world stored (or sent with it).
+        let msg = match msg.sensed.clone() {
+            None => msg,
+            Some(sensed) => {
+                let Some(base) = msg.world.clone().or_else(|| e.world.as_deref().cloned()) else {
+                    let text = format!("no world known for vehicle `{id}` to update with `sensed`: send world and goal first");
+                    return Filed::Refused(ApiError::invalid("world", text));
+                };
+                let obstacles = base.obstacles.into_iter().filter(|o| !o.shape.is_sensed()).chain(sensed).collect();
+                StateMessage { world: Some(WorldSpec { obstacles, bounds: base.bounds }), sensed: None, ..msg }
+            }
+        };
         let new_bytes = msg.world.as_ref().map(world_bytes);
         if let Some(n) = new_bytes {
             let total = self.bytes - e.world_bytes + n;
@@ -323,7 +335,7 @@ mod tests {
     }
 
     fn state(seq: u64) -> StateMessage {
-        StateMessage { state: StateSpec { position: [0.0, 0.0], heading: 0.0, velocity: crate::vehicle::Velocity::ZERO }, seq: Some(seq), stamp: None, context: None, goal: None, world: None, vehicle: None, planner: None }
+        StateMessage { state: StateSpec { position: [0.0, 0.0], heading: 0.0, velocity: crate::vehicle::Velocity::ZERO }, seq: Some(seq), stamp: None, context: None, goal: None, world: None, sensed: None, vehicle: None, planner: None }
     }
 
     fn first(seq: u64) -> StateMessage {

@@ -109,6 +109,7 @@ pub fn state_msg(req: &SimulateRequest, state: StateSpec, seq: u64, first: bool)
         context: None,
         goal: first.then_some(req.goal),
         world: first.then(|| req.world.clone()),
+        sensed: None,
         vehicle: first.then(|| req.vehicle.clone()),
         planner: first.then(|| req.planner.clone()),
     };

@@ -30,6 +30,11 @@ pub struct StateMessage {
     pub goal: Option<Goal>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub world: Option<WorldSpec>,
+    /// What the vehicle's sensors see now (occupancy grids, scans, point sets): replaces the sensed
+    /// obstacles of the stored world, whose drawn shapes and bounds stay, so that a new scan or
+    /// costmap each cycle does not resend the world.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensed: Option<Vec<crate::api::ObstacleSpec>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vehicle: Option<Vehicle>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -39,7 +44,7 @@ pub struct StateMessage {
 impl StateMessage {
     /// Whether the message sets any part of the vehicle's context.
     pub fn sets_context(&self) -> bool {
-        self.goal.is_some() || self.world.is_some() || self.vehicle.is_some() || self.planner.is_some()
+        self.goal.is_some() || self.world.is_some() || self.sensed.is_some() || self.vehicle.is_some() || self.planner.is_some()
     }
 }
 

@@ -257,6 +257,16 @@ impl Streams {
             if let Err(e) = self.svc.engine.check_context(&vehicle, &planner, msg.world.as_ref()) {
                 return refuse(e, seq);
             }
+            if let Some(sensed) = &msg.sensed {
+                if let Some(i) = sensed.iter().position(|o| !o.shape.is_sensed()) {
+                    return refuse(ApiError::invalid(format!("sensed.{i}"), "takes occupancy grids, scans and point sets only: drawn shapes go in `world`"), seq);
+                }
+                let update = crate::api::WorldSpec { obstacles: sensed.clone(), bounds: None };
+                if let Err(e) = self.svc.engine.check_context(&vehicle, &planner, Some(&update)) {
+                    let field = e.field.as_deref().map(|f| f.replacen("world.obstacles", "sensed", 1));
+                    return refuse(ApiError { field, ..e }, seq);
+                }
+            }
         }
         let filed = self.store().file(id, msg, owns, Instant::now(), unix_now());
         match filed {
