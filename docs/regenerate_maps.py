@@ -3,6 +3,7 @@
 <!-- /NAME --> markers:
 
   python3 docs/regenerate_maps.py bench   # runs `cargo bench --bench maps`, reads criterion's medians
+  python3 docs/regenerate_maps.py bench-table   # the same table from criterion's last run
   python3 docs/regenerate_maps.py suite   # runs `hdwa suite --family barn` with the sensor on and off
 
 `suite` flies target/debug/hdwa (HDWA_BIN overrides it; outcomes are simulated time, so any build
@@ -19,17 +20,17 @@ import tempfile
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "maps.md"
 
-# criterion id -> what it measures
+# criterion's folder under target/criterion (a bench_function's "/" becomes "_") -> what it measures
 BENCHES = [
-    ("map_build/grid-2000x2000-0.05m/obstacle", "a 2000 x 2000 costmap of 0.05 m cells: the obstacle (cells and their index)"),
-    ("map_build/grid-2000x2000-0.05m/map", "the same, with its clearance field at a 0.25 m robot's spacing (nothing held)"),
-    ("map_build/scan-1000-rays/map", "a 1,000-ray scan: obstacle and field (nothing held)"),
+    ("map_build/grid-2000x2000-0.05m_obstacle", "a 2000 x 2000 costmap of 0.05 m cells: the obstacle (cells and their index)"),
+    ("map_build/grid-2000x2000-0.05m_map", "the same, with its clearance field at a 0.25 m robot's spacing (nothing held)"),
+    ("map_build/scan-1000-rays_map", "a 1,000-ray scan: obstacle and field (nothing held)"),
     ("plan_map/held/narrow-passage", "/v1/plan through the engine, narrow passage, map held"),
     ("plan_map/new/narrow-passage", "the same, map new to the engine (field and navigation built)"),
     ("plan_map/held/s-passage", "/v1/plan, s-passage, map held"),
     ("plan_map/new/s-passage", "the same, map new"),
-    ("plan_new_grid/robot-posts/held", "a robot (0.25 m) among posts, 0.05 m costmap of 240 x 90 cells, map held"),
-    ("plan_new_grid/robot-posts/new", "the same with a new costmap every cycle"),
+    ("plan_new_grid/robot-posts_held", "a robot (0.25 m) among posts, 0.05 m costmap of 240 x 90 cells, map held"),
+    ("plan_new_grid/robot-posts_new", "the same with a new costmap every cycle"),
 ]
 
 SEEDS = [1, 2, 3]
@@ -53,6 +54,11 @@ def fmt(ns):
 
 def bench():
     subprocess.run(["cargo", "bench", "--bench", "maps"], cwd=ROOT, check=True)
+    bench_table()
+
+
+def bench_table():
+    """The table from criterion's last run, without running it."""
     rows = ["| bench | what | median |", "|---|---|---|"]
     for bid, what in BENCHES:
         est = json.loads((ROOT / "target" / "criterion" / bid / "new" / "estimates.json").read_text())
@@ -89,4 +95,4 @@ def suite():
 
 
 if __name__ == "__main__":
-    {"bench": bench, "suite": suite}[sys.argv[1] if len(sys.argv) > 1 else sys.exit(__doc__)]()
+    {"bench": bench, "bench-table": bench_table, "suite": suite}[sys.argv[1] if len(sys.argv) > 1 else sys.exit(__doc__)]()
