@@ -257,6 +257,8 @@ async fn a_flight_with_a_range_sensor_plans_on_what_it_has_seen() {
     let (data, squares) = walled_grid();
     let mut body = flight(json!([grid(json!(base64(&data)))]));
     body["vehicle"] = json!({"sensor": {"fov": 270f64.to_radians(), "range": 40.0, "rays": 270}});
+    // Its maps are rebuilt every cycle, so its cycles are capped (see below): a minute is plenty.
+    body["max_time"] = json!(60);
     let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &body).await;
     assert_eq!(status, 200, "{r}");
     assert_eq!(r["outcome"], "reached", "{}", r["outcome"]);
@@ -276,6 +278,12 @@ async fn a_flight_with_a_range_sensor_plans_on_what_it_has_seen() {
     let (_, _, whole) = post(&client(), &s.url("/v1/simulate"), &flight(json!([grid(json!(base64(&data)))]))).await;
     assert!(whole.get("seen").is_none());
     assert_ne!(whole["trajectory"], r["trajectory"]);
+    // A sensed flight rebuilds its maps every cycle: one that could take too long is refused first.
+    let mut long = body.clone();
+    long["max_time"] = json!(900);
+    long["planner"]["dt"] = json!(0.05);
+    let (status, _, e) = post(&client(), &s.url("/v1/simulate"), &long).await;
+    assert_eq!((status, e["error"]["field"].as_str()), (413, Some("vehicle.sensor")), "{e}");
     // A sensor that cannot be built is refused by name.
     for (field, sensor) in [
         ("vehicle.sensor.fov", json!({"fov": 7.0, "range": 30, "rays": 10})),

@@ -222,6 +222,13 @@ impl Engine {
         validate::goal(&req.goal, &map.world)?;
         validate::max_time(req.max_time, req.planner.dt, &self.limits)?;
         if let Some(sensor) = req.vehicle.sensor {
+            let work = sensing::work(req, &sensor);
+            if work > sensing::MAX_SENSED_WORK {
+                return Err(ApiError::too_large(
+                    "vehicle.sensor",
+                    format!("a flight on what the sensor sees rebuilds its maps every cycle: {work:.1e} node visits for max_time / dt cycles, over the cap of {:.1e}: shorten max_time, raise planner.dt or use fewer rays", sensing::MAX_SENSED_WORK),
+                ));
+            }
             let (flight, objective, seen) = sensing::fly(self, req, &map, &traffic, sensor, cancel);
             let mut reply = simulate_reply(&objective, &flight);
             reply.seen = Some(Seen { points: seen.points, t: seen.t });

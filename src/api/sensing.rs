@@ -99,14 +99,36 @@ impl Swept {
     }
 }
 
-/// Most cells of the swept grid: as many as one request's costmap may hold.
-const SWEPT_CELLS: f64 = 4.0e6;
+/// Nodes of the maps a sensed flight builds each cycle (and cells of its swept grid): on a map
+/// larger than this at the footprint's field spacing, both are coarser, so that a cycle costs a
+/// few milliseconds whatever the map (the field's slack grows with the spacing).
+const SENSED_NODES: f64 = 250_000.0;
+
+/// Work a sensed flight may take, in node visits (cycles x (three maps' worth of nodes + 64 tracer
+/// steps per ray)): about half a minute of one core, well under the service's deadline. Measured:
+/// the narrow passage with a 270-ray lidar, 80 cycles of 7.7e5 visits in 4.2 s (1.5e7 a second).
+pub const MAX_SENSED_WORK: f64 = 4.0e8;
+
+/// What [`fly`] may cost at most, in node visits, for `max_time` / `dt` cycles.
+pub fn work(req: &SimulateRequest, sensor: &RangeSensor) -> f64 {
+    let area = area(req, sensor);
+    let side = spacing(&area, crate::scaling::field_spacing(&req.vehicle));
+    let nodes = (area.max[0] - area.min[0]) * (area.max[1] - area.min[1]) / (side * side);
+    (req.max_time / req.planner.dt).ceil() * (3.0 * nodes + 64.0 * sensor.rays as f64)
+}
+
+/// The spacing (m) of a sensed flight's maps over `area`: the field's, or coarser on a large map.
+fn spacing(area: &Bounds, field: f64) -> f64 {
+    let (w, h) = (area.max[0] - area.min[0], area.max[1] - area.min[1]);
+    // A little over the node count's square root, so that the field's own spacing rule (which
+    // keeps 1 % to spare) lands on this one and the field lies on the swept grid's lattice.
+    field.max((w * h / SENSED_NODES).sqrt() * 1.05)
+}
 
 impl Seen {
-    /// Nothing seen yet over `area`, in cells no coarser than `side` allows within the cap.
+    /// Nothing seen yet over `area`, in cells of `side` m.
     fn new(cell: f64, area: Bounds, side: f64) -> Self {
         let (w, h) = (area.max[0] - area.min[0], area.max[1] - area.min[1]);
-        let side = side.max((w * h / SWEPT_CELLS).sqrt());
         let (width, height) = ((w / side).ceil().max(1.0) as usize, (h / side).ceil().max(1.0) as usize);
         let swept = Swept { origin: area.min, side, width, height, empty: vec![false; width * height] };
         Seen { cell, index: HashMap::new(), points: Vec::new(), t: Vec::new(), swept }
@@ -179,9 +201,10 @@ fn planner(vehicle: &Vehicle, req: &SimulateRequest, guide: &Map) -> Planner {
 /// Flies `req` with `sensor`, refereed against `truth`: the flight, the objective it was scored
 /// with (for the reply's term names) and what the sensor saw.
 pub fn fly(engine: &Engine, req: &SimulateRequest, truth: &Map, traffic: &Traffic, sensor: RangeSensor, cancel: Option<&AtomicBool>) -> (Flight, Objective, Seen) {
-    let spacing = crate::scaling::field_spacing(&req.vehicle).max(engine.limits.field_spacing);
+    let area = area(req, &sensor);
+    let spacing = spacing(&area, crate::scaling::field_spacing(&req.vehicle).max(engine.limits.field_spacing));
     let reach = super::field_reach(req.planner.clearance_horizon(&req.vehicle) + req.vehicle.keep_out());
-    let mut seen = Seen::new(spacing / 2.0, area(req, &sensor), spacing);
+    let mut seen = Seen::new(spacing / 2.0, area, spacing);
     let start = State::from(&req.start);
     let radius = req.vehicle.radius;
     seen.look(&truth.world, &start, &sensor, radius, 0.0);

@@ -665,6 +665,11 @@ describe('web page', { timeout: 600_000 }, () => {
     await page.fill(field('range'), '80');
     const sensor = { fov: (270 * Math.PI) / 180, range: 80, rays: 270 };
     assert.deepEqual((await exported()).vehicle.sensor, sensor);
+    // A flight on what the sensor sees rebuilds its maps every cycle, so the service caps its
+    // cycles (max_time / dt): a minute is four times what this one takes.
+    await page.fill('#max-time', '60');
+    await page.dispatchEvent('#max-time', 'change');
+    assert.equal((await exported()).max_time, 60);
 
     // Fly the hybrid mode alone: the request carries the sensor, the reply what it saw.
     await page.check('#mode-hybrid');
@@ -673,6 +678,7 @@ describe('web page', { timeout: 600_000 }, () => {
     const replied = page.waitForResponse((r) => r.url().endsWith('/v1/simulate'), { timeout: FLY_TIMEOUT });
     await page.click('#btn-fly');
     assert.deepEqual(JSON.parse((await flownReq).postData()).vehicle.sensor, sensor);
+    assert.equal(JSON.parse((await flownReq).postData()).max_time, 60);
     const res = await replied;
     assert.equal(res.status(), 200, await res.text());
     const reply = await res.json();
