@@ -667,8 +667,8 @@ describe('web page', { timeout: 600_000 }, () => {
     assert.deepEqual((await exported()).vehicle.sensor, sensor);
     // A flight on what the sensor sees rebuilds its maps every cycle, so the service caps its
     // cycles (max_time / dt): a minute is four times what this one takes.
-    await page.fill('#max-time', '60');
-    await page.dispatchEvent('#max-time', 'change');
+    // (The field sits in a closed panel: set it as the panel would.)
+    await page.$eval('#max-time', (el) => { el.value = '60'; el.dispatchEvent(new Event('change')); });
     assert.equal((await exported()).max_time, 60);
 
     // Fly the hybrid mode alone: the request carries the sensor, the reply what it saw.
