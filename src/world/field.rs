@@ -200,21 +200,20 @@ fn aligned<'a>(world: &'a World, domain: &Bounds, h: f64, max_nodes: usize) -> O
 fn aligned_layer(values: &mut [f32], cells: &super::cells::Cells, domain: &Bounds, h: f64, (nx, ny): (usize, usize), cap: f64) {
     let r = cells.resolution;
     // The cells whose closed squares hold a coordinate g (in cells): one, or two on a cell edge.
-    let around = |g: f64, n: usize| {
+    let around = |g: f64| {
         let k = g.round();
-        let (lo, hi) = if (g - k).abs() < 1e-6 { (k - 1.0, k) } else { (g.floor(), g.floor()) };
-        (lo, hi, n)
+        if (g - k).abs() < 1e-6 { (k - 1.0, k) } else { (g.floor(), g.floor()) }
     };
     let mut on_occupied = vec![false; nx * ny];
     let mut on_free = vec![false; nx * ny];
     for i in 0..nx {
-        let (i0, i1, w) = around((domain.min[0] + i as f64 * h - cells.origin[0]) / r, cells.width);
+        let (i0, i1) = around((domain.min[0] + i as f64 * h - cells.origin[0]) / r);
         for j in 0..ny {
-            let (j0, j1, hgt) = around((domain.min[1] + j as f64 * h - cells.origin[1]) / r, cells.height);
+            let (j0, j1) = around((domain.min[1] + j as f64 * h - cells.origin[1]) / r);
             let k = i * ny + j;
             for ci in [i0, i1] {
                 for cj in [j0, j1] {
-                    let inside = ci >= 0.0 && cj >= 0.0 && (ci as usize) < w && (cj as usize) < hgt;
+                    let inside = ci >= 0.0 && cj >= 0.0 && (ci as usize) < cells.width && (cj as usize) < cells.height;
                     if inside && cells.is_occupied(ci as usize, cj as usize) {
                         on_occupied[k] = true;
                     } else {
@@ -297,7 +296,7 @@ fn sensed_layer(values: &mut [f32], world: &World, lattice: Option<&super::cells
     let to_free = inside.iter().any(|&i| i).then(|| distance_transform(&inside.iter().map(|i| !i).collect::<Vec<_>>(), nx, ny));
     let exact = |k: usize| {
         let (x, y) = (domain.min[0] + (k / ny) as f64 * h, domain.min[1] + (k % ny) as f64 * h);
-        sensed.iter().fold(f64::INFINITY, |best, o| if o.aabb().outside_distance(x, y) >= best { best } else { best.min(o.signed_distance(x, y)) })
+        super::nearest(sensed.iter().copied(), x, y, f64::INFINITY)
     };
     let band = EXACT_BAND * h;
     for (k, v) in values.iter_mut().enumerate() {

@@ -39,32 +39,30 @@ impl World {
     /// Signed distance (m) from point `(x, y)` to the nearest obstacle surface or bound: positive in
     /// free space, negative inside an obstacle or outside the bounds. Exact.
     pub fn distance(&self, x: f64, y: f64) -> f64 {
-        let mut best = self.bounds.as_ref().map_or(f64::INFINITY, |b| b.inside_distance(x, y));
-        for o in &self.obstacles {
-            // An obstacle whose box is farther than the best so far cannot be nearer.
-            if o.aabb().outside_distance(x, y) >= best {
-                continue;
-            }
-            best = best.min(o.signed_distance(x, y));
-        }
-        best
+        let fence = self.bounds.as_ref().map_or(f64::INFINITY, |b| b.inside_distance(x, y));
+        nearest(&self.obstacles, x, y, fence)
     }
 
     /// Distance (m) from `(x, y)` to the nearest obstacle, the bounds left out (what a sensor sees).
     pub fn obstacle_distance(&self, x: f64, y: f64) -> f64 {
-        let mut best = f64::INFINITY;
-        for o in &self.obstacles {
-            if o.aabb().outside_distance(x, y) < best {
-                best = best.min(o.signed_distance(x, y));
-            }
-        }
-        best
+        nearest(&self.obstacles, x, y, f64::INFINITY)
     }
 
     /// Box around every obstacle, if there is any.
     pub fn extent(&self) -> Option<&Bounds> {
         self.extent.as_ref()
     }
+}
+
+/// The smaller of `best` and the signed distance (m) from `(x, y)` to the nearest of `obstacles`.
+/// An obstacle whose box is farther than the best so far cannot be nearer, and is skipped.
+pub(crate) fn nearest<'a>(obstacles: impl IntoIterator<Item = &'a Obstacle>, x: f64, y: f64, mut best: f64) -> f64 {
+    for o in obstacles {
+        if o.aabb().outside_distance(x, y) < best {
+            best = best.min(o.signed_distance(x, y));
+        }
+    }
+    best
 }
 
 /// The cells at Chebyshev distance exactly `k` from cell `c` of a square grid (just `c` for k = 0):
