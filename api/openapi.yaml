@@ -122,7 +122,7 @@ paths:
   /metrics:
     get:
       summary: Prometheus text exposition.
-      description: hdwa_requests_total{route,status}, hdwa_plan_seconds (histogram per route), hdwa_in_flight{source}, hdwa_rejected_total{source}, hdwa_pool_workers, hdwa_map_cache_*. Open unless the service runs with `--metrics-need-token`.
+      description: hdwa_requests_total{route,status}, hdwa_plan_seconds (histogram per route, of the replies computed; refusals are not in it), hdwa_queue_wait_seconds{lane}, hdwa_in_flight{source}, hdwa_rejected_total{source}, hdwa_pool_workers, hdwa_map_cache_*. Open unless the service runs with `--metrics-need-token`.
       security: [{}, { bearer: [] }]
       responses:
         "200":
@@ -131,6 +131,16 @@ paths:
             text/plain:
               schema: { type: string }
         "401": { $ref: "#/components/responses/Unauthorized" }
+  /openapi.yaml:
+    get:
+      summary: This specification, as the running service was built with it.
+      security: [{}]
+      responses:
+        "200":
+          description: The OpenAPI document (YAML).
+          content:
+            application/yaml:
+              schema: { type: object, required: [openapi, info, paths] }
 components:
   securitySchemes:
     bearer:

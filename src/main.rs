@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use hybrid_dwa::api::{ApiError, Code, Engine, Limits, PlanRequest, Scenario, SimulateReply, SimulateRequest, parse};
 use hybrid_dwa::objective::ObjectiveKind;
+use hybrid_dwa::planner::PlanStatus;
 use hybrid_dwa::suite::{self, Family};
 use hybrid_dwa::window::Mode;
 use hybrid_dwa::vehicle::ResponseModel;
@@ -22,20 +23,26 @@ struct Cli {
 enum Cmd {
     /// Fly a scenario file or /v1/simulate request (`-` for stdin); prints the reply JSON.
     Simulate {
+        /// Scenario file, bare /v1/simulate request, built-in scenario name (`hdwa scenarios`), or `-` for stdin.
         file: String,
+        /// The planner mode (`planner.mode`); the file's own (default: hybrid) if left out.
         #[arg(long, value_enum)]
         mode: Option<Mode>,
         /// The response model (`vehicle.model`); the file's own if left out.
         #[arg(long, value_enum)]
         model: Option<ResponseModel>,
-        /// Also draw the map and the flight as SVG (north up).
+        /// Also draw the map and the flight into this SVG file (north up); no picture if left out.
         #[arg(long)]
         svg: Option<PathBuf>,
     },
     /// One planning cycle for a /v1/plan request (or a scenario: its start is the state).
-    Plan { file: String },
+    Plan {
+        /// A /v1/plan request file, a scenario file, a built-in scenario name, or `-` for stdin.
+        file: String,
+    },
     /// Fly the three modes on one scenario and print a table.
     Compare {
+        /// Scenario file, bare /v1/simulate request, built-in scenario name, or `-` for stdin.
         file: String,
         /// The objective; the scenario's own setting if left out.
         #[arg(long, value_enum)]
@@ -43,31 +50,35 @@ enum Cmd {
         /// The response model (`vehicle.model`); the file's own if left out.
         #[arg(long, value_enum)]
         model: Option<ResponseModel>,
-        /// Draw the three flights on the map as SVG (north up).
+        /// Also draw the three flights on the map into this SVG file (north up); no picture if left out.
         #[arg(long)]
         svg: Option<PathBuf>,
     },
     /// Fly every mode on generated maps of each family and print the suite's tables (markdown).
     Suite {
+        /// Seed of the map generator: the same seed gives the same maps.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Maps per family.
+        /// Maps generated per family.
         #[arg(long, default_value_t = 20)]
         maps: usize,
-        /// Only these families, separated by commas (forest, city, corridor, wall, dead_end, posts, s_passage; or encounters, the one with moving obstacles, and barn, the one flown with the map revealed by a lidar, which run only when named)
+        /// Only these families, comma-separated (default: forest, city, corridor, wall, dead_end, posts,
+        /// s_passage; `encounters`, with moving obstacles, and `barn`, its map revealed by a lidar, run
+        /// only when named).
         #[arg(long)]
         family: Option<String>,
-        /// Only this mode; the hybrid's dominance needs all three.
+        /// Only this mode (default: all three; the hybrid's dominance needs all three).
         #[arg(long, value_enum)]
         mode: Option<Mode>,
-        /// The objective (default: navigation).
+        /// The objective of every flight (default: navigation).
         #[arg(long, value_enum)]
         objective: Option<ObjectiveKind>,
-        /// Flights at a time (default: one per core).
+        /// Flights flown at a time (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
-        /// Planner settings for every flight, as the request's `planner` object (JSON), e.g.
-        /// '{"weights": {"distance": 0.3}}'; `mode` and `--objective` still apply on top.
+        /// Planner settings for every flight, as the request's `planner` object (JSON; default `{}`,
+        /// every setting at its default), e.g. '{"weights": {"distance": 0.3}}'; `--mode` and
+        /// `--objective` apply on top.
         #[arg(long)]
         planner: Option<String>,
         /// Fly every family with this vehicle instead of its own, as the request's `vehicle` object
@@ -79,7 +90,7 @@ enum Cmd {
         /// lags unless `--vehicle` says otherwise).
         #[arg(long, value_enum)]
         model: Option<ResponseModel>,
-        /// Write each generated map as a scenario file into this folder.
+        /// Also write each generated map as a scenario file into this folder (made if missing).
         #[arg(long)]
         dump: Option<PathBuf>,
         /// Write every flight (family, map, mode, outcome, time, smallest clearance, t_lb) to this
@@ -90,6 +101,7 @@ enum Cmd {
     /// Step responses of the two response models (lateral speed at hover, turn rate and side slip at
     /// 25 m/s): prints a table and writes the plots as SVG into `--out`.
     Responses {
+        /// Folder the three SVG plots are written into (overwriting files of the same name).
         #[arg(long, default_value = "docs")]
         out: PathBuf,
     },
@@ -104,10 +116,10 @@ struct ServeArgs {
     /// HTTP listen address (loopback by default; port 0 picks a free one).
     #[arg(long, default_value = "127.0.0.1:8080")]
     http: std::net::SocketAddr,
-    /// Require `Authorization: Bearer TOKEN` on /v1/*.
+    /// Require `Authorization: Bearer TOKEN` on /v1/* (default: no token, the API is open).
     #[arg(long, env = "HDWA_TOKEN", hide_env_values = true)]
     token: Option<String>,
-    /// Require the token on /metrics too.
+    /// Require the token on /metrics too (default: /metrics is open); needs --token.
     #[arg(long, requires = "token")]
     metrics_need_token: bool,
     /// Allow cross-origin requests from this origin (`*` for any); off by default.
@@ -116,13 +128,13 @@ struct ServeArgs {
     /// Planning threads (default: one per core).
     #[arg(long)]
     workers: Option<usize>,
-    /// Planning jobs that may wait for a thread before requests get 503.
+    /// Planning jobs per lane that may wait for a thread before requests get 503 (default: 4 per worker).
     #[arg(long)]
     queue: Option<usize>,
     /// Largest request body, bytes (413 past it).
     #[arg(long, default_value_t = 8 << 20)]
     max_body: usize,
-    /// Most HTTP connections open at once (more wait in the listen backlog).
+    /// Most HTTP connections open at once; more wait in the listen backlog.
     #[arg(long, default_value_t = 256)]
     max_connections: usize,
     /// Seconds a client has to send a request head, and its body once admitted (408 past it);
@@ -132,20 +144,23 @@ struct ServeArgs {
     /// Per-request deadline, seconds (504 past it; a simulation is stopped).
     #[arg(long, default_value_t = 60.0)]
     deadline: f64,
+    /// Most obstacles per request (413 past it).
     #[arg(long, default_value_t = Limits::default().max_obstacles)]
     max_obstacles: usize,
-    /// Most moving obstacles (with a `velocity`) per request: each is queried exactly at every
-    /// rollout step of every candidate.
+    /// Most moving obstacles (with a `velocity`) per request, 413 past it: each is queried exactly
+    /// at every rollout step of every candidate.
     #[arg(long, default_value_t = Limits::default().max_moving_obstacles)]
     max_moving_obstacles: usize,
+    /// Most candidate commands one planning cycle may evaluate (413 past it).
     #[arg(long, default_value_t = Limits::default().max_candidates)]
     max_candidates: usize,
+    /// Most steps of one rollout, `planner.horizon / planner.dt` (413 past it).
     #[arg(long, default_value_t = Limits::default().max_rollout_steps)]
     max_rollout_steps: usize,
-    /// Largest simulated time per /v1/simulate, seconds.
+    /// Largest simulated time per /v1/simulate, seconds (413 past it).
     #[arg(long, default_value_t = Limits::default().max_sim_time)]
     max_sim_time: f64,
-    /// Largest clearance-field build one map may need (edge-weighted distance evaluations).
+    /// Largest clearance-field build one map may need, in edge-weighted distance evaluations (413 past it).
     #[arg(long, default_value_t = Limits::default().field_work)]
     max_field_work: f64,
     /// Memory for cached maps (clearance fields), MiB.
@@ -157,13 +172,15 @@ struct ServeArgs {
 
 #[derive(clap::Args)]
 struct ZenohArgs {
-    /// zenoh's own JSON5 configuration file.
+    /// zenoh's own JSON5 configuration file (default: a peer on loopback, tcp/127.0.0.1 on a free port, no multicast scouting).
     #[arg(long)]
     zenoh_config: Option<PathBuf>,
-    /// zenoh endpoint to listen on (e.g. tcp/127.0.0.1:7447); repeatable; replaces the file's.
+    /// zenoh endpoint to listen on (e.g. tcp/127.0.0.1:7447); repeatable; replaces the file's (default: the file's, else
+    /// tcp/127.0.0.1 on a free port).
     #[arg(long)]
     zenoh_listen: Vec<String>,
-    /// zenoh endpoint to connect to (e.g. a zenohd router); repeatable; replaces the file's.
+    /// zenoh endpoint to connect to (e.g. a zenohd router); repeatable; replaces the file's (default: the file's, else
+    /// none).
     #[arg(long)]
     zenoh_connect: Vec<String>,
     /// Key-expression prefix of the queryables and streams.
@@ -184,7 +201,7 @@ struct ZenohArgs {
     /// MiB of worlds the stream's context store holds over all vehicles.
     #[arg(long, default_value_t = 256)]
     zenoh_context_mib: usize,
-    /// Do not start the zenoh transport.
+    /// Do not start the zenoh transport (HTTP only).
     #[arg(long)]
     no_zenoh: bool,
 }
@@ -204,8 +221,48 @@ fn read_input(file: &str) -> Result<Vec<u8>, ApiError> {
     } else {
         std::fs::read(file).map(|b| bytes = b)
     };
-    result.map_err(|e| ApiError::new(Code::Io, format!("cannot read {file}: {e}")))?;
+    result.map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => ApiError::new(Code::Io, not_found(file)),
+        _ => ApiError::new(Code::Io, format!("cannot read {file}: {e}")),
+    })?;
     Ok(bytes)
+}
+
+/// What to say of an argument that is neither a file nor a built-in scenario: the built-in names,
+/// and the closest of them if it is near enough to be a typo.
+fn not_found(file: &str) -> String {
+    let names: Vec<String> = hybrid_dwa::scenarios::builtin().into_iter().map(|s| s.name).collect();
+    // A path to a misspelt copy of a built-in (web/scenarios/narow-passage.json) is near it too.
+    let stem = std::path::Path::new(file).file_stem().and_then(|s| s.to_str()).unwrap_or(file);
+    let near = |name: &String| edit_distance(file, name).min(edit_distance(stem, name));
+    let closest = names.iter().min_by_key(|n| near(n)).filter(|n| near(n) <= (n.len() / 3).max(2));
+    let hint = closest.map_or(String::new(), |n| format!(" (did you mean `{n}`?)"));
+    format!("`{file}` is neither a file nor a built-in scenario{hint}; the built-in scenarios are {}", names.join(", "))
+}
+
+/// Levenshtein distance (insertions, deletions and substitutions of characters).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (above + 1).min(row[j] + 1).min(diagonal + usize::from(ca != cb));
+            diagonal = above;
+        }
+    }
+    row[b.len()]
+}
+
+/// The plan's status in words, for the summary line.
+fn status_words(status: PlanStatus) -> &'static str {
+    match status {
+        PlanStatus::Ok => "ok",
+        PlanStatus::NoAdmissibleCommand => "no admissible command (an unsafe state): flying the candidate that keeps clear longest",
+        PlanStatus::Evading => "evading: no way to rest keeps clear of the moving obstacles' paths, so the command flees them",
+    }
 }
 
 /// A scenario file or a bare simulate request.
@@ -349,7 +406,13 @@ fn run(cli: Cli) -> Result<(), ApiError> {
             // Without the evaluation map the braking check stops at the first candidate that passes,
             // so the count is of the candidates clear over the horizon (api/openapi.yaml).
             let counted = if req.evaluation { "admissible" } else { "clear over the horizon" };
-            eprintln!("command {:?} ({:?}), {} candidates, {} {counted}", <[f64; 3]>::from(reply.command), reply.status, reply.candidates.evaluated, reply.candidates.admissible);
+            let [vx, vy, omega] = <[f64; 3]>::from(reply.command);
+            eprintln!(
+                "{}; command vx {vx:.2} m/s, vy {vy:.2} m/s, omega {omega:.3} rad/s; {} candidates, {} {counted}",
+                status_words(reply.status),
+                reply.candidates.evaluated,
+                reply.candidates.admissible
+            );
         }
         Cmd::Compare { file, objective, model, svg } => {
             let mut base = simulate_request(&file)?;

@@ -681,3 +681,53 @@ async fn a_request_past_the_deadline_gets_504_and_its_work_stops() {
     assert_eq!(r["error"]["code"], "timeout");
     assert!(drains(&s).await, "the simulation kept running past its deadline");
 }
+
+/// The service serves its own contract, open like the page (the spec holds no secret), byte for byte
+/// the file in the repository.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_service_serves_its_own_spec() {
+    let config = Config { token: Some("s3cret".into()), ..Config::default() };
+    let s = Server::start(Limits::default(), config).await;
+    let r = client().get(s.url("/openapi.yaml")).send().await.unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["content-type"], "application/yaml");
+    let text = r.text().await.unwrap();
+    let file = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/api/openapi.yaml")).unwrap();
+    assert!(text == file, "the served spec differs from api/openapi.yaml");
+    let spec: Value = serde_yaml::from_str(&text).unwrap();
+    assert!(spec["paths"]["/v1/plan"]["post"].is_object(), "{}", spec["paths"]);
+    let metrics = client().get(s.url("/metrics")).send().await.unwrap().text().await.unwrap();
+    assert!(metrics.contains(r#"hdwa_requests_total{route="/openapi.yaml",status="200"} 1"#), "{metrics}");
+}
+
+/// `hdwa_plan_seconds` counts plans computed, not requests refused: neither those refused before
+/// the work (not JSON) nor those the job itself refuses (invalid, over a cap).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn only_computed_plans_are_counted_in_the_plan_histogram() {
+    let s = Server::default().await;
+    let c = client();
+    let refused = [
+        (400, "start inside an obstacle", { let mut v = plan_request("aligned"); v["state"]["position"] = json!([150, 2]); v }),
+        (413, "candidates over the cap", { let mut v = plan_request("aligned"); v["planner"]["turn_rate_resolution"] = json!(1e-5); v }),
+        (400, "negative stamp", { let mut v = plan_request("aligned"); v["stamp"] = json!(-1); v }),
+    ];
+    for (status, what, body) in &refused {
+        let (got, _, r) = post(&c, &s.url("/v1/plan"), body).await;
+        assert_eq!(got, *status, "{what}: {r}");
+    }
+    let r = c.post(s.url("/v1/plan")).header("content-type", "text/plain").body(plan_request("aligned").to_string()).send().await.unwrap();
+    assert_eq!(r.status(), 415);
+    let mut sim = scenario("aligned");
+    sim["start"]["position"] = json!([150, 2]);
+    assert_eq!(post(&c, &s.url("/v1/simulate"), &sim).await.0, 400);
+    let metrics = c.get(s.url("/metrics")).send().await.unwrap().text().await.unwrap();
+    assert!(!metrics.contains("hdwa_plan_seconds_count"), "refused requests counted:\n{metrics}");
+
+    let (got, _, r) = post(&c, &s.url("/v1/plan"), &plan_request("aligned")).await;
+    assert_eq!(got, 200, "{r}");
+    let metrics = c.get(s.url("/metrics")).send().await.unwrap().text().await.unwrap();
+    assert!(metrics.contains(r#"hdwa_plan_seconds_count{route="/v1/plan"} 1"#), "{metrics}");
+    assert!(!metrics.contains(r#"hdwa_plan_seconds_count{route="/v1/simulate"}"#), "{metrics}");
+    let help = metrics.lines().find(|l| l.starts_with("# HELP hdwa_plan_seconds ")).unwrap();
+    assert!(help.contains("computed") && help.contains("refused"), "{help}");
+}

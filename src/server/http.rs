@@ -1,5 +1,5 @@
-//! The HTTP adapter (axum 0.8): routes of `api/openapi.yaml`, the embedded web page, bearer token, CORS,
-//! body cap, one log line per request, graceful shutdown.
+//! The HTTP adapter (axum 0.8): routes of `api/openapi.yaml` (served itself at /openapi.yaml), the
+//! embedded web page, bearer token, CORS, body cap, one log line per request, graceful shutdown.
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -129,6 +129,13 @@ async fn objectives() -> Response {
     reply::<_>(Ok(crate::api::objectives()))
 }
 
+/// The wire contract itself (api/openapi.yaml, embedded at build time), at GET /openapi.yaml.
+const OPENAPI: &str = include_str!("../../api/openapi.yaml");
+
+async fn openapi() -> Response {
+    ([(header::CONTENT_TYPE, "application/yaml")], OPENAPI).into_response()
+}
+
 async fn healthz() -> Response {
     json(StatusCode::OK, r#"{"status":"ok"}"#.into())
 }
@@ -166,7 +173,7 @@ async fn observe(State(svc): State<Arc<Service>>, req: Request, next: Next) -> R
     let method = req.method().clone();
     let path = req.uri().path().to_string();
     let route = match path.as_str() {
-        "/v1/plan" | "/v1/simulate" | "/v1/fleet" | "/v1/scenarios" | "/v1/objectives" | "/healthz" | "/metrics" => path.clone(),
+        "/v1/plan" | "/v1/simulate" | "/v1/fleet" | "/v1/scenarios" | "/v1/objectives" | "/healthz" | "/metrics" | "/openapi.yaml" => path.clone(),
         p if p.starts_with("/v1/") => "/v1/other".into(),
         _ => "static".into(),
     };
@@ -219,6 +226,7 @@ pub fn router(svc: Arc<Service>) -> Router {
         .merge(api)
         .merge(metrics_route)
         .route("/healthz", get(healthz))
+        .route("/openapi.yaml", get(openapi))
         .fallback(static_file)
         .layer(tower_http::catch_panic::CatchPanicLayer::custom(|_| {
             error_response(&ApiError::new(Code::Internal, "the service failed on this request"))

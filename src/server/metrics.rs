@@ -49,7 +49,8 @@ impl Metrics {
         *g.requests.entry((route.to_string(), status)).or_default() += 1;
     }
 
-    /// Time spent planning (on a worker) for one request of `route`.
+    /// Time a worker spent computing the reply of one request of `route` (a plan, simulation or
+    /// fleet): only for a reply computed, not for a request refused (see `hdwa_plan_seconds`).
     pub fn work(&self, route: &str, seconds: f64) {
         let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
         observe(g.work.entry(route.to_string()).or_insert(([0; BUCKETS.len()], 0.0, 0)), seconds);
@@ -68,7 +69,11 @@ impl Metrics {
         for ((route, status), n) in &g.requests {
             let _ = writeln!(s, "hdwa_requests_total{{route=\"{route}\",status=\"{status}\"}} {n}");
         }
-        s.push_str("# HELP hdwa_plan_seconds Time spent planning or simulating per request.\n# TYPE hdwa_plan_seconds histogram\n");
+        s.push_str(concat!(
+            "# HELP hdwa_plan_seconds Time a worker spent computing a reply, by route: one count per plan, simulation or fleet ",
+            "computed; requests refused (bad input, over a cap, overloaded, stale or past the deadline) are not counted.\n",
+            "# TYPE hdwa_plan_seconds histogram\n"
+        ));
         for (route, h) in &g.work {
             histogram(&mut s, "hdwa_plan_seconds", "route", route, h);
         }

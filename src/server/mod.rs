@@ -118,8 +118,14 @@ impl Service {
                 if cancel.load(std::sync::atomic::Ordering::Relaxed) {
                     return Err(ApiError::new(Code::Timeout, "the caller gave up before the job started"));
                 }
+                let started = std::time::Instant::now();
                 let r = work(&me.engine, &cancel, waited);
-                me.metrics.work(route, began.elapsed().as_secs_f64());
+                // Only a reply computed counts: a job that refused its request (invalid, over a cap,
+                // stale after its wait, stopped at the deadline) computed no plan. The wait for a
+                // thread has a histogram of its own.
+                if r.is_ok() {
+                    me.metrics.work(route, started.elapsed().as_secs_f64());
+                }
                 r
             })
             .map_err(|_| overloaded())?;
