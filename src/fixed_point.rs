@@ -8,7 +8,7 @@
 //! Why: a vehicle at rest 4.5 m from the nearest obstacle and 183 m from its target held still for
 //! good because every command that moved passed some obstacle nearer than the distance term
 //! asks for (its 0.17 more in that term outweighed 0.15 less in arrival); a random vehicle,
-//! holonomic, on an S-passage map (README, "A hold at rest is a fixed point").
+//! holonomic, on an S-passage map (docs/decisions.md, "A hold at rest is a fixed point").
 //!
 //! Among moving obstacles or other aircraft (`Traffic::is_empty` false) waiting can make room, so
 //! the hold is scored like any command; inside the target's disc holding still is what was asked.

@@ -60,7 +60,7 @@ pub struct FleetFlight {
 pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<&AtomicBool>, clock: Clock) -> FleetFlight {
     let n = members.len();
     let dt = members.first().map_or(0.2, |m| m.planner.params.dt);
-    let radius: Vec<f64> = members.iter().map(|m| m.planner.vehicle().radius).collect();
+    let radius: Vec<f64> = members.iter().map(|m| m.planner.vehicle().reach()).collect();
     let mut sorties: Vec<Sortie> = members.iter().map(|m| Sortie::new(&m.planner, m.world, traffic, &m.start, m.budget)).collect();
     let position = |s: &Sortie| (s.pose.state.x, s.pose.state.y);
     let mut closest: Option<Approach> = None;

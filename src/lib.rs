@@ -1,5 +1,5 @@
 //! hybrid-dwa: the hybrid dynamic window approach of *A Hybrid Dynamic Window Approach for Collision
-//! Avoidance of VTOL UAVs* (our reading of it: README, How it works). Every front end — the `hdwa`
+//! Avoidance of VTOL UAVs* (our reading of it: docs/planner.md). Every front end — the `hdwa`
 //! command line, the HTTP service, zenoh, the web page — is a thin adapter over [`api`], which speaks
 //! the JSON of `api/openapi.yaml`.
 //!

@@ -4,7 +4,7 @@
 //! in `weights` and in `score` and `evaluation` entries), its default weight and how to build its
 //! critic, and what the terms need measured along a rollout. Validation, the spec's weights map, the
 //! `GET /v1/objectives` reply and the page's weight fields all read it, so a new term is a file in
-//! `critics/` and one `Term` here (README, "Adding a critic").
+//! `critics/` and one `Term` here (docs/critics.md).
 
 use serde::{Deserialize, Serialize};
 
@@ -121,7 +121,7 @@ pub const COMPOSITIONS: &[Composition] = &[
             // Twice the paper's weight: with `turn_loss` pricing turns at what they cost, 0.5 let
             // every mode trade its comfort for time (suite seed 91, median smallest clearance of
             // the hybrid 0.59 m, non-holonomic 0.18 m); at 1.0 they keep 1.06 and 0.77 m and the
-            // hybrid is still 10 % faster than before the turn model (README, "Turns priced").
+            // hybrid is still 10 % faster than before the turn model (docs/decisions.md, "Turns priced").
             Term { name: "distance", weight: 1.0, build: |b| Box::new(EscapeClearance::new(b.clearance_scale(), b.navigation.cloned())) },
             Term { name: "hysteresis", weight: 0.05, build: |_| Box::new(Hysteresis) },
             #[cfg(test)]
@@ -389,7 +389,7 @@ mod tests {
         assert!(serde_json::from_str::<Weights>(r#"{"heading": 1, "heading": 2}"#).is_err());
     }
 
-    /// The README's "Adding a critic", followed: `critics::Probe` is one file and one `Term` above
+    /// docs/critics.md, followed: `critics::Probe` is one file and one `Term` above
     /// (both under cfg(test)), and with nothing else it is weighted, scored in every evaluation entry
     /// of a plan reply and listed by GET /v1/objectives.
     #[test]

@@ -2,11 +2,13 @@
 //! the search reaches (`search`: coarse to fine, or every one), the objective, and the
 //! admissibility (braking) check in score order.
 //!
-//! Safety: a candidate is admissible when its rollout keeps the footprint clear over the horizon and,
-//! after holding it for one control period, the vehicle can still brake to rest without contact. The
-//! stop command is always a candidate, and after an admissible choice it is admissible at the next
-//! cycle (its path is the tail of the braking path just checked), so a flight that starts safe never
-//! touches an obstacle.
+//! Safety: a candidate is admissible when its first control period keeps the footprint clear and,
+//! from the end of that period, the vehicle can still brake to rest by one of its fallbacks without
+//! contact. A contact later in the rollout only cuts the rollout short (it is scored by where it got
+//! to; the progress and paper objectives, which have no escape clearance, drop such a candidate
+//! unless it is a fallback). The fallbacks are always candidates, and after an admissible choice the
+//! fallback that made it so is admissible at the next cycle (its path is the tail of the braking
+//! path just checked), so a flight that starts safe never touches an obstacle.
 
 use std::cmp::Ordering;
 
@@ -153,7 +155,7 @@ pub struct Planner {
     order: Vec<usize>,
     /// Per rollout: clear, so the planner may choose it (what relative terms measure against).
     eligible: Vec<bool>,
-    scratch: Vec<[f64; 4]>,
+    scratch: Vec<crate::rollout::Sample>,
     fan: Fan,
     fallbacks: Vec<Command>,
 }
@@ -242,9 +244,9 @@ fn can_stop_at(memo: &mut [Option<bool>], setup: &RolloutSetup, rollouts: &[(Rol
 /// Roll out `commands` and append them to the cycle's rollouts with their eligibility: each held
 /// for the horizon, then (where the objective asks for it) each straightening out after its
 /// hold, each pass in the candidates' order so that the fan's (vx, vy) tables are shared.
-fn roll_out(setup: &RolloutSetup, fan: &mut Fan, scratch: &mut Vec<[f64; 4]>, out: &mut Vec<(Rollout, Score)>, eligible: &mut Vec<bool>, start: &Pose, start_lb: f64, commands: &[Command]) {
+fn roll_out(setup: &RolloutSetup, fan: &mut Fan, scratch: &mut Vec<crate::rollout::Sample>, out: &mut Vec<(Rollout, Score)>, eligible: &mut Vec<bool>, start: &Pose, start_lb: f64, commands: &[Command]) {
     // The state-space model couples lateral speed and turn rate: no tables to share, each
-    // candidate steps the whole model (README, "The state-space model").
+    // candidate steps the whole model (docs/vehicle.md, "The state-space model").
     let coupled = setup.response.coupled();
     let from = out.len();
     for c in commands {
@@ -334,7 +336,7 @@ impl Planner {
             t0: t,
             straighten: self.objective.needs.straighten,
             // A rest point must stay clear of what moves for as long as the planner looks ahead:
-            // where one is predicted to cross it, the vehicle would have to flee from rest (README,
+            // where one is predicted to cross it, the vehicle would have to flee from rest (docs/planner.md,
             // "Moving obstacles").
             refuge: p.horizon,
         };
@@ -346,7 +348,7 @@ impl Planner {
             distance_to_goal: goal.distance(state.x, state.y),
         };
         self.objective.prepare(&cx);
-        let start_lb = field.lower_bound(state.x, state.y);
+        let start_lb = setup.clearance(state);
         self.rollouts.clear();
         self.rollouts.reserve(2 * self.candidates.len());
         self.fan.reset(setup.steps);

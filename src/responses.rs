@@ -1,6 +1,6 @@
 //! Step responses of the two response models side by side (`hdwa responses`): a lateral speed step
 //! at hover and a turn-rate step at speed, stepped through `Response::step` exactly as the simulator
-//! flies them, and drawn as small SVG line plots for the README.
+//! flies them, and drawn as small SVG line plots for docs/vehicle.md.
 
 use crate::envelope::EnvelopeReading;
 use crate::vehicle::{Command, Pose, Response, ResponseModel, State, Vehicle, Velocity};
@@ -38,8 +38,9 @@ fn series(name: &str, colour: &'static str, flight: &[(f64, Pose)], value: impl 
     Series { name: name.into(), colour, points: flight.iter().map(|(t, p)| (*t, value(p))).collect() }
 }
 
-/// The three plots of the README: lateral speed at hover (0 to 3 m/s), turn rate at 25 m/s (0 to
-/// 0.1 rad/s, within the envelope), and the side slip and bank of that turn.
+/// The three plots of docs/vehicle.md ("Step responses"): lateral speed at hover (0 to 3 m/s),
+/// turn rate at 25 m/s (0 to 0.1 rad/s, within the envelope), and the side slip and bank of that
+/// turn.
 pub fn plots() -> Vec<Plot> {
     let (lags, ss) = (ResponseModel::Lags, ResponseModel::StateSpace);
     let sidestep = Command::new(0.0, 3.0, 0.0);

@@ -1,8 +1,25 @@
 //! Rollouts: a candidate command held over the prediction horizon through the vehicle's response
 //! model, and the braking check that decides whether a candidate is admissible.
 
-use crate::vehicle::{Command, Pose, Response, State, braking_distance_bound};
-use crate::world::{ClearanceField, Traffic, segment_clearance};
+use crate::vehicle::{Command, Pose, Response, State, braking_distance_bound, turn_bound};
+use crate::world::{ClearanceField, Outline, Traffic, World, pose_segment_clearance, segment_clearance, turn_between};
+
+/// One step's end along a rollout: where the vehicle is, and the static (`still`) and moving
+/// obstacles' lower bounds there (centre distances, m; see [`RolloutSetup::clearance`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Sample {
+    pub x: f64,
+    pub y: f64,
+    pub heading: f64,
+    pub still: f64,
+    pub moving: f64,
+}
+
+impl Sample {
+    fn new(s: &State, still: f64, moving: f64) -> Self {
+        Sample { x: s.x, y: s.y, heading: s.heading, still, moving }
+    }
+}
 
 /// Clearance answers are refined to within this (m) where they matter.
 const CLEARANCE_TOL: f64 = 0.05;
@@ -213,7 +230,7 @@ impl RolloutSetup<'_> {
         start: &Pose,
         start_lb: f64,
         command: &Command,
-        scratch: &mut Vec<[f64; 4]>,
+        scratch: &mut Vec<Sample>,
         record: impl FnMut(&State),
     ) -> Rollout {
         self.run_tailed(start, start_lb, command, self.tail(command), scratch, record)
@@ -226,7 +243,7 @@ impl RolloutSetup<'_> {
         start_lb: f64,
         command: &Command,
         tail: Option<(usize, Command)>,
-        scratch: &mut Vec<[f64; 4]>,
+        scratch: &mut Vec<Sample>,
         record: impl FnMut(&State),
     ) -> Rollout {
         let mut pose = *start;
@@ -254,12 +271,12 @@ impl RolloutSetup<'_> {
         start: &Pose,
         start_lb: f64,
         command: &Command,
-        scratch: &mut Vec<[f64; 4]>,
+        scratch: &mut Vec<Sample>,
         mut record: impl FnMut(&State),
         mut next_pose: impl FnMut(usize) -> Pose,
     ) -> Rollout {
         let radius = self.response.vehicle.keep_out();
-        let field = self.field;
+        let turn_reach = self.turn_reach();
         let mut pose = *start;
         let mut first = *start;
         let mut arrival = None;
@@ -285,18 +302,24 @@ impl RolloutSetup<'_> {
         let (mut moving_anchor, mut moving_flown) = (self.traffic.distance(start.state.x, start.state.y, self.t0), 0.0);
         best = best.min(moving_anchor);
         scratch.clear();
-        scratch.push([start.state.x, start.state.y, start_lb, moving_anchor]);
+        scratch.push(Sample::new(&start.state, start_lb, moving_anchor));
+        let mut heading = start.state.heading;
         for k in 1..=self.steps {
             let next = next_pose(k);
             let v = &next.state.velocity;
             flown += (v.vx.abs() + v.vy.abs()) * self.response.dt;
+            if turn_reach > 0.0 {
+                // An outline's points move by its reach times the turn as well.
+                flown += turn_reach * turn_between(heading, next.state.heading).abs();
+                heading = next.state.heading;
+            }
             let bonus = self.escape.map_or(0.0, |e| e.bonus(k as f64 * self.response.dt));
             let guess = anchor - flown;
             // Within the escape reach every step is looked up: the proximity charge needs its value.
             let here = if guess > best.min(cap) && guess + bonus >= escape_cap {
                 guess
             } else {
-                (anchor, flown) = (field.lower_bound(next.state.x, next.state.y), 0.0);
+                (anchor, flown) = (self.clearance(&next.state), 0.0);
                 anchor
             };
             let (still, moving) = if self.traffic.is_empty() {
@@ -328,7 +351,7 @@ impl RolloutSetup<'_> {
                 break;
             }
             duration = k as f64 * self.response.dt;
-            scratch.push([next.state.x, next.state.y, still, moving]);
+            scratch.push(Sample::new(&next.state, still, moving));
             best = best.min(here);
             // Near a moving obstacle the clearance counts as it is, without the escape bonus.
             let escape_here = (still + bonus).min(moving);
@@ -343,8 +366,7 @@ impl RolloutSetup<'_> {
             }
             if k == 1 {
                 first = next;
-                let (a, b) = ((start.state.x, start.state.y), (next.state.x, next.state.y));
-                first_clear = self.segment_clear(a, b, self.t0, start_lb, field.lower_bound(b.0, b.1));
+                first_clear = self.segment_clear(&start.state, &next.state, self.t0, start_lb, self.clearance(&next.state));
             }
             pose = next;
             if here <= radius {
@@ -361,26 +383,23 @@ impl RolloutSetup<'_> {
         // No refinement can go above the smallest sampled value (`target`); a segment is bisected
         // only if its Lipschitz bound could lie more than the tolerance below it. Every number
         // folded into `low` is a lower bound, so the answer stays one, within the tolerance.
-        let lb = |x: f64, y: f64| field.lower_bound(x, y);
         let target = best.min(cap);
         let mut low = target;
         let tol = tolerance(target, radius);
         if best > radius {
             for w in scratch.windows(2) {
-                let ([ax, ay, da, _], [bx, by, db, _]) = (w[0], w[1]);
-                let len2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay);
+                let (a, b) = (&w[0], &w[1]);
+                let (da, db) = (a.still, b.still);
+                let len2 = (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y);
+                let turn = turn_reach * turn_between(a.heading, b.heading).abs();
                 // Most segments are clearly above the target: (da + db - len) / 2 >= target, tested
                 // without a square root; they cannot change `low`.
-                let spare = da + db - 2.0 * target;
+                let spare = da + db - 2.0 * target - turn;
                 if da.min(db) >= target && spare >= 0.0 && spare * spare >= len2 {
                     continue;
                 }
-                let cheap = da.min(db).min(0.5 * (da + db - len2.sqrt()));
-                let seg = if cheap >= target - tol {
-                    cheap
-                } else {
-                    segment_clearance(&lb, (ax, ay), (bx, by), da, db, target - tol, tol)
-                };
+                let cheap = da.min(db).min(0.5 * (da + db - len2.sqrt() - turn));
+                let seg = if cheap >= target - tol { cheap } else { self.segment_clearance(a, b, target - tol, tol) };
                 low = low.min(seg);
                 if low <= radius {
                     break;
@@ -391,7 +410,7 @@ impl RolloutSetup<'_> {
             // its length, cannot lie below the target.
             if !self.traffic.is_empty() && low > radius {
                 for (i, w) in scratch.windows(2).enumerate() {
-                    let ([ax, ay, _, da], [bx, by, _, db]) = (w[0], w[1]);
+                    let (Sample { x: ax, y: ay, moving: da, .. }, Sample { x: bx, y: by, moving: db, .. }) = (w[0], w[1]);
                     let (a, b) = ((ax, ay), (bx, by));
                     // da, db >= T and (da + db - len - closing) / 2 >= T, without a square root.
                     let floor = target - tol;
@@ -437,21 +456,71 @@ impl RolloutSetup<'_> {
     /// Does the footprint stay clear along the straight segment flown from `a` at time `ta` to `b` one
     /// control period later (with static lower bounds `da`, `db` at its ends)? One test for the
     /// braking check and a rollout's first period.
-    fn segment_clear(&self, a: (f64, f64), b: (f64, f64), ta: f64, da: f64, db: f64) -> bool {
+    fn segment_clear(&self, sa: &State, sb: &State, ta: f64, da: f64, db: f64) -> bool {
         let radius = self.response.vehicle.keep_out();
-        let lb = |x: f64, y: f64| self.field.lower_bound(x, y);
+        let (a, b) = ((sa.x, sa.y), (sb.x, sb.y));
         da > radius
             && db > radius
-            && segment_clearance(&lb, a, b, da, db, radius + 1e-6, tolerance(da.min(db), radius)) > radius
+            && self.segment_clearance(&Sample::new(sa, da, 0.0), &Sample::new(sb, db, 0.0), radius + 1e-6, tolerance(da.min(db), radius)) > radius
             && (self.traffic.is_empty() || self.traffic.segment_clearance(a, ta, b, ta + self.response.dt, radius + 1e-6, CLEARANCE_TOL) > radius)
+    }
+
+    /// The static obstacles' lower bound (m, as [`clearance`](Self::clearance)) along the segment
+    /// from `a` to `b`, refined to `tol` or until it is at least `enough`.
+    fn segment_clearance(&self, a: &Sample, b: &Sample, enough: f64, tol: f64) -> f64 {
+        let turn_reach = self.turn_reach();
+        if turn_reach > 0.0 {
+            let lb = |x: f64, y: f64, heading: f64| self.clearance_at(x, y, heading);
+            pose_segment_clearance(&lb, (a.x, a.y, a.heading), (b.x, b.y, b.heading), a.still, b.still, turn_reach, enough, tol)
+        } else {
+            let lb = |x: f64, y: f64| self.field.lower_bound(x, y);
+            segment_clearance(&lb, (a.x, a.y), (b.x, b.y), a.still, b.still, enough, tol)
+        }
+    }
+
+    /// The vehicle's outline and the world to measure it against, when it has one and the field
+    /// keeps its world (without, the disc of `radius` that holds the outline is measured: sound,
+    /// only more cautious).
+    fn outline(&self) -> Option<(&Outline, &World)> {
+        Some((self.response.vehicle.footprint.as_ref()?, self.field.world()?))
+    }
+
+    /// How far (m) a point of the footprint moves per radian the vehicle turns: its outline's reach,
+    /// 0 for a disc (turning moves none of it off itself).
+    fn turn_reach(&self) -> f64 {
+        self.outline().map_or(0.0, |(o, _)| o.reach())
+    }
+
+    /// A lower bound (m) of the footprint's clearance at `s` plus the keep-out radius: what every
+    /// check compares with [`Vehicle::keep_out`](crate::vehicle::Vehicle::keep_out). For a disc, the
+    /// field's lower bound of the centre's distance. For an outline near contact, the exact
+    /// distance of the outline placed at `s`'s pose, plus the radius of the disc about its origin
+    /// that holds it (never below the centre's distance, as the outline lies inside that disc).
+    /// Both are 1-Lipschitz in position; the outline's moves by its reach per radian of turn.
+    pub fn clearance(&self, s: &State) -> f64 {
+        self.clearance_at(s.x, s.y, s.heading)
+    }
+
+    fn clearance_at(&self, x: f64, y: f64, heading: f64) -> f64 {
+        let d = self.field.lower_bound(x, y);
+        let Some((outline, world)) = self.outline() else { return d };
+        // Beyond this band the disc's answer is within the outline's own room (reach - inner) and
+        // the field's slack of the outline's: near enough to the truth for scoring, and safe.
+        let keep_out = self.response.vehicle.keep_out();
+        let band = outline.reach() - outline.inner() + 2.0 * self.field.slack() + CLEARANCE_TOL;
+        if d >= keep_out + band {
+            return d;
+        }
+        let cap = keep_out + band - outline.reach();
+        d.max(outline.reach() + world.outline_distance(outline, x, y, heading, cap))
     }
 
     /// Is the first control period of `rollout`, flown from `start` (static lower bound `start_lb`),
     /// clear? The test behind [`Rollout::first_clear`], for a setup other than the one that rolled it
     /// out (the planner's evasion asks it of the still obstacles alone).
     pub fn first_period_clear(&self, start: &Pose, start_lb: f64, rollout: &Rollout) -> bool {
-        let (a, b) = ((start.state.x, start.state.y), (rollout.first.state.x, rollout.first.state.y));
-        self.segment_clear(a, b, self.t0, start_lb, self.field.lower_bound(b.0, b.1))
+        let b = &rollout.first.state;
+        self.segment_clear(&start.state, b, self.t0, start_lb, self.clearance(b))
     }
 
     /// Does no moving obstacle, as predicted, come over the footprint at rest at `p` from time `t`
@@ -486,10 +555,10 @@ impl RolloutSetup<'_> {
     pub fn can_brake(&self, from: &Pose, t_from: f64, fallback: &Command) -> bool {
         let radius = self.response.vehicle.keep_out();
         let field = self.field;
-        let lb = |x: f64, y: f64| field.lower_bound(x, y);
         let max_steps = braking_steps(&self.response.vehicle, self.response.dt);
+        let turn_reach = self.turn_reach();
         let mut pose = *from;
-        let mut here = lb(pose.state.x, pose.state.y);
+        let mut here = self.clearance(&pose.state);
         // How far a moving obstacle can come while the vehicle brakes and then waits out the
         // refuge, at most.
         let refuge = if self.traffic.movers.is_empty() { 0.0 } else { self.refuge };
@@ -504,13 +573,15 @@ impl RolloutSetup<'_> {
             // bounds along the rest of the path are then above the footprint too, so the braking
             // check from any later point of this path says "yes" again and the induction holds.
             let spare = 2.0 * field.slack() + CLEARANCE_TOL;
-            let braking = braking_distance_bound(&self.response.vehicle, v, self.response.dt);
+            let braking = braking_distance_bound(&self.response.vehicle, v, self.response.dt)
+                + if turn_reach > 0.0 { turn_reach * turn_bound(&self.response.vehicle, v.omega, self.response.dt) } else { 0.0 };
             let traffic_clear = || self.traffic.is_empty() || self.traffic.distance(pose.state.x, pose.state.y, t) - radius > braking + closing + spare;
             // Another vehicle's announced path is its way to rest, fixed: where this one comes to
             // rest must stay off all of it that is still to come, or that vehicle, braking along
             // it, would drive into this one (the fleet's induction needs both at rest, apart).
             let off_paths = |reach: f64| self.traffic.announced.is_empty() || self.traffic.rest_clearance(pose.state.x, pose.state.y, t) - radius > reach;
-            if v.vx == 0.0 && v.vy == 0.0 {
+            // An outline must stop turning too: turning on at rest would sweep it round.
+            if v.vx == 0.0 && v.vy == 0.0 && (turn_reach == 0.0 || v.omega == 0.0) {
                 // At rest: a moving obstacle that then runs into the vehicle is beyond braking, but
                 // a rest point one is predicted to cross within the refuge is no refuge.
                 let sheltered = refuge == 0.0 || self.sheltered((pose.state.x, pose.state.y), t, radius + spare);
@@ -520,8 +591,8 @@ impl RolloutSetup<'_> {
                 return true;
             }
             let next = self.response.step(&pose, fallback);
-            let there = lb(next.state.x, next.state.y);
-            if !self.segment_clear((pose.state.x, pose.state.y), (next.state.x, next.state.y), t, here, there) {
+            let there = self.clearance(&next.state);
+            if !self.segment_clear(&pose.state, &next.state, t, here, there) {
                 return false;
             }
             pose = next;
@@ -637,10 +708,10 @@ mod tests {
         let (mut near, mut far) = (-1.0, -10.0);
         for _ in 0..60 {
             let mid = 0.5 * (near + far);
-            if field.lower_bound(mid, 0.0) - vehicle.radius > 0.003 { far = mid } else { near = mid }
+            if field.lower_bound(mid, 0.0) - vehicle.reach() > 0.003 { far = mid } else { near = mid }
         }
         let x = far;
-        let room = field.lower_bound(x, 0.0) - vehicle.radius;
+        let room = field.lower_bound(x, 0.0) - vehicle.reach();
         assert!(room > 0.0 && room < 0.004, "{room}");
         let fly = |heading: f64| {
             let start = Pose::new(State { x, y: 0.0, heading, velocity: Velocity::ZERO });

@@ -26,26 +26,26 @@ pub fn turn_rate_resolution(v: &Vehicle) -> f64 {
 /// the same ratio to the footprint. It is the most the default objective asks for: where the
 /// shortest path ahead leaves less room, it asks for that much (`critics::EscapeClearance`).
 pub fn clearance_scale(v: &Vehicle) -> f64 {
-    v.radius * 8.0 / 3.0
+    v.reach() * 8.0 / 3.0
 }
 
 /// Spacing of the clearance field, m: a sixth of the footprint radius (0.25 m for the paper's
 /// vehicle). The field's lower bound gives away h / sqrt(2) of clearance, so this keeps that slack at
 /// 12 % of the footprint whatever its size (0.25 m spacing cost a 0.25 m robot 70 % of its radius).
 pub fn field_spacing(v: &Vehicle) -> f64 {
-    v.radius / 6.0
+    v.reach() / 6.0
 }
 
 /// Spacing of the navigation grid, m: two thirds of the footprint radius (1 m for the paper's
 /// vehicle), fine enough that a gap twice the footprint wide has a free node across it.
 pub fn navigation_spacing(v: &Vehicle) -> f64 {
-    v.radius / 1.5
+    v.reach() / 1.5
 }
 
 /// Stall rule: a flight has stalled when it gets no closer to the target by this many metres within
 /// `stall_window` seconds; two thirds of the footprint radius (1 m for the paper's vehicle).
 pub fn stall_progress(v: &Vehicle) -> f64 {
-    v.radius / 1.5
+    v.reach() / 1.5
 }
 
 /// Seconds of the stall window: 10 s, or longer for a vehicle that needs longer to come back from
@@ -56,7 +56,8 @@ pub fn stall_progress(v: &Vehicle) -> f64 {
 /// rate and the flight back over the braking distance (24 s for the paper's vehicle). A half turn
 /// at top speed, counted before, ends a turn circle's diameter away: a vehicle turning at 0.15
 /// rad/s, 20 m/s, came round a wall's end too fast, looped back from 27 m past its target and was
-/// called stalled at 41 s, heading back to it (`hdwa suite --seed 21 --vehicle`, README).
+/// called stalled at 41 s, heading back to it (`hdwa suite --seed 21 --vehicle`; docs/decisions.md,
+/// "A stall is not an overshoot").
 pub fn stall_window(v: &Vehicle) -> f64 {
     use std::f64::consts::{PI, TAU};
     let envelope = crate::envelope::turn_limit(v, v.vx_max, crate::envelope::EnvelopeReading::Coordinated);

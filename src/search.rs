@@ -10,7 +10,7 @@
 //! `LATERAL_STRIDE - 1` steps, omega within `STRIDE - 1`), until a round adds nothing. The grid stays
 //! the paper's and the subsets are searched whole, so the hybrid's choice never scores below either
 //! subset's best in the same cycle; what it may miss is a combined command better than every
-//! first-pass command near it (README, "The search").
+//! first-pass command near it (docs/planner.md, "The search").
 
 use serde::{Deserialize, Serialize};
 

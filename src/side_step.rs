@@ -8,11 +8,11 @@
 //! centimetres between posts at the cost of time the arrival term saw (0.8 s behind the cycle's
 //! soonest, traced), and a side-step once begun was held for many cycles at the transition speed
 //! (half the robot's top speed): it arrived 0.5-2 s after its non-holonomic subset (posts family;
-//! README, "A side-step must arrive sooner"). "Gives up forward speed" counts the speed above the
+//! docs/decisions.md, "A side-step must arrive sooner"). "Gives up forward speed" counts the speed above the
 //! transition speed too: TRC holds a side-stepping vehicle at or below v_c until its lateral speed
 //! has died out, and a vehicle that began its side-steps from below v_c (where they cost it no
 //! speed it had) crabbed along its path at v_c for whole flights, 10-25 % behind its
-//! non-holonomic subset (random vehicles with slow yaw; README, "Slow yaw: the hybrid crabs").
+//! non-holonomic subset (random vehicles with slow yaw; docs/reproduction.md, "Known stalls and weaknesses").
 //! A side-step already under way (lateral speed above `Vehicle::trc_exit_speed`), and one that
 //! gives up nothing (a multirotor, v_c = vx_max, side-steps at full speed, not slowing down), are
 //! scored as before.
@@ -26,7 +26,7 @@ use crate::rollout::Rollout;
 /// How much higher (in the arrival term's value, 1 / (1 + 0.5 x) for x horizons behind the cycle's
 /// soonest) a side-step's arrival must be than the best forward command's: 0.03, about 0.06 of a
 /// horizon (0.3 s at 5 s). Chosen on development seeds 5 and 72 among 0, 0.02, 0.03 and 0.05
-/// (README, "A side-step must arrive sooner").
+/// (docs/decisions.md, "A side-step must arrive sooner").
 pub const MARGIN: f64 = 0.03;
 
 /// Does `command` begin a side-step from `cx`'s state that gives up forward speed: the speed it

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::planner::{PlanStatus, Planner};
 use crate::rollout::Goal;
 use crate::vehicle::{Command, Pose, State};
-use crate::world::{ClearanceField, Traffic, World, segment_clearance};
+use crate::world::{ClearanceField, Outline, Traffic, World, pose_segment_clearance, segment_clearance};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -161,6 +161,8 @@ pub struct Sortie {
     /// Exact centre distance at `pose` to the nearest obstacle, still or moving.
     here: f64,
     radius: f64,
+    /// The vehicle's outline, if it has one: contact is judged against it, not the disc of `radius`.
+    outline: Option<Outline>,
     dt: f64,
     max_steps: usize,
     budget: Budget,
@@ -177,13 +179,15 @@ pub struct Sortie {
 
 impl Sortie {
     pub fn new(planner: &Planner, world: &World, traffic: &Traffic, start: &State, budget: Budget) -> Self {
-        let (dt, radius) = (planner.params.dt, planner.vehicle().radius);
+        let (dt, radius) = (planner.params.dt, planner.vehicle().reach());
+        let outline = planner.vehicle().footprint.clone();
         let max_steps = (budget.max_time / dt).round() as usize;
-        let here = world.distance(start.x, start.y).min(traffic.distance(start.x, start.y, 0.0));
+        let here = footprint_distance(world, outline.as_ref(), radius, start.x, start.y, start.heading).min(traffic.distance(start.x, start.y, 0.0));
         Sortie {
             pose: planner.response.pose(start),
             here,
             radius,
+            outline,
             dt,
             max_steps,
             budget,
@@ -262,14 +266,27 @@ impl Sortie {
         let (radius, dt) = (self.radius, self.dt);
         // The period's start (written as `plan` did, so that times are the same bits).
         let t = (self.steps.len() - 1) as f64 * dt;
-        let exact = |x: f64, y: f64| world.distance(x, y);
+        let outline = self.outline.as_ref();
+        let exact = |x: f64, y: f64, heading: f64| footprint_distance(world, outline, radius, x, y, heading);
         let s = self.pose.state;
         let (a, b) = ((s.x, s.y), (next.state.x, next.state.y));
-        let still = exact(b.0, b.1);
+        let still = exact(b.0, b.1, next.state.heading);
         let there = still.min(traffic.distance(b.0, b.1, t + dt));
         // Refine only where this segment could lower the flight's minimum (or touch).
         let enough = (self.min_clearance + radius).max(radius);
-        let seg_still = segment_clearance(&exact, a, b, exact(a.0, a.1), still, enough, 0.01);
+        let (pa, pb) = ((s.x, s.y, s.heading), (b.0, b.1, next.state.heading));
+        let from = exact(pa.0, pa.1, pa.2);
+        // A contact is called only where the refined bound is below zero: refined to a centimetre,
+        // or to half the room at the segment's ends where that is less (the planner refines its own
+        // checks as finely, and an outline may pass within millimetres).
+        let tol = REFEREE_TOL.min(0.5 * (from.min(still) - radius)).max(FINEST_REFEREE_TOL);
+        let seg_still = match outline {
+            Some(o) => pose_segment_clearance(&exact, pa, pb, from, still, o.reach(), enough, tol),
+            None => {
+                let centre = |x: f64, y: f64| world.distance(x, y);
+                segment_clearance(&centre, a, b, from, still, enough, tol)
+            }
+        };
         let seg_moving = traffic.segment_clearance(a, t, b, t + dt, enough, 0.01);
         let seg = seg_still.min(seg_moving);
         self.min_clearance = self.min_clearance.min(seg - radius);
@@ -299,6 +316,20 @@ impl Sortie {
     pub fn finish(self) -> Flight {
         let time = self.steps.last().map_or(0.0, |s| s.t);
         Flight { outcome: self.outcome.unwrap_or(Outcome::Timeout), time, path_length: self.path_length, min_clearance: self.min_clearance, steps: self.steps }
+    }
+}
+
+/// The referee refines a segment's clearance to within this (m), or to half the room at its ends.
+const REFEREE_TOL: f64 = 0.01;
+const FINEST_REFEREE_TOL: f64 = 1e-5;
+
+/// Exact distance (m) from the footprint at pose `(x, y, heading)` to the still obstacles, plus
+/// `radius`: the centre's distance for a disc; for an outline, its clearance plus the radius of the
+/// disc that holds it (so that both compare with the same `radius`).
+fn footprint_distance(world: &World, outline: Option<&Outline>, radius: f64, x: f64, y: f64, heading: f64) -> f64 {
+    match outline {
+        None => world.distance(x, y),
+        Some(o) => radius + world.outline_clearance(o, x, y, heading),
     }
 }
 

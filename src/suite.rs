@@ -1,4 +1,4 @@
-//! A seeded generator of map families (the README's map suite) and the runner that flies every mode on
+//! Seeded map families (docs/reproduction.md, "The map suite") and the runner that flies every mode on
 //! them. The suite's tables, not three anecdotes, are how a planner change is judged.
 
 use std::collections::VecDeque;
@@ -13,7 +13,7 @@ use crate::scaling;
 use crate::sim::Outcome;
 use crate::vehicle::{RangeSensor, ResponseModel, Vehicle, Velocity};
 use crate::window::Mode;
-use crate::world::{Bounds, ClearanceField, CostToGo, Obstacle, ObstacleShape, World};
+use crate::world::{Bounds, ClearanceField, CostToGo, Obstacle, ObstacleShape, Outline, World};
 
 /// SplitMix64: a few lines of well-known, seedable randomness.
 pub struct Rng(u64);
@@ -113,11 +113,11 @@ pub fn small_vehicle() -> Vehicle {
     }
 }
 
-/// A ground robot of the BARN Challenge's size (a 0.508 x 0.430 m body, flown as its 0.333 m
-/// circumscribed circle: footprints are circles) at 2 m/s, with a 270-degree lidar of 10 m and one
-/// ray per degree.
+/// A ground robot of the BARN Challenge's size (a 0.508 x 0.430 m rectangle about its centre, its
+/// outline measured near contact) at 2 m/s, with a 270-degree lidar of 10 m and one ray per degree.
 pub fn barn_robot() -> Vehicle {
-    Vehicle { radius: 0.333, sensor: Some(RangeSensor { fov: 270f64.to_radians(), range: 10.0, rays: 270 }), ..small_vehicle() }
+    let footprint = Outline::new(vec![[0.254, 0.215], [0.254, -0.215], [-0.254, -0.215], [-0.254, 0.215]]);
+    Vehicle { radius: footprint.reach(), footprint: Some(footprint), sensor: Some(RangeSensor { fov: 270f64.to_radians(), range: 10.0, rays: 270 }), ..small_vehicle() }
 }
 
 /// The BARN family's field: `BARN_CELLS` x `BARN_CELLS` cells of `BARN_CELL` m from (0, -2.25).
@@ -157,7 +157,7 @@ const POSTS_BOUNDS: Bounds = Bounds { min: [-2.0, -3.5], max: [12.0, 3.5] };
 
 /// Clearance margins scale with the footprint: 1 m for the paper's 1.5 m radius.
 fn margin(vehicle: &Vehicle) -> f64 {
-    vehicle.radius * 2.0 / 3.0
+    vehicle.reach() * 2.0 / 3.0
 }
 
 fn circle(x: f64, y: f64, r: f64) -> ObstacleShape {
@@ -392,7 +392,7 @@ pub fn generate_for(family: Family, seed: u64, index: usize, vehicle: &Vehicle) 
     let vehicle = vehicle.clone();
     // The BARN worlds are kept where a disc a few centimetres wider than the footprint passes (as
     // the BARN Challenge's were): cluttered, not the wide lanes the other families keep.
-    let margin = if family == Family::Barn { vehicle.radius / 6.0 } else { margin(&vehicle) };
+    let margin = if family == Family::Barn { vehicle.reach() / 6.0 } else { margin(&vehicle) };
     let (speed, goal_radius, max_time) = match family {
         Family::Posts => (0.0, 0.3, 120.0),
         Family::Barn => (0.0, 0.3, 60.0),
@@ -406,7 +406,7 @@ pub fn generate_for(family: Family, seed: u64, index: usize, vehicle: &Vehicle) 
         let moving = movers(family, &mut rng, start, goal);
         let world = World::new(shapes.iter().cloned().map(|s| Obstacle::new(s).expect("generated shapes are valid")).collect(), Some(bounds));
         let field = ClearanceField::build(&world, 10.0, margin / 2.0, 1_000_000);
-        let clear = vehicle.radius + margin;
+        let clear = vehicle.reach() + margin;
         // A moving obstacle may pass through the goal later, but not sit on the start at t = 0.
         let start_free = moving.iter().all(|m| Obstacle::new(m.shape.clone()).is_ok_and(|o| o.signed_distance(start[0], start[1]) > clear + 2.0 * margin));
         if world.distance(start[0], start[1]) > clear + 2.0 * margin
@@ -437,7 +437,7 @@ pub fn generate_for(family: Family, seed: u64, index: usize, vehicle: &Vehicle) 
     Err(format!(
         "no map {index} of {} (seed {seed}) in {MAX_ATTEMPTS} draws leaves a clear path for a footprint of radius {} m",
         family.name(),
-        vehicle.radius
+        vehicle.reach()
     ))
 }
 
@@ -450,7 +450,7 @@ pub fn generate_for(family: Family, seed: u64, index: usize, vehicle: &Vehicle) 
 fn can_brake_at_start(req: &SimulateRequest, room: f64) -> bool {
     let (v, vehicle) = (req.start.velocity.vx, &req.vehicle);
     let stopping = v * (vehicle.tau_x + req.planner.dt) + v * v / (2.0 * vehicle.ax_max);
-    if v == 0.0 || room - vehicle.radius > 2.0 * stopping {
+    if v == 0.0 || room - vehicle.reach() > 2.0 * stopping {
         return true;
     }
     let engine = Engine::default();
@@ -469,7 +469,7 @@ pub fn path_length(map: &Map, req: &SimulateRequest) -> f64 {
 
 /// Metres to the goal along footprint-clear paths (no extra cost near obstacles: the shortest).
 fn navigation(map: &Map, req: &SimulateRequest) -> Arc<CostToGo> {
-    map.navigation(req.goal.position, req.vehicle.radius, 0.0, scaling::navigation_spacing(&req.vehicle))
+    map.navigation(req.goal.position, req.vehicle.reach(), 0.0, scaling::navigation_spacing(&req.vehicle))
 }
 
 /// The map's lower-bound time (s): the shortest footprint-clear path to the edge of the goal radius,
@@ -557,7 +557,7 @@ pub fn run(
                     let reply = engine.simulate(&req, None).expect("generated maps are valid requests");
                     // The key the simulation built its map under (Engine::prepare), so this is a cache hit;
                     // the cost-to-go is cached on the map, so the other modes reuse it.
-                    let reach = req.planner.clearance_horizon(&req.vehicle) + req.vehicle.radius;
+                    let reach = req.planner.clearance_horizon(&req.vehicle) + req.vehicle.reach();
                     let map = engine.map(&req.world, reach, scaling::field_spacing(&req.vehicle)).expect("generated maps are valid");
                     let t_lb = lower_bound_time(&map, &req);
                     let cause = (reply.outcome == Outcome::Struck).then(|| struck_cause(&req, &reply)).flatten();
@@ -797,7 +797,7 @@ mod tests {
             let map = engine.map(&req.world, 10.0, scaling::field_spacing(&req.vehicle)).unwrap();
             let (a, b) = (req.start.position, req.goal.position);
             let along = |t: f64| map.world.distance(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
-            assert!((0..=1000).any(|k| along(k as f64 / 1000.0) < req.vehicle.radius), "the straight line is open");
+            assert!((0..=1000).any(|k| along(k as f64 / 1000.0) < req.vehicle.reach()), "the straight line is open");
             // No route runs along the line through the fields: the only way is the corridor.
             let nav = navigation(&map, &req);
             for x in (85..=175).step_by(5) {

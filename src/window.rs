@@ -112,6 +112,8 @@ pub fn candidates(
 pub fn fallbacks(mode: Mode, v: &crate::vehicle::Vehicle) -> Vec<Command> {
     match mode {
         Mode::Holonomic => vec![Velocity::ZERO],
+        // An outline turning on the spot sweeps the disc that holds it: it brakes straight.
+        Mode::Nonholonomic | Mode::Hybrid if v.footprint.is_some() => vec![Velocity::ZERO],
         Mode::Nonholonomic | Mode::Hybrid => vec![Velocity::ZERO, Velocity::new(0.0, 0.0, v.omega_max), Velocity::new(0.0, 0.0, -v.omega_max)],
     }
 }

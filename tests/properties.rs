@@ -263,3 +263,43 @@ proptest! {
         }
     }
 }
+
+/// A star-shaped outline about the body origin (so simple, and holding the origin): `n` vertices
+/// at jittered bearings, each at a fraction of `reach`, concave wherever the fractions dip.
+fn outline(reach: f64, fractions: &[(f64, f64)]) -> hybrid_dwa::world::Outline {
+    let n = fractions.len() as f64;
+    let body = fractions
+        .iter()
+        .enumerate()
+        .map(|(k, &(jitter, fraction))| {
+            // Bearings spread within 0.4 of their slot: neighbouring gaps stay under pi for n >= 3.
+            let a = (k as f64 + 0.4 * jitter) * std::f64::consts::TAU / n;
+            [reach * fraction * a.cos(), reach * fraction * a.sin()]
+        })
+        .collect();
+    hybrid_dwa::world::Outline::new(body)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(16), ..ProptestConfig::default() })]
+
+    /// Polygon footprints, convex and concave, at both vehicle scales (the posts family flies the
+    /// robot) from every heading: the outline rotates along every rollout and braking path, and no
+    /// flight from a safe start touches anything, measured from the outline.
+    #[test]
+    fn outline_flights_stay_clear(family in family(), seed in 0u64..1000, mode in mode(),
+                                  speed in 0.0f64..15.0, heading in -3.14f64..3.14,
+                                  fractions in prop::collection::vec((0.0f64..1.0, 0.35f64..1.0), 3..9)) {
+        let mut req = flight_request(family, seed, mode, speed, heading);
+        // Inside the disc the maps were generated for, so that a way through exists.
+        let shape = outline(req.vehicle.radius, &fractions);
+        req.vehicle.footprint = Some(shape);
+        req.max_time = 40.0;
+        let engine = Engine::default();
+        prop_assume!(safe_start(&engine, &req));
+        let r = fly_clear(&engine, &req)?;
+        for p in &r.trajectory {
+            prop_assert!(p.clearance > 0.0, "{p:?}");
+        }
+    }
+}

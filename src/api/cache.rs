@@ -10,7 +10,7 @@ use super::ApiError;
 use crate::world::{Bounds, ClearanceField, CostToGo, World};
 
 pub struct Map {
-    pub world: World,
+    pub world: Arc<World>,
     pub field: ClearanceField,
     /// Cost-to-go of the last few (goal, footprint) pairs flown on this map.
     navigation: Mutex<Vec<([u64; 5], Arc<CostToGo>)>>,
@@ -21,8 +21,10 @@ const GOALS_PER_MAP: usize = 4;
 const NAVIGATION_NODES: usize = 250_000;
 
 impl Map {
+    /// The field keeps the world beside it, for a vehicle outline's exact clearance near contact.
     pub fn new(world: World, field: ClearanceField) -> Self {
-        Map { world, field, navigation: Mutex::new(Vec::new()) }
+        let world = Arc::new(world);
+        Map { field: field.with_world(world.clone()), world, navigation: Mutex::new(Vec::new()) }
     }
 
     /// The navigation function toward `goal` for a footprint of `radius`, keeping `margin` metres

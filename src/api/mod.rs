@@ -279,7 +279,7 @@ impl Engine {
                 return Err(ApiError::invalid(format!("vehicles.{i}.planner.dt"), format!("every vehicle of a fleet plans at the same dt (the fleet's clock): vehicles.0 has {dt} s")));
             }
             for (j, o) in req.vehicles[..i].iter().enumerate() {
-                let gap = (m.start.position[0] - o.start.position[0]).hypot(m.start.position[1] - o.start.position[1]) - m.vehicle.radius - o.vehicle.radius;
+                let gap = (m.start.position[0] - o.start.position[0]).hypot(m.start.position[1] - o.start.position[1]) - m.vehicle.reach() - o.vehicle.reach();
                 if gap <= 0.0 {
                     return Err(ApiError::invalid(format!("vehicles.{i}.start.position"), format!("the footprint overlaps that of vehicles.{j} (gap {gap:.2} m)")));
                 }
@@ -348,8 +348,19 @@ pub const MAX_REPORTED_CLEARANCE: f64 = 1.0e6;
 pub fn planner_for(vehicle: &crate::vehicle::Vehicle, params: &crate::planner::PlannerParams, map: &Map, goal: &crate::rollout::Goal) -> Planner {
     let navigation = crate::objective::composition(params.objective)
         .navigation
-        .then(|| map.navigation(goal.position, vehicle.keep_out(), params.clearance_scale(vehicle), crate::scaling::navigation_spacing(vehicle)));
+        .then(|| map.navigation(goal.position, guide_radius(vehicle, params.mode), params.clearance_scale(vehicle), crate::scaling::navigation_spacing(vehicle)));
     Planner::with_navigation(vehicle, params, navigation)
+}
+
+/// The disc the navigation function routes (m): the keep-out disc, or for an outline flown nose
+/// first (the modes that turn) half the lane it sweeps flying straight, plus the margin. The
+/// guidance may then lead into a gap the outline passes only lined up with it; the rollouts and
+/// the braking check measure the outline itself, so that costs progress at worst, never safety.
+fn guide_radius(vehicle: &crate::vehicle::Vehicle, mode: crate::window::Mode) -> f64 {
+    match (&vehicle.footprint, mode) {
+        (Some(o), crate::window::Mode::Nonholonomic | crate::window::Mode::Hybrid) => o.half_width() + vehicle.margin,
+        _ => vehicle.keep_out(),
+    }
 }
 
 /// GET /v1/objectives: the registry (`objective::COMPOSITIONS`), so that a client learns the term

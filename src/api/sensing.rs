@@ -19,7 +19,7 @@ use crate::planner::Planner;
 use crate::sim::{Budget, Flight, Sortie};
 use crate::vehicle::{RangeSensor, State, Vehicle};
 use crate::world::raycast::first_hit;
-use crate::world::{Bounds, ClearanceField, GridData, Obstacle, ObstacleShape, Traffic, Unknown, World};
+use crate::world::{Bounds, ClearanceField, GridData, Obstacle, ObstacleShape, Outline, Traffic, Unknown, World, outline};
 
 /// The returns seen so far, one per cell of half the clearance field's spacing (the first return
 /// in a cell stands for it: more in one cell would add nothing the field shows), each with the time
@@ -77,6 +77,18 @@ impl Swept {
         }
     }
 
+    /// Marks the cells that overlap `poly` (world frame): where an outline stood, refereed clear.
+    fn polygon(&mut self, poly: &[[f64; 2]]) {
+        let (lo, hi) = poly.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])]));
+        for (i, j) in self.cells_in(lo, hi) {
+            let [x, y] = [self.origin[0] + i as f64 * self.side, self.origin[1] + j as f64 * self.side];
+            let square = [[x, y], [x + self.side, y], [x + self.side, y + self.side], [x, y + self.side]];
+            if outline::polygons_distance(&square, poly) <= 0.0 {
+                self.empty[j * self.width + i] = true;
+            }
+        }
+    }
+
     fn cells_in(&self, lo: [f64; 2], hi: [f64; 2]) -> impl Iterator<Item = (usize, usize)> + use<> {
         let index = |v: f64, o: f64, n: usize| (((v - o) / self.side).floor().max(0.0) as usize).min(n);
         let (i0, i1) = (index(lo[0], self.origin[0], self.width), index(hi[0], self.origin[0], self.width - 1) + 1);
@@ -114,7 +126,9 @@ pub fn work(req: &SimulateRequest, sensor: &RangeSensor) -> f64 {
     let area = area(req, sensor);
     let side = spacing(&area, crate::scaling::field_spacing(&req.vehicle));
     let nodes = (area.max[0] - area.min[0]) * (area.max[1] - area.min[1]) / (side * side);
-    (req.max_time / req.planner.dt).ceil() * (3.0 * nodes + 64.0 * sensor.rays as f64)
+    // An outline's swept grid has cells of half the spacing: four times the cells.
+    let swept = if req.vehicle.footprint.is_some() { 4.0 * nodes } else { nodes };
+    (req.max_time / req.planner.dt).ceil() * (2.0 * nodes + swept + 64.0 * sensor.rays as f64)
 }
 
 /// The spacing (m) of a sensed flight's maps over `area`: the field's, or coarser on a large map.
@@ -137,7 +151,7 @@ impl Seen {
     /// Casts every ray of `sensor` from `state` at time `t`, and marks the fan between neighbouring
     /// rays (to their returns, or their range) and the footprint as seen empty. Whether any
     /// return was new.
-    fn look(&mut self, world: &World, state: &State, sensor: &RangeSensor, radius: f64, t: f64) -> bool {
+    fn look(&mut self, world: &World, state: &State, sensor: &RangeSensor, footprint: Footprint, t: f64) -> bool {
         let before = self.points.len();
         let origin = [state.x, state.y];
         let start = state.heading - sensor.fov / 2.0;
@@ -157,9 +171,23 @@ impl Seen {
         self.swept.fan(origin, start, sensor.fov, &ranges);
         // Where the vehicle is, nothing is (it was refereed clear): the cells its footprint
         // touches, so that no unswept square overlaps it.
-        self.swept.disc(origin, radius + self.swept.side * std::f64::consts::SQRT_2);
+        match footprint {
+            Footprint::Disc(radius) => self.swept.disc(origin, radius + self.swept.side * std::f64::consts::SQRT_2),
+            Footprint::Outline(o) => {
+                let mut placed = Vec::new();
+                o.place(state.x, state.y, state.heading, &mut placed);
+                self.swept.polygon(&placed);
+            }
+        }
         self.points.len() > before
     }
+}
+
+/// What the vehicle's own footprint clears of the swept grid where it stands.
+#[derive(Clone, Copy)]
+enum Footprint<'a> {
+    Disc(f64),
+    Outline(&'a Outline),
 }
 
 /// A map of `obstacles` within the true bounds.
@@ -204,20 +232,32 @@ pub fn fly(engine: &Engine, req: &SimulateRequest, truth: &Map, traffic: &Traffi
     let area = area(req, &sensor);
     let spacing = spacing(&area, crate::scaling::field_spacing(&req.vehicle).max(engine.limits.field_spacing));
     let reach = super::field_reach(req.planner.clearance_horizon(&req.vehicle) + req.vehicle.keep_out());
-    let mut seen = Seen::new(spacing / 2.0, area, spacing);
+    // The safe map stands for the truth to within a swept cell's diagonal (a cell is swept by its
+    // centre, or wholly where the footprint touched it) plus a return cell's (the first return in
+    // one stands for it). A disc is measured through the field, whose own slack is of that size; an
+    // outline is measured exactly, so it keeps that much more margin, on finer cells.
+    let footprint = req.vehicle.footprint.as_ref().map_or(Footprint::Disc(req.vehicle.reach()), Footprint::Outline);
+    let (side, cell) = match footprint {
+        Footprint::Disc(_) => (spacing, spacing / 2.0),
+        Footprint::Outline(_) => (spacing / 2.0, spacing / 8.0),
+    };
+    let mut vehicle = req.vehicle.clone();
+    if let Footprint::Outline(_) = footprint {
+        vehicle.margin += (side + cell) * std::f64::consts::SQRT_2;
+    }
+    let mut seen = Seen::new(cell, area, side);
     let start = State::from(&req.start);
-    let radius = req.vehicle.radius;
-    seen.look(&truth.world, &start, &sensor, radius, 0.0);
+    seen.look(&truth.world, &start, &sensor, footprint, 0.0);
     let bounds = truth.world.bounds;
-    let mut planner = planner(&req.vehicle, req, &guide_map(engine, &seen, bounds, reach, spacing));
+    let mut planner = planner(&vehicle, req, &guide_map(engine, &seen, bounds, reach, spacing));
     let mut sortie = Sortie::new(&planner, &truth.world, traffic, &start, Budget::for_vehicle(req.max_time, &req.vehicle));
     loop {
         // Every look sweeps new space, so the safety map is built anew each cycle; the guidance
         // only when a return was new.
-        if seen.look(&truth.world, &sortie.pose.state, &sensor, radius, sortie.t()) {
+        if seen.look(&truth.world, &sortie.pose.state, &sensor, footprint, sortie.t()) {
             // The planner is memoryless (each cycle reads only the state and the maps), so a new
             // one guided by the new map plans as the old one would have.
-            planner = self::planner(&req.vehicle, req, &guide_map(engine, &seen, bounds, reach, spacing));
+            planner = self::planner(&vehicle, req, &guide_map(engine, &seen, bounds, reach, spacing));
         }
         let safe = safe_map(engine, &seen, bounds, reach, spacing);
         let Some(next) = sortie.plan(&mut planner, &req.goal, &safe.field, traffic, cancel, engine.clock) else { break };

@@ -1,5 +1,5 @@
 //! Wire types of `api/openapi.yaml`: /v1/plan and /v1/simulate requests and replies, and scenario files.
-//! Every optional field takes the paper's default (README, How it works); the core's own parameter structs
+//! Every optional field takes the paper's default (docs/planner.md); the core's own parameter structs
 //! (`Vehicle`, `PlannerParams`, `Goal`, `ObstacleShape`) are the wire shapes, so names cannot drift.
 
 use std::collections::BTreeMap;

@@ -73,11 +73,14 @@ pub fn vehicle(v: &Vehicle) -> Check {
         return Err(ApiError::invalid("vehicle.transition_speed", "must not exceed vehicle.vx_max"));
     }
     positive("vehicle.radius", v.radius)?;
+    if let Some(o) = &v.footprint {
+        footprint(o)?;
+    }
     non_negative("vehicle.margin", v.margin)?;
     // A keep-out wider than this is no margin but another vehicle: it sizes the field's reach and
     // the navigation function's search from a pocket, whose cost grows with it.
-    if v.margin > MAX_MARGIN_RADII * v.radius {
-        return Err(ApiError::too_large("vehicle.margin", format!("must be at most {MAX_MARGIN_RADII} footprint radii ({} m), got {} m", MAX_MARGIN_RADII * v.radius, v.margin)));
+    if v.margin > MAX_MARGIN_RADII * v.reach() {
+        return Err(ApiError::too_large("vehicle.margin", format!("must be at most {MAX_MARGIN_RADII} footprint radii ({} m), got {} m", MAX_MARGIN_RADII * v.reach(), v.margin)));
     }
     if let Some(s) = &v.sensor {
         positive("vehicle.sensor.fov", s.fov)?;
@@ -320,12 +323,30 @@ fn sensed_caps(w: &WorldSpec, limits: &Limits) -> Check {
 }
 
 fn polygon(f: &str, vertices: &[[f64; 2]], limits: &Limits) -> Check {
-    let field = format!("{f}.vertices");
+    simple_polygon(&format!("{f}.vertices"), vertices, limits.max_polygon_vertices)
+}
+
+/// A vehicle outline: a simple polygon of at most this many vertices holding the body origin.
+const MAX_FOOTPRINT_VERTICES: usize = 64;
+
+fn footprint(o: &crate::world::Outline) -> Check {
+    let field = "vehicle.footprint";
+    simple_polygon(field, o.vertices(), MAX_FOOTPRINT_VERTICES)?;
+    if !crate::world::outline::contains(o.vertices(), [0.0, 0.0]) || o.inner() <= 0.0 {
+        return Err(ApiError::invalid(field, "must hold the body origin [0, 0] inside it (the point the state's position gives): list the vertices about the vehicle's centre, x forward, y starboard"));
+    }
+    Ok(())
+}
+
+/// A simple polygon (3 to `max` vertices, finite, with area, no edge crossing another); `field`
+/// names the vertex list.
+fn simple_polygon(field: &str, vertices: &[[f64; 2]], max: usize) -> Check {
+    let field = field.to_string();
     if vertices.len() < 3 {
         return Err(ApiError::invalid(field, "a polygon needs at least 3 vertices"));
     }
-    if vertices.len() > limits.max_polygon_vertices {
-        return Err(ApiError::too_large(field, format!("at most {} vertices per polygon", limits.max_polygon_vertices)));
+    if vertices.len() > max {
+        return Err(ApiError::too_large(field, format!("at most {max} vertices per polygon")));
     }
     for (i, v) in vertices.iter().enumerate() {
         point(&format!("{field}.{i}"), v)?;
@@ -384,18 +405,22 @@ pub fn state(field: &str, s: &StateSpec, v: &Vehicle, world: &World, traffic: &T
             return Err(ApiError::invalid(f, format!("|{c}| is beyond any flyable speed of this vehicle")));
         }
     }
-    let clearance = world.distance(s.position[0], s.position[1]) - v.radius;
+    let clearance = match &v.footprint {
+        None => world.distance(s.position[0], s.position[1]) - v.radius,
+        Some(o) => world.outline_clearance(o, s.position[0], s.position[1], s.heading),
+    };
     if clearance <= 0.0 {
+        let footprint = if v.footprint.is_some() { "the footprint (outline)".to_string() } else { format!("the footprint (radius {} m)", v.radius) };
         return Err(ApiError::invalid(
             format!("{field}.position"),
-            format!("the footprint (radius {} m) overlaps an obstacle or leaves the bounds (clearance {clearance:.2} m)", v.radius),
+            format!("{footprint} overlaps an obstacle or leaves the bounds (clearance {clearance:.2} m)"),
         ));
     }
-    let clearance = traffic.distance(s.position[0], s.position[1], 0.0) - v.radius;
+    let clearance = traffic.distance(s.position[0], s.position[1], 0.0) - v.reach();
     if clearance <= 0.0 {
         return Err(ApiError::invalid(
             format!("{field}.position"),
-            format!("the footprint (radius {} m) overlaps a moving obstacle where it is now (clearance {clearance:.2} m)", v.radius),
+            format!("the footprint (radius {} m) overlaps a moving obstacle where it is now (clearance {clearance:.2} m)", v.reach()),
         ));
     }
     Ok(())

@@ -156,8 +156,8 @@ impl Arrival {
     /// metres sideways, then 58 m ahead) and the forward rate for the short one (40 m ahead), found
     /// them equal, and alternated between them for good. Over the walked path, 20 random vehicles
     /// on 12 maps each reached 469 against 460 of 480 maps heading-held, and the suite's flights
-    /// kept their outcomes but for the posts family's chaos (README, "A heading-held vehicle
-    /// accelerates as its path allows").
+    /// kept their outcomes but for the posts family's chaos (docs/decisions.md, "A heading-held
+    /// vehicle accelerates as its path allows").
     ///
     /// Counted for the whole path, the speed of the path's present direction held a robot
     /// (v_c = vy_max) still where its path ran diagonally (faster than straight ahead), and a 4 m
@@ -234,7 +234,7 @@ impl Arrival {
     /// braking check forbids it in the last seconds, and an estimate that allowed it sent the
     /// vehicle at 30 m/s at the target and then round a loop back to it.
     fn arrival_speed(&self, goal: &Goal) -> f64 {
-        let room = self.navigation.goal_clearance - self.response.vehicle.radius + goal.radius;
+        let room = self.navigation.goal_clearance - self.response.vehicle.reach() + goal.radius;
         (2.0 * self.response.vehicle.ax_max * room.max(0.0)).sqrt()
     }
 
@@ -423,7 +423,7 @@ mod tests {
         let bounds = Bounds { min: [-10.0, -10.0], max: [160.0, 160.0] };
         let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
         let target = [141.42, 141.42];
-        let nav = CostToGo::build(&field, &bounds, target, v.radius, 0.0, 1.0, 1_000_000);
+        let nav = CostToGo::build(&field, &bounds, target, v.reach(), 0.0, 1.0, 1_000_000);
         let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), false, 5.0);
         let goal = Goal { position: target, radius: 1.0 };
         let t = arrival.time_to_go(&State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::ZERO }, &goal);
@@ -447,7 +447,7 @@ mod tests {
         let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.5, 1_000_000);
         let (sin, cos) = 60f64.to_radians().sin_cos();
         let target = [200.0 * cos, 200.0 * sin];
-        let nav = CostToGo::build(&field, &bounds, target, v.radius, 0.0, 1.0, 1_000_000);
+        let nav = CostToGo::build(&field, &bounds, target, v.reach(), 0.0, 1.0, 1_000_000);
         let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), false, 5.0);
         let goal = Goal { position: target, radius: 1.0 };
         let t = arrival.time_to_go(&State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::ZERO }, &goal);
@@ -471,7 +471,7 @@ mod tests {
         let wall = Obstacle::new(ObstacleShape::Rectangle { center: [11.0, -20.0], size: [2.0, 40.0], rotation: 0.0 }).unwrap();
         let field = ClearanceField::build(&World::new(vec![wall], Some(bounds)), 5.0, 0.05, 10_000_000);
         let target = [50.0, -2.0];
-        let nav = CostToGo::build(&field, &bounds, target, v.radius, 0.0, 0.08, 10_000_000);
+        let nav = CostToGo::build(&field, &bounds, target, v.reach(), 0.0, 0.08, 10_000_000);
         let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), false, 5.0);
         let goal = Goal { position: target, radius: 1.0 };
         let at = |x: f64, y: f64| arrival.time_to_go(&State { x, y, heading: 0.0, velocity: Velocity::ZERO }, &goal);
@@ -497,7 +497,7 @@ mod tests {
         let wall = Obstacle::new(ObstacleShape::Rectangle { center: [20.0, -3.35], size: [3.0, 19.3], rotation: 0.0 }).unwrap();
         let field = ClearanceField::build(&World::new(vec![wall], Some(bounds)), 10.0, 0.25, 10_000_000);
         let target = [60.0, 9.3];
-        let nav = CostToGo::build(&field, &bounds, target, v.radius, 0.0, 0.5, 10_000_000);
+        let nav = CostToGo::build(&field, &bounds, target, v.reach(), 0.0, 0.5, 10_000_000);
         let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), false, 5.0);
         let goal = Goal { position: target, radius: 5.0 };
         let at = |y: f64| arrival.time_to_go(&State { x: 16.0, y, heading: 0.0, velocity: Velocity::ZERO }, &goal);
@@ -518,7 +518,7 @@ mod tests {
         let (state, goal, vehicle) = context();
         let bounds = Bounds { min: [-20.0, -20.0], max: [120.0, 20.0] };
         let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
-        let nav = CostToGo::build(&field, &bounds, goal.position, vehicle.radius, 0.0, 1.0, 1_000_000);
+        let nav = CostToGo::build(&field, &bounds, goal.position, vehicle.reach(), 0.0, 1.0, 1_000_000);
         let mut arrival = Arrival::new(Arc::new(nav), Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated), true, 5.0);
         let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 100.0 };
         arrival.prepare(&cx);
@@ -549,7 +549,7 @@ mod tests {
         let (state, goal, vehicle) = context();
         let bounds = Bounds { min: [-20.0, -60.0], max: [120.0, 60.0] };
         let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
-        let nav = Arc::new(CostToGo::build(&field, &bounds, goal.position, vehicle.radius, 0.0, 1.0, 1_000_000));
+        let nav = Arc::new(CostToGo::build(&field, &bounds, goal.position, vehicle.reach(), 0.0, 1.0, 1_000_000));
         let response = Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated);
         let mut arrival = Arrival::new(nav, response.clone(), true, 5.0);
         let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 100.0 };
@@ -593,7 +593,7 @@ mod tests {
         let v = Vehicle { vx_min: -3.0, ..Vehicle::default() };
         let bounds = Bounds { min: [-20.0, -20.0], max: [120.0, 20.0] };
         let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
-        let nav = CostToGo::build(&field, &bounds, [100.0, 0.0], v.radius, 0.0, 1.0, 1_000_000);
+        let nav = CostToGo::build(&field, &bounds, [100.0, 0.0], v.reach(), 0.0, 1.0, 1_000_000);
         let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), true, 5.0);
         let goal = Goal { position: [100.0, 0.0], radius: 1.0 };
         let at = |vx: f64| arrival.time_to_go(&State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(vx, 0.0, 0.0) }, &goal);
@@ -613,7 +613,7 @@ mod tests {
         goal.position = [-60.0, 0.0];
         let bounds = Bounds { min: [-80.0, -20.0], max: [20.0, 20.0] };
         let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
-        let nav = CostToGo::build(&field, &bounds, goal.position, vehicle.radius, 0.0, 1.0, 1_000_000);
+        let nav = CostToGo::build(&field, &bounds, goal.position, vehicle.reach(), 0.0, 1.0, 1_000_000);
         let mut arrival = Arrival::new(Arc::new(nav), Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated), false, 5.0);
         assert!(arrival.time_to_go(&state, &goal).is_infinite());
         let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 60.0 };

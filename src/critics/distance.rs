@@ -67,7 +67,7 @@ impl Critic for EscapeClearance {
         // hybrid within 1.05 x of the best other mode, median time / t_lb 1.53 / 1.61 / 1.55; half
         // a radius, 128 and 1.48 / 1.56 / 1.53, keeping 0.86-1.02 m median clearance against
         // 0.99-1.06 m.
-        self.effective = room.map_or(self.scale, |r| r.clamp((0.5 * v.radius).min(self.scale), self.scale));
+        self.effective = room.map_or(self.scale, |r| r.clamp((0.5 * v.reach()).min(self.scale), self.scale));
     }
     fn score(&self, _: &CycleContext, r: &Rollout) -> f64 {
         (r.escape_clearance / self.effective).clamp(0.0, 1.0)

@@ -17,7 +17,8 @@ impl Critic for PaperHeading {
 
 /// Eq. 9, except that a rollout that enters the target radius has arrived and scores 1: a fast
 /// rollout that overflies the target would otherwise end pointing past it and score near 0
-/// (the second failure mechanism of the literal objective, README).
+/// (the second failure mechanism of the literal objective: docs/planner.md, "The progress and
+/// paper objectives").
 pub struct Heading;
 
 impl Critic for Heading {

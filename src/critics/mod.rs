@@ -1,7 +1,7 @@
 //! Objective terms ("critics", after nav2's DWB controller). Each critic scores one rollout in [0, 1]
 //! for one reason; the planner only weights and adds them (paper Eq. 8) and knows none of them.
 //! A new term is a new file here and a `Term` in `objective::COMPOSITIONS`, which gives it its
-//! name on the wire and its default weight (README, "Adding a critic").
+//! name on the wire and its default weight (docs/critics.md).
 
 mod arrival;
 mod body_axes;

@@ -1,4 +1,4 @@
-//! A test-only critic that follows the README's "Adding a critic" steps, so that a test can see a
+//! A test-only critic that follows the steps of docs/critics.md, so that a test can see a
 //! term registered in one place reach the weights, the evaluation map and `GET /v1/objectives`.
 
 use super::{Critic, CycleContext};

@@ -14,9 +14,10 @@ impl Critic for PaperVelocity {
 }
 
 /// Signed progress toward the target per unit time, relative to the best possible (vx_max), mapped
-/// from [-1, 1] to [0, 1] (0.5 = no progress). Replaces raw speed (the first failure mechanism, README): sideways
-/// speed earns nothing unless it brings the target nearer, and flying at a wall scores below hovering
-/// once the rollout turns away. A rollout that arrives counts its approach over its arrival time.
+/// from [-1, 1] to [0, 1] (0.5 = no progress). Replaces raw speed (the first failure mechanism:
+/// docs/planner.md, "The progress and paper objectives"): sideways speed earns nothing unless it
+/// brings the target nearer, and flying at a wall scores below hovering once the rollout turns
+/// away. A rollout that arrives counts its approach over its arrival time.
 pub struct Progress;
 
 impl Critic for Progress {

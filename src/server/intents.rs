@@ -69,7 +69,7 @@ impl Heard {
     fn braking(&self, fallback: &Velocity) -> Announced {
         let response = Response::new(&self.vehicle, self.planner.dt, self.planner.envelope);
         let path = braking_positions(&response, &response.pose(&State::from(&self.state)), fallback);
-        Announced::new(self.t, self.planner.dt, path, self.vehicle.radius)
+        Announced::new(self.t, self.planner.dt, path, self.vehicle.reach())
     }
 
     /// Whether `intent` is older than the one made a period before this state, the one whose
@@ -166,7 +166,7 @@ impl Board {
         let mine = next_reach(vehicle, speed, dt);
         let close = |i: &Announced| {
             let (px, py) = i.at(t);
-            let theirs = next_reach(vehicle, i.speed_at(t), i.dt) - vehicle.radius + i.radius;
+            let theirs = next_reach(vehicle, i.speed_at(t), i.dt) - vehicle.reach() + i.radius;
             (px - x).hypot(py - y) <= mine + theirs
         };
         let wanted = |id: &str, have: f64| {
@@ -210,7 +210,7 @@ impl Board {
 pub fn next_reach(vehicle: &Vehicle, speed: f64, dt: f64) -> f64 {
     let v = speed + vehicle.ax_max.max(vehicle.ay_max) * dt;
     let fastest = Velocity::new(v.min(vehicle.vx_max.max(-vehicle.vx_min)), v.min(vehicle.vy_max), 0.0);
-    v * dt + braking_distance_bound(vehicle, &fastest, dt) + vehicle.radius
+    v * dt + braking_distance_bound(vehicle, &fastest, dt) + vehicle.reach()
 }
 
 /// How far (m) a vehicle can get within its planner's look-ahead: its top speed for the horizon
@@ -218,7 +218,7 @@ pub fn next_reach(vehicle: &Vehicle, speed: f64, dt: f64) -> f64 {
 /// plans: they are few near any one vehicle, but each one kept costs every rollout a check.
 pub fn reach(vehicle: &Vehicle, planner: &PlannerParams) -> f64 {
     let speed = vehicle.vx_max.max(-vehicle.vx_min).hypot(vehicle.vy_max);
-    speed * (planner.horizon + braking_time_bound(vehicle, planner.dt)) + vehicle.radius
+    speed * (planner.horizon + braking_time_bound(vehicle, planner.dt)) + vehicle.reach()
 }
 
 /// Whether the footprint anywhere along `i`'s path comes within `reach` m of `(x, y)`.

@@ -291,7 +291,7 @@ impl Store {
             .iter()
             .filter_map(|(id, e)| {
                 let (state, t) = e.latest?;
-                let stops_within = braking_distance_bound(&e.vehicle, &state.velocity, e.planner.dt) + e.vehicle.radius;
+                let stops_within = braking_distance_bound(&e.vehicle, &state.velocity, e.planner.dt) + e.vehicle.reach();
                 let far = (state.position[0] - x).hypot(state.position[1] - y) > reach + stops_within;
                 (!far).then(|| Heard { id: id.clone(), state, t, vehicle: e.vehicle.clone(), planner: e.planner.clone() })
             })

@@ -2,7 +2,7 @@
 //! request caps count before any work starts and the braking check relies on.
 
 use super::limits::{G, ResponseModel, Vehicle};
-use super::response::SNAP_SPEED;
+use super::response::{SNAP_RATE, SNAP_SPEED};
 use super::state::Velocity;
 
 /// The state-space model's lateral channel brakes like a lag of tau_y behind the roll loop:
@@ -40,7 +40,23 @@ pub fn braking_time_bound(vehicle: &Vehicle, dt: f64) -> f64 {
         ResponseModel::Lags => channel(vehicle.vy_max, ay, tau_y),
         ResponseModel::StateSpace => channel(vehicle.vx_max.max(-vehicle.vx_min), vehicle.ax_max, vehicle.tau_x) + COUPLED_ATTITUDE_TIME + channel(vehicle.vy_max.max(1.0), ay, tau_y),
     };
-    channel(vehicle.vx_max.max(-vehicle.vx_min), vehicle.ax_max, vehicle.tau_x).max(lateral) + dt
+    // A vehicle with an outline must stop turning as well (the braking check waits for it).
+    let turn = if vehicle.footprint.is_some() { vehicle.omega_max / vehicle.omega_dot_max + vehicle.tau_omega * (vehicle.omega_max.max(SNAP_RATE) / SNAP_RATE).ln() } else { 0.0 };
+    channel(vehicle.vx_max.max(-vehicle.vx_min), vehicle.ax_max, vehicle.tau_x).max(lateral).max(turn) + dt
+}
+
+/// Upper bound on the angle (rad) turned while the turn rate `omega` is brought to rest by the
+/// lags' yaw channel (lag then rate limit, plus a step, as [`braking_distance_bound`] per channel).
+/// Infinite for the state-space model, whose yaw is tied to its bank: the braking check then steps
+/// the turn to rest instead of bounding it.
+pub fn turn_bound(vehicle: &Vehicle, omega: f64, dt: f64) -> f64 {
+    match vehicle.model {
+        ResponseModel::Lags => {
+            let w = omega.abs();
+            w * vehicle.tau_omega + w * w / (2.0 * vehicle.omega_dot_max) + w * dt
+        }
+        ResponseModel::StateSpace => f64::INFINITY,
+    }
 }
 
 /// Upper bound on the distance (m) flown while braking from body speed `velocity` to rest with the

@@ -52,7 +52,7 @@ mod tests {
         let engine = Engine::default();
         let mut req = crate::scenarios::by_name("narrow-passage").expect("built-in").request;
         req.vehicle.model = ResponseModel::StateSpace;
-        let map = engine.map(&req.world, req.planner.clearance_horizon(&req.vehicle) + req.vehicle.radius, crate::scaling::field_spacing(&req.vehicle)).unwrap();
+        let map = engine.map(&req.world, req.planner.clearance_horizon(&req.vehicle) + req.vehicle.reach(), crate::scaling::field_spacing(&req.vehicle)).unwrap();
         let start = State::from(&req.start);
         let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
         let mut pose = planner.response.pose(&start);

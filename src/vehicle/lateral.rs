@@ -1,5 +1,5 @@
 //! The state-space response model's lateral-directional axis (paper Eq. 1 and Eq. 3, closed by the
-//! control loops of its section 2.1-2.3). README, "The state-space model", says where the numbers
+//! control loops of its section 2.1-2.3). docs/vehicle.md, "The state-space model", says where the numbers
 //! come from and what they leave out.
 //!
 //! One state vector serves both flight regimes: x = [vy, p, phi, r] (lateral body speed m/s, roll
@@ -25,7 +25,7 @@ type Matrix4 = SMatrix<f64, 4, 4>;
 type Matrix42 = SMatrix<f64, 4, 2>;
 
 /// Stability and control derivatives of the lateral-directional model, per second (SI), for the
-/// inputs in stick units. README, "The state-space model", gives their source and our reductions.
+/// inputs in stick units. docs/vehicle.md, "The state-space model", gives their source and our reductions.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Derivatives {
     /// Side force: 1/s, (m/s^2)/(rad/s), (m/s^2)/stick.
@@ -50,7 +50,7 @@ const TAU_FLAP: f64 = 1.0 / 21.74;
 const L_FLAP: f64 = 166.0;
 const FLAP_LAT: f64 = 3.043;
 
-/// The Yamaha R-MAX at hover as a secondary source tabulates it (README), with the rotor's
+/// The Yamaha R-MAX at hover as a secondary source tabulates it (docs/vehicle.md), with the rotor's
 /// flapping residualised (it settles in 0.046 s, well inside one 0.2 s period): b = tau_f (B_lat
 /// delta_lat - p), so L_p = -L_b tau_f, L_lat = L_b tau_f B_lat, Y_p = -g tau_f, Y_lat = g tau_f B_lat.
 pub const R_MAX_HOVER: Derivatives = Derivatives {

@@ -28,8 +28,15 @@ pub struct Vehicle {
     pub bank_max: f64,
     /// Speed (m/s) above which the vehicle flies like an aircraft: coordinated turns, no lateral speed.
     pub transition_speed: f64,
-    /// Footprint radius, m: clearance is measured from this circle.
+    /// Footprint radius, m: clearance is measured from this circle. With a `footprint` it is not
+    /// used ([`reach`](Self::reach), the outline's farthest vertex, takes its place), though a
+    /// request's value must still be positive.
     pub radius: f64,
+    /// The footprint as a polygon in the body frame (x forward, y starboard, m), convex or not,
+    /// holding the body origin. Clearance is then measured from it, exactly near contact. Left out:
+    /// the disc of `radius`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub footprint: Option<crate::world::Outline>,
     /// Keep-out distance beyond the footprint, m: the planner keeps at least this much clearance
     /// (its braking check proves the footprint widened by it clear), like nav2's inflation radius
     /// but hard. Clearances are still reported from the footprint. Left out: 0.
@@ -39,7 +46,7 @@ pub struct Vehicle {
     pub tau_x: f64,
     pub tau_y: f64,
     pub tau_omega: f64,
-    /// Which response model flies the vehicle (README, "The state-space model"). Left out of
+    /// Which response model flies the vehicle (docs/vehicle.md, "The state-space model"). Left out of
     /// replies when it is the default, so that replies for the lags stay the bytes they were.
     #[serde(skip_serializing_if = "ResponseModel::is_lags")]
     pub model: ResponseModel,
@@ -54,9 +61,16 @@ fn is_zero(v: &f64) -> bool {
 }
 
 impl Vehicle {
+    /// Radius (m) of the disc about the body origin that holds the footprint: `radius`, or the
+    /// outline's farthest vertex. Far from obstacles the planner measures this disc; near contact,
+    /// an outline itself.
+    pub fn reach(&self) -> f64 {
+        self.footprint.as_ref().map_or(self.radius, |o| o.reach())
+    }
+
     /// Radius (m) of the disc the planner keeps clear: the footprint widened by the margin.
     pub fn keep_out(&self) -> f64 {
-        self.radius + self.margin
+        self.reach() + self.margin
     }
 }
 
@@ -92,8 +106,8 @@ impl ResponseModel {
 
 impl Vehicle {
     /// The lateral speed (m/s) below which the autopilot counts a side-step as done and may leave
-    /// TRC: `LATERAL_SNAP_FRACTION` of vy_max, 0.1 m/s for the paper's vehicle (README, "The
-    /// response model").
+    /// TRC: `LATERAL_SNAP_FRACTION` of vy_max, 0.1 m/s for the paper's vehicle (docs/vehicle.md,
+    /// "The response model").
     pub fn trc_exit_speed(&self) -> f64 {
         (super::response::LATERAL_SNAP_FRACTION * self.vy_max).max(super::response::SNAP_SPEED)
     }
@@ -112,6 +126,7 @@ impl Default for Vehicle {
             bank_max: 20f64.to_radians(),
             transition_speed: 15.0,
             radius: 1.5,
+            footprint: None,
             margin: 0.0,
             tau_x: 1.0,
             tau_y: 2.0,

@@ -20,7 +20,7 @@ pub mod limits;
 pub mod response;
 pub mod state;
 
-pub use braking::{braking_distance_bound, braking_time_bound};
+pub use braking::{braking_distance_bound, braking_time_bound, turn_bound};
 pub use limits::{G, RangeSensor, ResponseModel, Vehicle};
 pub use response::Response;
 pub use state::{Attitude, Command, Pose, State, Velocity, wrap_angle};

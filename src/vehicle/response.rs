@@ -1,4 +1,4 @@
-//! How the aircraft follows a command. The response model is ours (README, How it works): each
+//! How the aircraft follows a command. The response model is ours (docs/vehicle.md): each
 //! channel follows its command through a first-order lag whose rate is clipped by that channel's
 //! acceleration limit. Two couplings make it a VTOL: the turn rate is held inside the
 //! coordinated-turn envelope (Eq. 13), and there is no lateral speed above the transition speed

@@ -32,6 +32,8 @@ pub struct ClearanceField {
     /// Where the grid ends: outside it, bounds (if any) decide, else the obstacles' extent.
     bounds: Option<Bounds>,
     extent: Option<Bounds>,
+    /// The world it was built from, where exact answers near contact need it (a vehicle's outline).
+    world: Option<std::sync::Arc<World>>,
 }
 
 impl ClearanceField {
@@ -86,7 +88,19 @@ impl ClearanceField {
             cap,
             bounds: world.bounds,
             extent: world.extent().copied(),
+            world: None,
         }
+    }
+
+    /// The field with the world it was built from kept beside it, for exact queries near contact.
+    pub fn with_world(mut self, world: std::sync::Arc<World>) -> Self {
+        self.world = Some(world);
+        self
+    }
+
+    /// The world kept beside the field, if one is.
+    pub fn world(&self) -> Option<&World> {
+        self.world.as_deref()
     }
 
     /// The field's domain and spacing, and the grid whose lattice they lie on, if one does.

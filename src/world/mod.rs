@@ -10,6 +10,7 @@ mod cells;
 mod edt;
 mod field;
 mod navigation;
+pub mod outline;
 mod points;
 pub mod raycast;
 mod shape;
@@ -18,6 +19,7 @@ mod traffic;
 pub use cells::{GridData, Unknown};
 pub use field::ClearanceField;
 pub use navigation::CostToGo;
+pub use outline::Outline;
 pub use shape::{Bounds, Obstacle, ObstacleShape, Sensed};
 pub use traffic::{Announced, Mover, Traffic, closest_between};
 
@@ -113,6 +115,43 @@ pub fn segment_clearance(
         return left;
     }
     left.min(segment_clearance(dist, m, b, dm, db, enough, tol))
+}
+
+/// [`segment_clearance`] for a body that also turns, from heading `a.2` to `b.2` the shorter way,
+/// along the segment: `dist` is a function of the pose (x, y, heading). A point of the body
+/// `reach` metres from its origin moves at most the segment's length plus `reach` times the turn,
+/// so the same Lipschitz argument holds with that length.
+#[allow(clippy::too_many_arguments)]
+pub fn pose_segment_clearance(
+    dist: &impl Fn(f64, f64, f64) -> f64,
+    a: (f64, f64, f64),
+    b: (f64, f64, f64),
+    da: f64,
+    db: f64,
+    reach: f64,
+    enough: f64,
+    tol: f64,
+) -> f64 {
+    let turn = turn_between(a.2, b.2);
+    let len = (b.0 - a.0).hypot(b.1 - a.1) + reach * turn.abs();
+    let ends = da.min(db);
+    let bound = ends.min(0.5 * (da + db - len));
+    if bound >= enough || ends - bound <= tol {
+        return bound;
+    }
+    let m = (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1), a.2 + 0.5 * turn);
+    let dm = dist(m.0, m.1, m.2);
+    let left = pose_segment_clearance(dist, a, m, da, dm, reach, enough, tol);
+    if left <= tol.min(0.0) {
+        return left;
+    }
+    left.min(pose_segment_clearance(dist, m, b, dm, db, reach, enough, tol))
+}
+
+/// The turn (rad, in [-pi, pi)) that takes heading `from` to heading `to` the shorter way.
+pub fn turn_between(from: f64, to: f64) -> f64 {
+    use std::f64::consts::PI;
+    (to - from + PI).rem_euclid(2.0 * PI) - PI
 }
 
 #[cfg(test)]

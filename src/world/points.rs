@@ -61,6 +61,18 @@ impl Points {
         self.points.iter()
     }
 
+    /// The points inside box `b` (and a few near it: whole buckets are walked).
+    pub fn within(&self, b: &Bounds) -> impl Iterator<Item = &[f64; 2]> + '_ {
+        let clamp = |g: f64, n: usize| (g.floor().max(0.0) as usize).min(n.max(1) - 1);
+        let (bx0, by0) = (clamp((b.min[0] - self.origin[0]) / self.side, self.nbx), clamp((b.min[1] - self.origin[1]) / self.side, self.nby));
+        let (bx1, by1) = (clamp((b.max[0] - self.origin[0]) / self.side, self.nbx), clamp((b.max[1] - self.origin[1]) / self.side, self.nby));
+        let empty = self.points.is_empty();
+        (by0..=by1)
+            .flat_map(move |by| (bx0..=bx1).map(move |bx| by * self.nbx + bx))
+            .filter(move |_| !empty)
+            .flat_map(move |k| &self.points[self.start[k] as usize..self.start[k + 1] as usize])
+    }
+
     pub fn len(&self) -> usize {
         self.points.len()
     }

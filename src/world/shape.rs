@@ -200,6 +200,19 @@ impl Obstacle {
         }
     }
 
+    /// The vertices of a rectangle or polygon (world frame), for the outline's exact distance.
+    pub fn outline(&self) -> Option<Vec<[f64; 2]>> {
+        match (&self.shape, &self.geometry) {
+            (ObstacleShape::Rectangle { center, size, rotation }, _) => {
+                let (s, c) = rotation.sin_cos();
+                let (hx, hy) = (size[0] / 2.0, size[1] / 2.0);
+                Some([[hx, hy], [hx, -hy], [-hx, -hy], [-hx, hy]].iter().map(|[bx, by]| [center[0] + bx * c - by * s, center[1] + bx * s + by * c]).collect())
+            }
+            (_, Geometry::Polygon { vertices, .. }) => Some(vertices.iter().map(|p| [p.x, p.y]).collect()),
+            _ => None,
+        }
+    }
+
     /// Signed distance (m) from a point to this obstacle's surface, negative inside.
     pub fn signed_distance(&self, x: f64, y: f64) -> f64 {
         match &self.geometry {

@@ -371,7 +371,7 @@ impl Streams {
             let cx = self.store().context(&id);
             let Job { state, seq, stamp, t } = job;
             let others = self.others(&id, &state, t, &cx).await;
-            let (radius, dt) = (cx.vehicle.radius, cx.planner.dt);
+            let (radius, dt) = (cx.vehicle.reach(), cx.planner.dt);
             let epoch = self.members.epoch();
             // A state that waited (for the pool, or behind the plan before it) may have aged out.
             let result = match self.too_old(stamp) {

@@ -1,0 +1,315 @@
+//! A vehicle's outline: a simple polygon (convex or not) in the body frame, placed at a pose, and
+//! its exact distance to the obstacles of a [`World`]. Body frame: x forward, y starboard, metres;
+//! placed at heading h (clockwise from north) its vertex (bx, by) lies at
+//! (x + bx cos h - by sin h, y + bx sin h + by cos h) in the world's (north, east) frame.
+//!
+//! Two simple shapes that do not overlap are apart by the shortest distance between their edges;
+//! they overlap when an edge crosses an edge or one holds a vertex of the other. Each obstacle kind
+//! is reduced to those two tests (a circle to its centre, a grid to its occupied squares, points to
+//! themselves), so the answer is exact, not sampled.
+
+use super::{Bounds, World};
+use super::shape::Obstacle;
+
+/// A polygon in the body frame and the radius of the disc about the body origin that holds it. On
+/// the wire it is the list of vertices, `[[x, y], ...]`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(from = "Vec<[f64; 2]>", into = "Vec<[f64; 2]>")]
+pub struct Outline {
+    body: Vec<[f64; 2]>,
+    reach: f64,
+    inner: f64,
+}
+
+impl From<Vec<[f64; 2]>> for Outline {
+    fn from(body: Vec<[f64; 2]>) -> Self {
+        Outline::new(body)
+    }
+}
+
+impl From<Outline> for Vec<[f64; 2]> {
+    fn from(o: Outline) -> Self {
+        o.body
+    }
+}
+
+impl Outline {
+    /// `body`: the vertices in order (either sense), at least three, not self-intersecting.
+    pub fn new(body: Vec<[f64; 2]>) -> Self {
+        let reach = body.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max);
+        let inner = if body.len() >= 3 { point_distance(&body, [0.0, 0.0]).abs() } else { 0.0 };
+        Outline { body, reach, inner }
+    }
+
+    /// The vertices, body frame.
+    pub fn vertices(&self) -> &[[f64; 2]] {
+        &self.body
+    }
+
+    /// Distance (m) from the body origin to the nearest edge: the disc of this radius lies inside
+    /// the outline when the origin does.
+    pub fn inner(&self) -> f64 {
+        self.inner
+    }
+
+    /// Radius (m) of the smallest disc about the body origin that holds the outline: no point of it
+    /// moves farther than `reach * angle` when the vehicle turns by `angle` radians on the spot.
+    pub fn reach(&self) -> f64 {
+        self.reach
+    }
+
+    /// The largest distance (m) of a vertex from the body's x axis: half the lane the outline sweeps
+    /// flying straight ahead.
+    pub fn half_width(&self) -> f64 {
+        self.body.iter().map(|v| v[1].abs()).fold(0.0, f64::max)
+    }
+
+    /// The vertices placed at `(x, y)` with `heading` (rad), into `out` (world frame).
+    pub fn place(&self, x: f64, y: f64, heading: f64, out: &mut Vec<[f64; 2]>) {
+        let (s, c) = heading.sin_cos();
+        out.clear();
+        out.extend(self.body.iter().map(|[bx, by]| [x + bx * c - by * s, y + bx * s + by * c]));
+    }
+}
+
+impl World {
+    /// Distance (m) from the outline placed at `(x, y, heading)` to the nearest obstacle or bound:
+    /// exact, 0 where they touch or overlap; `cap` where that is all it can be (nothing nearer than
+    /// `cap` is looked for).
+    pub fn outline_distance(&self, outline: &Outline, x: f64, y: f64, heading: f64, cap: f64) -> f64 {
+        let mut placed = Vec::with_capacity(outline.body.len());
+        outline.place(x, y, heading, &mut placed);
+        self.polygon_distance(&placed, cap)
+    }
+
+    /// The outline's clearance (m) at `(x, y, heading)`, 0 in contact: exact while it is under the
+    /// outline's reach, beyond that the centre's distance less the reach (a lower bound, within the
+    /// outline's room, reach - inner, of the truth). The outline must hold its origin.
+    pub fn outline_clearance(&self, outline: &Outline, x: f64, y: f64, heading: f64) -> f64 {
+        let centre = self.distance(x, y);
+        let far = centre - outline.reach();
+        if far >= outline.reach() {
+            return far;
+        }
+        // The disc of radius `inner` about the origin lies inside the outline: the outline is no
+        // farther than `centre - inner` from the nearest obstacle, so nothing beyond it is looked at.
+        self.outline_distance(outline, x, y, heading, centre - outline.inner() + 1e-9)
+    }
+
+    /// [`outline_distance`](Self::outline_distance) for a polygon already in the world frame.
+    pub fn polygon_distance(&self, poly: &[[f64; 2]], cap: f64) -> f64 {
+        let aabb = poly.iter().map(|p| Bounds { min: *p, max: *p }).reduce(|a, b| a.union(&b)).expect("an outline has vertices");
+        let mut best = cap;
+        if let Some(b) = &self.bounds {
+            // The bounds' inside is convex: the polygon leaves it first at a vertex.
+            for p in poly {
+                best = best.min(b.inside_distance(p[0], p[1]).max(0.0));
+            }
+        }
+        for o in &self.obstacles {
+            if best <= 0.0 {
+                break;
+            }
+            if boxes_apart(&aabb, &o.aabb()) < best {
+                best = best.min(obstacle_distance(o, poly, &aabb, best));
+            }
+        }
+        best.max(0.0)
+    }
+}
+
+/// Distance from `poly` (world frame, box `aabb`) to one obstacle, or `best` if that is nearer.
+fn obstacle_distance(o: &Obstacle, poly: &[[f64; 2]], aabb: &Bounds, best: f64) -> f64 {
+    use super::shape::Sensed;
+    if let Some((c, r)) = o.circle() {
+        return best.min(point_distance(poly, c) - r);
+    }
+    match o.sensed() {
+        Some(Sensed::Cells(cells)) => {
+            let mut best = best;
+            let h = cells.resolution;
+            for (i, j) in cells.occupied_within(&aabb.expanded(best)) {
+                let [x0, y0] = cells.corner(i, j);
+                let square = [[x0, y0], [x0 + h, y0], [x0 + h, y0 + h], [x0, y0 + h]];
+                let sq_box = Bounds { min: [x0, y0], max: [x0 + h, y0 + h] };
+                if boxes_apart(aabb, &sq_box) < best {
+                    best = best.min(polygons_distance(poly, &square));
+                    if best <= 0.0 {
+                        break;
+                    }
+                }
+            }
+            best
+        }
+        Some(Sensed::Points(points)) => {
+            let mut best = best;
+            for p in points.within(&aabb.expanded(best)) {
+                best = best.min(point_distance(poly, *p));
+            }
+            best
+        }
+        None => best.min(polygons_distance(poly, &o.outline().expect("a drawn obstacle that is not a circle has an outline"))),
+    }
+}
+
+/// Gap (m) between two boxes along the axis where they are farthest apart; 0 if they overlap. A
+/// lower bound of the distance between anything inside them.
+fn boxes_apart(a: &Bounds, b: &Bounds) -> f64 {
+    let dx = (b.min[0] - a.max[0]).max(a.min[0] - b.max[0]).max(0.0);
+    let dy = (b.min[1] - a.max[1]).max(a.min[1] - b.max[1]).max(0.0);
+    dx.hypot(dy)
+}
+
+/// Signed distance from point `p` to the polygon: negative inside.
+pub fn point_distance(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    let d = edges(poly).map(|(a, b)| point_segment(p, a, b)).fold(f64::INFINITY, f64::min);
+    if contains(poly, p) { -d } else { d }
+}
+
+/// Distance between two simple polygons, 0 if they touch or overlap.
+pub fn polygons_distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    if contains(b, a[0]) || contains(a, b[0]) {
+        return 0.0;
+    }
+    let mut best = f64::INFINITY;
+    for (p, q) in edges(a) {
+        for (r, s) in edges(b) {
+            best = best.min(segments_distance(p, q, r, s));
+            if best <= 0.0 {
+                return 0.0;
+            }
+        }
+    }
+    best
+}
+
+fn edges(poly: &[[f64; 2]]) -> impl Iterator<Item = ([f64; 2], [f64; 2])> + '_ {
+    poly.iter().zip(poly.iter().cycle().skip(1)).map(|(a, b)| (*a, *b))
+}
+
+/// Is `p` inside the polygon (even-odd rule; a point on an edge may go either way, and then the
+/// edge distance, 0, decides)?
+pub fn contains(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
+    let mut inside = false;
+    for (a, b) in edges(poly) {
+        if (a[1] > p[1]) != (b[1] > p[1]) {
+            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+            if p[0] < x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
+
+fn point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = ux * ux + uy * uy;
+    let t = if len2 > 0.0 { (((p[0] - a[0]) * ux + (p[1] - a[1]) * uy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (a[0] + t * ux - p[0]).hypot(a[1] + t * uy - p[1])
+}
+
+/// Which side of the line a -> b point c is on (twice the signed area of the triangle).
+fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+}
+
+/// Distance between segments pq and rs: 0 if they cross, else the nearest of the four
+/// endpoint-to-segment distances.
+fn segments_distance(p: [f64; 2], q: [f64; 2], r: [f64; 2], s: [f64; 2]) -> f64 {
+    let (d1, d2) = (orient(p, q, r), orient(p, q, s));
+    let (d3, d4) = (orient(r, s, p), orient(r, s, q));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
+        return 0.0;
+    }
+    point_segment(p, r, s).min(point_segment(q, r, s)).min(point_segment(r, p, q)).min(point_segment(s, p, q))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{GridData, ObstacleShape, Unknown};
+
+    fn rect_robot() -> Outline {
+        Outline::new(vec![[0.254, 0.215], [0.254, -0.215], [-0.254, -0.215], [-0.254, 0.215]])
+    }
+
+    /// Brute force: the smallest distance between points sampled densely on the outline's edges and
+    /// the world's exact point distance (an upper bound that converges on the truth).
+    fn sampled(world: &World, placed: &[[f64; 2]]) -> f64 {
+        let mut best = f64::INFINITY;
+        for (a, b) in edges(placed) {
+            for k in 0..=400 {
+                let t = k as f64 / 400.0;
+                best = best.min(world.distance(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])));
+            }
+        }
+        best.max(0.0)
+    }
+
+    #[test]
+    fn placing_turns_clockwise_like_heading() {
+        let mut out = Vec::new();
+        // Facing east, the nose (x forward) points east and the starboard side south.
+        Outline::new(vec![[1.0, 0.0], [0.0, 0.5], [0.0, -0.5]]).place(10.0, 20.0, std::f64::consts::FRAC_PI_2, &mut out);
+        for (got, want) in out.iter().zip([[10.0, 21.0], [9.5, 20.0], [10.5, 20.0]]) {
+            assert!((got[0] - want[0]).abs() < 1e-12 && (got[1] - want[1]).abs() < 1e-12, "{out:?}");
+        }
+    }
+
+    #[test]
+    fn every_obstacle_kind_agrees_with_dense_sampling() {
+        let grid: Vec<i8> = (0..100).map(|k| if k % 7 == 0 { 100 } else { 0 }).collect();
+        let world = World::new(
+            vec![
+                Obstacle::new(ObstacleShape::Circle { center: [2.0, 0.0], radius: 0.5 }).unwrap(),
+                Obstacle::new(ObstacleShape::Rectangle { center: [-2.0, 1.0], size: [1.0, 0.4], rotation: 0.6 }).unwrap(),
+                Obstacle::new(ObstacleShape::Polygon { vertices: vec![[0.0, 3.0], [1.0, 3.0], [1.0, 4.0], [0.5, 3.3], [0.0, 4.0]] }).unwrap(),
+                Obstacle::new(ObstacleShape::Points { points: vec![[-1.0, -2.0], [0.3, -1.7]] }).unwrap(),
+                Obstacle::new(ObstacleShape::OccupancyGrid {
+                    origin: [3.0, 3.0],
+                    resolution: 0.2,
+                    width: 10,
+                    height: 10,
+                    data: GridData(grid),
+                    occupied_threshold: 65,
+                    unknown: Unknown::Free,
+                })
+                .unwrap(),
+            ],
+            Some(Bounds { min: [-6.0, -6.0], max: [8.0, 8.0] }),
+        );
+        let robot = rect_robot();
+        let mut placed = Vec::new();
+        for (x, y) in [(0.0, 0.0), (1.2, 0.1), (-1.4, 0.8), (0.5, 2.6), (-0.6, -1.5), (2.9, 3.2), (5.0, 5.0), (-5.6, 0.0)] {
+            for k in 0..16 {
+                let h = k as f64 * 0.4;
+                robot.place(x, y, h, &mut placed);
+                let exact = world.polygon_distance(&placed, 10.0);
+                let dense = sampled(&world, &placed);
+                // Dense sampling overestimates by at most half a sample spacing's sagitta; an overlap
+                // with no edge point inside an obstacle (a point inside the robot) reads 0 exactly.
+                assert!(exact <= dense + 1e-9, "({x}, {y}, {h}): exact {exact} above sampled {dense}");
+                assert!(dense - exact < 2e-3 || exact == 0.0, "({x}, {y}, {h}): exact {exact}, sampled {dense}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_gap_a_few_centimetres_wider_than_the_robot_is_open_its_circle_is_not() {
+        // Two walls 0.47 m apart along x: the 0.43 m wide robot fits lengthwise, its 0.333 m disc does not.
+        let wall = |y: f64| Obstacle::new(ObstacleShape::Rectangle { center: [0.0, y], size: [4.0, 1.0], rotation: 0.0 }).unwrap();
+        let world = World::new(vec![wall(0.735), wall(-0.735)], None);
+        let robot = rect_robot();
+        let along = world.outline_distance(&robot, 0.0, 0.0, 0.0, 1.0);
+        assert!((along - 0.02).abs() < 1e-9, "{along}");
+        assert!(world.distance(0.0, 0.0) < robot.reach(), "the circumscribed disc touches");
+        assert_eq!(world.outline_distance(&robot, 0.0, 0.0, std::f64::consts::FRAC_PI_2, 1.0), 0.0, "across, it does not fit");
+    }
+
+    #[test]
+    fn an_obstacle_inside_the_outline_is_contact() {
+        let world = World::new(vec![Obstacle::new(ObstacleShape::Points { points: vec![[0.1, 0.05]] }).unwrap()], None);
+        assert_eq!(world.outline_distance(&rect_robot(), 0.0, 0.0, 0.3, 1.0), 0.0);
+    }
+}
