@@ -489,7 +489,19 @@ fn run(cli: Cli) -> Result<(), ApiError> {
                 planner.objective = o;
             }
             let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let records = suite::run(&engine, seed, maps, &families, &modes, &planner, vehicle.as_ref(), model, threads).map_err(|e| ApiError::invalid("--vehicle", e))?;
+            // A line of progress, rewritten in place, when someone watches stderr (never in a pipe).
+            let watched = std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let progress = |done: usize, total: usize, r: &suite::Record| {
+                if watched {
+                    let width = total.to_string().len();
+                    eprint!("\r[{done:>width$}/{total}] {} map {} {}: {}\x1b[K", r.family.name(), r.index, r.mode.name(), r.outcome.name());
+                }
+            };
+            let records = suite::run_observed(&engine, seed, maps, &families, &modes, &planner, vehicle.as_ref(), model, threads, &progress);
+            if watched {
+                eprint!("\r\x1b[K");
+            }
+            let records = records.map_err(|e| ApiError::invalid("--vehicle", e))?;
             if let Some(path) = &flights {
                 write_file(path, suite::flights_csv(&records))?;
             }

@@ -533,6 +533,24 @@ pub fn run(
     model: Option<ResponseModel>,
     threads: usize,
 ) -> Result<Vec<Record>, String> {
+    run_observed(engine, seed, maps, families, modes, planner, vehicle, model, threads, &|_, _, _| {})
+}
+
+/// [`run`], calling `done(finished, total, &record)` as each flight ends: one call at a time, with
+/// `finished` counting 1..=total in the order of the calls (`hdwa suite`'s progress line).
+#[allow(clippy::too_many_arguments)]
+pub fn run_observed(
+    engine: &Engine,
+    seed: u64,
+    maps: usize,
+    families: &[Family],
+    modes: &[Mode],
+    planner: &PlannerParams,
+    vehicle: Option<&Vehicle>,
+    model: Option<ResponseModel>,
+    threads: usize,
+    done: &(dyn Fn(usize, usize, &Record) + Sync),
+) -> Result<Vec<Record>, String> {
     let mut scenarios = std::collections::HashMap::new();
     for &f in families {
         for i in 0..maps {
@@ -562,7 +580,9 @@ pub fn run(
                     let t_lb = lower_bound_time(&map, &req);
                     let cause = (reply.outcome == Outcome::Struck).then(|| struck_cause(&req, &reply)).flatten();
                     let record = Record { family, index, mode, outcome: reply.outcome, time: reply.time, min_clearance: reply.min_clearance, t_lb, cause };
-                    records.lock().unwrap().push(record);
+                    let mut records = records.lock().unwrap();
+                    done(records.len() + 1, jobs.len(), &record);
+                    records.push(record);
                 }
             });
         }
