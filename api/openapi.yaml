@@ -220,11 +220,17 @@ components:
         omega_dot_max: { type: number, exclusiveMinimum: 0, default: 1.0471975511965976, description: "Maximum turn acceleration, rad/s^2 (60 deg/s^2).", maximum: 1000000 }
         bank_max: { type: number, exclusiveMinimum: 0, exclusiveMaximum: 1.5707963267948966, default: 0.3490658503988659, description: "Maximum bank angle, rad (20 deg); caps the turn rate above the transition speed: g tan(bank_max) / vx." }
         transition_speed: { type: number, minimum: 0, default: 15, description: "Speed above which the vehicle flies like an aircraft (coordinated turns, no lateral speed), m/s (about 29 kt).", maximum: 1000000 }
-        radius: { type: number, exclusiveMinimum: 0, default: 1.5, description: "Footprint radius, m; clearances are measured from this circle.", maximum: 1000000 }
+        radius: { type: number, exclusiveMinimum: 0, default: 1.5, description: "Footprint radius, m; clearances are measured from this circle. Not used with `footprint`.", maximum: 1000000 }
+        footprint:
+          type: array
+          minItems: 3
+          maxItems: 64
+          items: { type: array, items: { type: number, maximum: 1000000, minimum: -1000000 }, minItems: 2, maxItems: 2 }
+          description: "The footprint as a polygon instead of the circle of `radius`: vertices `[x forward, y starboard]`, m, in the body frame, in order (either sense); a simple polygon (convex or not, no edge crossing another) that holds the body origin (the point `position` gives). 400 naming vehicle.footprint otherwise; 413 past 64 vertices. Far from obstacles the planner measures the disc about the origin through the farthest vertex, near contact the polygon itself, exactly; the simulator judges contact from the polygon, and reports clearances from it (exact while that disc is within its own radius of an obstacle; farther out, the disc's). Moving obstacles and a fleet's other vehicles still see that disc, and where this spec speaks of footprint radii (margin's cap, clearance_scale's default, closest_approach) an outline's is that disc's. Left out: the circle of `radius`."
         tau_x: { type: number, exclusiveMinimum: 0, maximum: 60, default: 1.0, description: "Forward-speed response time constant, s." }
         tau_y: { type: number, exclusiveMinimum: 0, maximum: 60, default: 2.0, description: "Lateral-speed response time constant, s." }
         tau_omega: { type: number, exclusiveMinimum: 0, maximum: 60, default: 0.5, description: "Turn-rate response time constant, s." }
-        model: { enum: [lags, state_space], default: lags, description: "The response model (README, 'The state-space model'). lags (default): a rate-limited first-order lag per channel (tau_x, tau_y, tau_omega). state_space: the paper's lateral-directional model (Eq. 1 at hover, Eq. 3 in forward flight) with a Yamaha R-MAX's hover derivatives, closed by TRC and yaw-rate loops below transition_speed and bank-to-turn with turn coordination above it; tau_y and tau_omega set its loop time constants, and its bank and roll rate are carried by the simulator but not on the wire (a state from the wire starts at trim). Each candidate then steps the whole model: a hybrid cycle costs several times as much. Left out of replies when lags." }
+        model: { enum: [lags, state_space], default: lags, description: "The response model (docs/vehicle.md, 'The state-space model'). lags (default): a rate-limited first-order lag per channel (tau_x, tau_y, tau_omega). state_space: the paper's lateral-directional model (Eq. 1 at hover, Eq. 3 in forward flight) with a Yamaha R-MAX's hover derivatives, closed by TRC and yaw-rate loops below transition_speed and bank-to-turn with turn coordination above it; tau_y and tau_omega set its loop time constants, and its bank and roll rate are carried by the simulator but not on the wire (a state from the wire starts at trim). Each candidate then steps the whole model: a hybrid cycle costs several times as much. Left out of replies when lags." }
         margin: { type: number, minimum: 0, default: 0, maximum: 1000000, description: "Keep-out distance beyond the footprint, m (at most ten footprint radii; 413 past it): the planner keeps at least this much clearance (its braking check proves the footprint widened by it clear), like nav2's inflation radius but hard. Clearances are still reported from the footprint; a state inside the margin is planned out of it, not refused." }
         sensor:
           type: object
@@ -242,7 +248,7 @@ components:
     Planner:
       type: object
       additionalProperties: false
-      description: "Planner settings (paper Table 2 and our readings of it). Every field is optional. Left out, speed_resolution, turn_rate_resolution and clearance_scale follow the vehicle (README, 'Defaults that follow the vehicle'); for the default vehicle they are Table 2's values given here as defaults."
+      description: "Planner settings (paper Table 2 and our readings of it). Every field is optional. Left out, speed_resolution, turn_rate_resolution and clearance_scale follow the vehicle (docs/planner.md, 'Defaults that follow the vehicle'); for the default vehicle they are Table 2's values given here as defaults."
       properties:
         mode: { enum: [holonomic, nonholonomic, hybrid], default: hybrid, description: "Search space: holonomic (vx <= transition_speed, vy free, omega 0), nonholonomic (vy 0), hybrid (both regions)." }
         speed_resolution: { type: number, exclusiveMinimum: 0, default: 1, description: "Grid step of vx and vy, m/s. Left out: the coarsest of vx_max/30, min(transition_speed, vx_max)/15 and vy_max/5.", maximum: 1000000 }
@@ -255,7 +261,7 @@ components:
         objective: { enum: [navigation, progress, paper], default: navigation, description: "navigation (default): guided by the shortest obstacle-free path to the goal (a navigation function, as in global DWA): heading along it, estimated time of arrival from each rollout's end, clearance discounted by what the vehicle can still escape, and hysteresis. progress: straight-line guidance (heading with arrival, signed progress, clearance over clearance_scale, hysteresis). paper: Eq. 8-11 as written." }
         window: { enum: [horizon, control_period], default: horizon, description: "Dynamic-window half-width a_max * horizon (the paper's Eq. 6) or a_max * dt (Fox et al.)." }
         envelope: { enum: [coordinated, paper], default: coordinated, description: "Turn limit above the transition speed: g tan(bank_max)/vx, or the paper's literal g tan(bank_max)/vx_max." }
-        search: { enum: [coarse_to_fine, exhaustive], default: coarse_to_fine, description: "How the candidate grid is searched (README, 'The search'). coarse_to_fine (default): every command with vy = 0 or omega = 0 (the non-holonomic and holonomic subsets, whole), the hybrid's commands that combine both at every 5th turn rate and every 3rd lateral speed (and the extremes), then the unevaluated grid neighbours of the best admissible ones, round by round. exhaustive: every candidate, as the paper's DWA. Only the hybrid has commands that combine both; the other modes are searched whole either way." }
+        search: { enum: [coarse_to_fine, exhaustive], default: coarse_to_fine, description: "How the candidate grid is searched (docs/planner.md, 'The search'). coarse_to_fine (default): every command with vy = 0 or omega = 0 (the non-holonomic and holonomic subsets, whole), the hybrid's commands that combine both at every 5th turn rate and every 3rd lateral speed (and the extremes), then the unevaluated grid neighbours of the best admissible ones, round by round. exhaustive: every candidate, as the paper's DWA. Only the hybrid has commands that combine both; the other modes are searched whole either way." }
     Circle:
       type: object
       additionalProperties: false
@@ -412,9 +418,9 @@ components:
       required: [command, admissible, straightened, deferred, distance, total]
       properties:
         command: { $ref: "#/components/schemas/Velocity" }
-        admissible: { type: boolean, description: "Clear over the horizon and able to brake to rest after one control period." }
+        admissible: { type: boolean, description: "Its first control period clear, its rollout clear until it ends (the navigation objective cuts a rollout short before a later contact; the others drop it), and able to brake to rest after one control period." }
         straightened: { type: boolean, description: "The rollout holds the command for a while and then straightens out (turn rate and, unless holonomic, lateral speed to zero); the default objective scores every command both ways, so each appears twice. false: held for the whole horizon." }
-        deferred: { type: boolean, description: "Ranked behind every candidate that is not deferred, whatever its total. Two kinds: the hold at rest ([0, 0, 0] from a state at rest) where nothing moves, a fixed point of the closed loop (README, \"A hold at rest is a fixed point\"); and, hybrid only, a side-step begun with no lateral speed under way that gives up forward speed (slows down, or, for a vehicle whose transition_speed is below vx_max, stays in TRC below the speed it could fly) without arriving sooner than the best forward command by the margin (README, \"A side-step must arrive sooner\")." }
+        deferred: { type: boolean, description: "Ranked behind every candidate that is not deferred, whatever its total. Two kinds: the hold at rest ([0, 0, 0] from a state at rest) where nothing moves, a fixed point of the closed loop (docs/decisions.md, \"A hold at rest is a fixed point\"); and, hybrid only, a side-step begun with no lateral speed under way that gives up forward speed (slows down, or, for a vehicle whose transition_speed is below vx_max, stays in TRC below the speed it could fly) without arriving sooner than the best forward command by the margin (docs/decisions.md, \"A side-step must arrive sooner\")." }
       additionalProperties: { type: number }
     PlanReply:
       type: object
@@ -431,7 +437,7 @@ components:
           required: [evaluated, admissible]
           properties:
             evaluated: { type: integer, minimum: 0 }
-            admissible: { type: integer, minimum: 0, description: "With evaluation: candidates that passed the braking check. Without: candidates clear over the horizon (the braking check then runs in score order only until one passes)." }
+            admissible: { type: integer, minimum: 0, description: "With evaluation: candidates that passed the braking check. Without: candidates whose first period and rollout are clear, as for evaluation's admissible (the braking check then runs in score order only until one passes)." }
         evaluation: { type: array, items: { $ref: "#/components/schemas/EvaluationEntry" } }
         stamp: { type: number, description: "The request's stamp, echoed: the state this command answers." }
         computed_at: { type: number, description: "When the service computed the plan, seconds since the Unix epoch (UTC)." }
@@ -480,7 +486,7 @@ components:
           required: [distance, between, t]
           description: "The closest two footprints came (absent for a fleet of one)."
           properties:
-            distance: { type: number, description: "Centre distance minus both footprint radii, m (at most 1e6; 0 or below: they touched)." }
+            distance: { type: number, description: "Centre distance minus both footprint radii (an outline's: its farthest vertex), m (at most 1e6; 0 or below: they touched)." }
             between: { type: array, items: { type: integer, minimum: 0 }, minItems: 2, maxItems: 2, description: "Indices into vehicles." }
             t: { type: number, description: "s" }
     SimulateReply:
@@ -497,7 +503,7 @@ components:
           type: object
           additionalProperties: false
           required: [points, t]
-          description: "With vehicle.sensor: the sensor's returns (one per cell of half the clearance field's spacing), points[k] first seen at t[k] s."
+          description: "With vehicle.sensor: the sensor's returns (one per cell of half the clearance field's spacing, of an eighth of it with vehicle.footprint), points[k] first seen at t[k] s."
           properties:
             points: { type: array, items: { $ref: "#/components/schemas/Point" } }
             t: { type: array, items: { type: number } }

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Fly the suite's six paper-vehicle families with vehicles drawn at random: how the planner's
-scaled defaults generalise to vehicles nobody tuned on (README, "Defaults that follow the vehicle").
+scaled defaults generalise to vehicles nobody tuned on (docs/planner.md, "Defaults that follow the vehicle").
 
     python3 docs/random_vehicles.py SEED N [--hdwa target/release/hdwa] [--maps 2] [--out DIR]
 

@@ -546,8 +546,9 @@ impl RolloutSetup<'_> {
     /// Can the vehicle, from `from`, holding `fallback` (a command with no translation), come to
     /// translational rest without its footprint touching anything? Exact for the response model (it
     /// is the model, stepped), with an early "yes" once the clearance exceeds a bound on the remaining
-    /// braking distance (a bound on path length, so it holds for a curved path too). At rest the
-    /// vehicle may still turn on the spot: its footprint is a circle, so that touches nothing.
+    /// braking distance (a bound on path length, so it holds for a curved path too). At rest a disc
+    /// may still turn on the spot, which touches nothing; an outline is at rest only once its turn
+    /// rate is zero too, and its early "yes" adds its reach times a bound on the turn still to come.
     ///
     /// Moving obstacles are checked where they are at each step's time, until the vehicle is at rest;
     /// what a moving obstacle does to a vehicle at rest is beyond any braking (passive safety). The

@@ -55,7 +55,7 @@ async fn head_on_both_give_way_and_arrive() {
 }
 
 /// A server whose deadline a swap of eight hybrid vehicles fits in: about a minute of planning on
-/// this project's 2-core machines with other tests running, past the default 60 s (README, Fleets).
+/// this project's 2-core machines with other tests running, past the default 60 s (docs/reproduction.md, "Fleets").
 async fn patient_server() -> Server {
     Server::start(Default::default(), Config { deadline: Duration::from_secs(600), ..Config::default() }).await
 }

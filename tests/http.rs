@@ -345,7 +345,7 @@ async fn a_vehicle_at_rest_where_nothing_moves_does_not_hold_still() {
     use hybrid_dwa::suite::{Family, generate_for};
     let s = Server::default().await;
     let c = client();
-    // One of the random vehicles the planner was tried on (README, "A hold at rest is a fixed point").
+    // One of the random vehicles the planner was tried on (docs/decisions.md, "A hold at rest is a fixed point").
     let vehicle = serde_json::from_value(json!({"vx_max": 36.4, "vy_max": 11.8, "ax_max": 4.29, "ay_max": 1.46, "omega_max": 1.06,
         "omega_dot_max": 2.41, "transition_speed": 14.48, "radius": 1.59, "tau_x": 1.06, "tau_y": 1.2, "tau_omega": 0.88, "vx_min": -4.34}))
     .unwrap();

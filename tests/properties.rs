@@ -288,7 +288,7 @@ proptest! {
     /// flight from a safe start touches anything, measured from the outline.
     #[test]
     fn outline_flights_stay_clear(family in family(), seed in 0u64..1000, mode in mode(),
-                                  speed in 0.0f64..15.0, heading in -3.14f64..3.14,
+                                  speed in 0.0f64..15.0, heading in -std::f64::consts::PI..std::f64::consts::PI,
                                   fractions in prop::collection::vec((0.0f64..1.0, 0.35f64..1.0), 3..9)) {
         let mut req = flight_request(family, seed, mode, speed, heading);
         // Inside the disc the maps were generated for, so that a way through exists.
