@@ -9,25 +9,23 @@
 //! Frames and units everywhere: x north, y east (m); heading from north, clockwise (rad); body
 //! velocity `[vx, vy, omega]` (m/s, m/s, rad/s).
 
-pub mod critics;
-pub mod envelope;
-pub mod fan;
-pub mod fixed_point;
-pub mod fleet;
-pub mod objective;
-pub mod planner;
-pub mod rollout;
-pub mod scaling;
-pub mod search;
-pub mod side_step;
-pub mod responses;
-pub mod sim;
-pub mod vehicle;
-pub mod window;
+// The pipeline, bottom up: the map, the aircraft, the planner, flights, the wire, the service.
 pub mod world;
+pub mod vehicle;
+pub mod planner;
+pub mod sim;
+pub mod fleet;
 pub mod api;
-pub mod scenarios;
-pub mod svg;
 #[cfg(feature = "server")]
 pub mod server;
+
+// Around it: the generated map suite, the built-in scenarios, pictures of flights and of responses.
+pub mod responses;
+pub mod scenarios;
 pub mod suite;
+pub mod svg;
+
+// The planner's and the aircraft's parts that the wire types and the front ends name, at the top
+// as before: `window::Mode`, `rollout::Goal`, `objective::ObjectiveKind`, `envelope`, ...
+pub use planner::{critics, fan, fixed_point, objective, rollout, scaling, search, side_step, window};
+pub use vehicle::envelope;

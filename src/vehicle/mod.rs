@@ -10,11 +10,12 @@
 //! `heading` is radians from north, positive clockwise. Body velocity is `[vx, vy, omega]`: forward
 //! and starboard speed in m/s and turn rate (d heading/dt) in rad/s.
 //!
-//! The turn envelope (`crate::envelope`) reads the limits and the response reads the envelope, so
+//! The turn envelope (`envelope`) reads the limits and the response reads the envelope, so
 //! the dependencies run one way: limits, then envelope, then response.
 
 pub mod braking;
 mod coupled;
+pub mod envelope;
 pub mod lateral;
 pub mod limits;
 pub mod response;

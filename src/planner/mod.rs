@@ -10,6 +10,16 @@
 //! fallback that made it so is admissible at the next cycle (its path is the tail of the braking
 //! path just checked), so a flight that starts safe never touches an obstacle.
 
+pub mod critics;
+pub mod fan;
+pub mod fixed_point;
+pub mod objective;
+pub mod rollout;
+pub mod scaling;
+pub mod search;
+pub mod side_step;
+pub mod window;
+
 use std::cmp::Ordering;
 
 use serde::{Deserialize, Serialize};
@@ -17,13 +27,11 @@ use serde::{Deserialize, Serialize};
 use crate::critics::CycleContext;
 use crate::envelope::EnvelopeReading;
 use crate::fan::Fan;
-use crate::fixed_point;
 use crate::objective::{Objective, ObjectiveKind, Score, Weights};
 use crate::rollout::{Goal, Rollout, RolloutSetup};
-use crate::scaling;
-use crate::search::{self, Refinement, Search};
+use search::{Refinement, Search};
 use crate::vehicle::{Command, Pose, Response, State, Vehicle, Velocity};
-use crate::window::{self, Mode, Resolution, WindowReading};
+use window::{Mode, Resolution, WindowReading};
 use crate::world::{ClearanceField, Traffic};
 
 /// Planner settings. Missing fields take the paper's Table 2; the ones in m or m/s that are left out
