@@ -26,7 +26,10 @@ fn main() {
     // worktree kept a build script output that embedded nothing).
     let index = root.join("index.html");
     if !index.is_file() {
-        panic!("web/index.html not found at {}: the page is embedded at build time, build from a checkout that has web/", index.display());
+        panic!(
+            "web/index.html not found at {}: the page is embedded at build time, build from a checkout that has web/",
+            index.display()
+        );
     }
     let mut files = Vec::new();
     walk(&root, &root, &mut files);

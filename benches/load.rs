@@ -15,7 +15,8 @@ fn percentile(sorted: &[Duration], q: f64) -> Duration {
 fn main() {
     // `cargo bench` passes `--bench`; `cargo test --benches` passes nothing: run one short case then.
     let quick = !std::env::args().any(|a| a == "--bench");
-    let seconds: f64 = std::env::var("HDWA_LOAD_SECONDS").ok().and_then(|s| s.parse().ok()).unwrap_or(if quick { 0.3 } else { 5.0 });
+    let seconds: f64 =
+        std::env::var("HDWA_LOAD_SECONDS").ok().and_then(|s| s.parse().ok()).unwrap_or(if quick { 0.3 } else { 5.0 });
     let mut server = std::process::Command::new(env!("CARGO_BIN_EXE_hdwa"))
         .args(["serve", "--http", "127.0.0.1:0", "--no-zenoh"])
         .stdout(std::process::Stdio::piped())
@@ -49,7 +50,12 @@ fn main() {
                                 let r = if url.ends_with("/healthz") {
                                     client.get(&url).send().await
                                 } else {
-                                    client.post(&url).header("content-type", "application/json").body(body.clone()).send().await
+                                    client
+                                        .post(&url)
+                                        .header("content-type", "application/json")
+                                        .body(body.clone())
+                                        .send()
+                                        .await
                                 };
                                 match r {
                                     Ok(r) => {

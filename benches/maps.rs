@@ -34,26 +34,46 @@ fn costmap(origin: [f64; 2], w: usize, h: usize, r: f64, spacing: f64, seed: u64
         }
         x += spacing;
     }
-    ObstacleShape::OccupancyGrid { origin, resolution: r, width: w, height: h, data: GridData(data), occupied_threshold: 65, unknown: Default::default() }
+    ObstacleShape::OccupancyGrid {
+        origin,
+        resolution: r,
+        width: w,
+        height: h,
+        data: GridData(data),
+        occupied_threshold: 65,
+        unknown: Default::default(),
+    }
 }
 
 /// A 360-degree scan of `n` rays from the origin, returns from a ring of posts 5-15 m out.
 fn scan(n: usize) -> ObstacleShape {
     let inc = std::f64::consts::TAU / n as f64;
     let ranges = (0..n).map(|k| ((k % 7) != 0).then(|| 5.0 + 10.0 * ((k as f64 * 0.618) % 1.0))).collect();
-    ObstacleShape::Scan { origin: [0.0, 0.0], heading: 0.0, angle_min: 0.0, angle_increment: inc, ranges, range_min: 0.1, range_max: 30.0 }
+    ObstacleShape::Scan {
+        origin: [0.0, 0.0],
+        heading: 0.0,
+        angle_min: 0.0,
+        angle_increment: inc,
+        ranges,
+        range_min: 0.1,
+        range_max: 30.0,
+    }
 }
 
 fn builds(c: &mut Criterion) {
     let mut group = c.benchmark_group("map_build");
     group.sample_size(10);
     let big = costmap([0.0, 0.0], 2000, 2000, 0.05, 1.0, 1);
-    group.bench_function("grid-2000x2000-0.05m/obstacle", |b| b.iter(|| Obstacle::new(std::hint::black_box(big.clone()))));
+    group.bench_function("grid-2000x2000-0.05m/obstacle", |b| {
+        b.iter(|| Obstacle::new(std::hint::black_box(big.clone())))
+    });
     // The whole map as a robot's request builds it: the obstacle and the clearance field at the
     // robot's spacing (a fresh engine each time: nothing held).
     let robot = small_vehicle();
     let world = WorldSpec { obstacles: vec![ObstacleSpec::from(big)], bounds: None };
-    let field = |world: &WorldSpec| Engine::default().map(world, 10.0, hybrid_dwa::scaling::field_spacing(&robot)).expect("valid map");
+    let field = |world: &WorldSpec| {
+        Engine::default().map(world, 10.0, hybrid_dwa::scaling::field_spacing(&robot)).expect("valid map")
+    };
     group.bench_function("grid-2000x2000-0.05m/map", |b| b.iter(|| field(&world)));
     let world = WorldSpec { obstacles: vec![ObstacleSpec::from(scan(1000))], bounds: None };
     group.bench_function("scan-1000-rays/map", |b| b.iter(|| field(&world)));
@@ -69,7 +89,9 @@ fn new_against_held(c: &mut Criterion) {
         let held = Engine::default();
         held.plan(&req).expect("valid");
         group.bench_function(BenchmarkId::new("held", name), |b| b.iter(|| held.plan(std::hint::black_box(&req))));
-        group.bench_function(BenchmarkId::new("new", name), |b| b.iter_batched(Engine::default, |e| e.plan(&req), BatchSize::SmallInput));
+        group.bench_function(BenchmarkId::new("new", name), |b| {
+            b.iter_batched(Engine::default, |e| e.plan(&req), BatchSize::SmallInput)
+        });
     }
     group.finish();
 }
@@ -83,7 +105,10 @@ fn robot_cycle(c: &mut Criterion) {
     let req = PlanRequest {
         vehicle: small_vehicle(),
         planner: Default::default(),
-        world: WorldSpec { obstacles: vec![ObstacleSpec::from(grid)], bounds: Some(Bounds { min: [-1.0, -2.25], max: [13.0, 2.25] }) },
+        world: WorldSpec {
+            obstacles: vec![ObstacleSpec::from(grid)],
+            bounds: Some(Bounds { min: [-1.0, -2.25], max: [13.0, 2.25] }),
+        },
         state: StateSpec { position: [-0.5, 0.0], heading: 0.0, velocity: Default::default() },
         goal: Goal { position: [12.5, 0.0], radius: 0.5 },
         evaluation: false,
@@ -93,7 +118,9 @@ fn robot_cycle(c: &mut Criterion) {
     let held = Engine::default();
     held.plan(&req).expect("valid");
     group.bench_function("robot-posts/held", |b| b.iter(|| held.plan(std::hint::black_box(&req))));
-    group.bench_function("robot-posts/new", |b| b.iter_batched(Engine::default, |e| e.plan(&req), BatchSize::SmallInput));
+    group.bench_function("robot-posts/new", |b| {
+        b.iter_batched(Engine::default, |e| e.plan(&req), BatchSize::SmallInput)
+    });
     group.finish();
 }
 

@@ -18,18 +18,45 @@ fn cycles(c: &mut Criterion) {
     let engine = Engine::default();
     let sc = scenarios::by_name("narrow-passage").expect("built-in");
     let req = &sc.request;
-    let map = engine.map(&req.world, req.planner.clearance_horizon(&req.vehicle) + req.vehicle.radius, hybrid_dwa::scaling::field_spacing(&req.vehicle)).expect("valid map");
+    let map = engine
+        .map(
+            &req.world,
+            req.planner.clearance_horizon(&req.vehicle) + req.vehicle.radius,
+            hybrid_dwa::scaling::field_spacing(&req.vehicle),
+        )
+        .expect("valid map");
     let start = State::from(&req.start);
     // A cruise state: where the hybrid flight is after 8 s.
     let mut hybrid = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
-    let flight = sim::simulate(&mut hybrid, &map.world, &map.field, &Default::default(), &start, &req.goal, Budget::new(8.0), None, sim::wall_clock);
+    let flight = sim::simulate(
+        &mut hybrid,
+        &map.world,
+        &map.field,
+        &Default::default(),
+        &start,
+        &req.goal,
+        Budget::new(8.0),
+        None,
+        sim::wall_clock,
+    );
     let cruise = flight.steps.last().expect("steps").state;
     // A fast state, above the transition speed: the non-holonomic flight at its top speed.
     let mut params = req.planner.clone();
     params.mode = Mode::Nonholonomic;
     let mut fast_planner = planner_for(&req.vehicle, &params, &map, &req.goal);
-    let flight = sim::simulate(&mut fast_planner, &map.world, &map.field, &Default::default(), &start, &req.goal, Budget::new(60.0), None, sim::wall_clock);
-    let fast = flight.steps.iter().max_by(|a, b| a.state.velocity.vx.total_cmp(&b.state.velocity.vx)).expect("steps").state;
+    let flight = sim::simulate(
+        &mut fast_planner,
+        &map.world,
+        &map.field,
+        &Default::default(),
+        &start,
+        &req.goal,
+        Budget::new(60.0),
+        None,
+        sim::wall_clock,
+    );
+    let fast =
+        flight.steps.iter().max_by(|a, b| a.state.velocity.vx.total_cmp(&b.state.velocity.vx)).expect("steps").state;
     assert!(fast.velocity.vx > req.vehicle.transition_speed, "the fast state is fast");
 
     let mut group = c.benchmark_group("plan_cycle");
@@ -48,9 +75,14 @@ fn cycles(c: &mut Criterion) {
     // The hybrid cycles searched exhaustively (`planner.search`), as before the coarse-to-fine
     // search: every candidate of the paper's grid rolled out.
     for (label, state) in [("hover-exhaustive", start), ("cruise-exhaustive", cruise)] {
-        let params = hybrid_dwa::planner::PlannerParams { search: hybrid_dwa::search::Search::Exhaustive, ..req.planner.clone() };
+        let params = hybrid_dwa::planner::PlannerParams {
+            search: hybrid_dwa::search::Search::Exhaustive,
+            ..req.planner.clone()
+        };
         let mut planner = planner_for(&req.vehicle, &params, &map, &req.goal);
-        group.bench_function(BenchmarkId::new(label, "hybrid"), |b| b.iter(|| planner.plan(std::hint::black_box(&state), &req.goal, &map.field, false)));
+        group.bench_function(BenchmarkId::new(label, "hybrid"), |b| {
+            b.iter(|| planner.plan(std::hint::black_box(&state), &req.goal, &map.field, false))
+        });
     }
     // The hybrid cruise cycle again, among ten moving obstacles (2 m circles 30-75 m around the
     // vehicle, 10 m/s, headings spread round the compass): the cost of time-indexed clearance.
@@ -58,7 +90,9 @@ fn cycles(c: &mut Criterion) {
         .map(|i| {
             let (bearing, range, course) = (i as f64 * 0.628, 30.0 + 5.0 * i as f64, i as f64 * 2.4);
             let center = [cruise.x + range * bearing.cos(), cruise.y + range * bearing.sin()];
-            let obstacle = hybrid_dwa::world::Obstacle::new(hybrid_dwa::world::ObstacleShape::Circle { center, radius: 2.0 }).expect("a circle");
+            let obstacle =
+                hybrid_dwa::world::Obstacle::new(hybrid_dwa::world::ObstacleShape::Circle { center, radius: 2.0 })
+                    .expect("a circle");
             hybrid_dwa::world::Mover { obstacle, velocity: [10.0 * course.cos(), 10.0 * course.sin()] }
         })
         .collect();
@@ -69,10 +103,13 @@ fn cycles(c: &mut Criterion) {
     });
     // The hybrid cycles with the state-space response model (vehicle.model): no fan tables, each
     // candidate steps the whole coupled model; from the same states, at trim.
-    let coupled = hybrid_dwa::vehicle::Vehicle { model: hybrid_dwa::vehicle::ResponseModel::StateSpace, ..req.vehicle.clone() };
+    let coupled =
+        hybrid_dwa::vehicle::Vehicle { model: hybrid_dwa::vehicle::ResponseModel::StateSpace, ..req.vehicle.clone() };
     for (label, state) in [("hover-state-space", start), ("cruise-state-space", cruise)] {
         let mut planner = planner_for(&coupled, &req.planner, &map, &req.goal);
-        group.bench_function(BenchmarkId::new(label, "hybrid"), |b| b.iter(|| planner.plan(std::hint::black_box(&state), &req.goal, &map.field, false)));
+        group.bench_function(BenchmarkId::new(label, "hybrid"), |b| {
+            b.iter(|| planner.plan(std::hint::black_box(&state), &req.goal, &map.field, false))
+        });
     }
     group.finish();
 }

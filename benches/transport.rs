@@ -20,7 +20,9 @@ fn free_port() -> u16 {
 fn zconfig(listen: Option<u16>, connect: Option<u16>) -> zenoh::Config {
     let mut c = zenoh::Config::default();
     c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    let eps = |p: Option<u16>| serde_json::to_string(&p.map(|p| format!("tcp/127.0.0.1:{p}")).into_iter().collect::<Vec<_>>()).unwrap();
+    let eps = |p: Option<u16>| {
+        serde_json::to_string(&p.map(|p| format!("tcp/127.0.0.1:{p}")).into_iter().collect::<Vec<_>>()).unwrap()
+    };
     c.insert_json5("listen/endpoints", &eps(listen)).unwrap();
     c.insert_json5("connect/endpoints", &eps(connect)).unwrap();
     c
@@ -31,7 +33,13 @@ fn report(label: &str, mut t: Vec<Duration>) {
     let us = |d: Duration| d.as_secs_f64() * 1e6;
     let p = |q: f64| t[((t.len() - 1) as f64 * q).round() as usize];
     let mean = t.iter().map(|d| us(*d)).sum::<f64>() / t.len() as f64;
-    println!("{label:<27} n={:<5} median {:>8.0} us   p99 {:>8.0} us   mean {:>8.0} us", t.len(), us(p(0.5)), us(p(0.99)), mean);
+    println!(
+        "{label:<27} n={:<5} median {:>8.0} us   p99 {:>8.0} us   mean {:>8.0} us",
+        t.len(),
+        us(p(0.5)),
+        us(p(0.99)),
+        mean
+    );
 }
 
 fn main() {

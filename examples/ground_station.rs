@@ -59,11 +59,13 @@ struct Args {
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let args = Args::parse();
-    let scenario = hybrid_dwa::scenarios::by_name(&args.scenario).ok_or_else(|| format!("no built-in scenario `{}`", args.scenario))?;
+    let scenario = hybrid_dwa::scenarios::by_name(&args.scenario)
+        .ok_or_else(|| format!("no built-in scenario `{}`", args.scenario))?;
     let mut req = scenario.request;
     req.start.position[1] += args.east;
     req.goal.position[1] += args.east;
-    let obstacles = req.world.obstacles.iter().map(|o| Obstacle::new(o.shape.clone())).collect::<Result<Vec<_>, _>>()?;
+    let obstacles =
+        req.world.obstacles.iter().map(|o| Obstacle::new(o.shape.clone())).collect::<Result<Vec<_>, _>>()?;
     let world = World::new(obstacles, req.world.bounds);
     let dt = 1.0 / args.rate;
     let response = Response::new(&req.vehicle, dt, req.planner.envelope);

@@ -57,11 +57,17 @@ pub struct FleetFlight {
 
 /// Fly every member from its start to its goal on one clock (all plan at the same `dt`), among
 /// `traffic` and each other. `cancel` and `clock` as for [`crate::sim::simulate`].
-pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<&AtomicBool>, clock: Clock) -> FleetFlight {
+pub fn simulate_fleet(
+    members: &mut [Member],
+    traffic: &Traffic,
+    cancel: Option<&AtomicBool>,
+    clock: Clock,
+) -> FleetFlight {
     let n = members.len();
     let dt = members.first().map_or(0.2, |m| m.planner.params.dt);
     let radius: Vec<f64> = members.iter().map(|m| m.planner.vehicle().reach()).collect();
-    let mut sorties: Vec<Sortie> = members.iter().map(|m| Sortie::new(&m.planner, m.world, traffic, &m.start, m.budget)).collect();
+    let mut sorties: Vec<Sortie> =
+        members.iter().map(|m| Sortie::new(&m.planner, m.world, traffic, &m.start, m.budget)).collect();
     let position = |s: &Sortie| (s.pose.state.x, s.pose.state.y);
     let mut closest: Option<Approach> = None;
     let mut note = |d: f64, i: usize, j: usize, t: f64| {
@@ -79,7 +85,14 @@ pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<
         .iter()
         .zip(&radius)
         // Before its first plan a vehicle announces straight braking from its start.
-        .map(|(m, &r)| Announced::new(0.0, dt, braking_positions(&m.planner.response, &m.planner.response.pose(&m.start), &Velocity::ZERO), r))
+        .map(|(m, &r)| {
+            Announced::new(
+                0.0,
+                dt,
+                braking_positions(&m.planner.response, &m.planner.response.pose(&m.start), &Velocity::ZERO),
+                r,
+            )
+        })
         .collect();
     // A vehicle whose flight ended other than by a contact (at its goal, stalled, out of time) goes
     // on along the braking path it last announced, which the others are avoiding; one ended by a
@@ -97,7 +110,10 @@ pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<
             if sorties[i].outcome.is_some() {
                 continue;
             }
-            let seen = Traffic { movers: traffic.movers.clone(), announced: (0..n).filter(|&j| j != i).map(|j| announced[j].clone()).collect() };
+            let seen = Traffic {
+                movers: traffic.movers.clone(),
+                announced: (0..n).filter(|&j| j != i).map(|j| announced[j].clone()).collect(),
+            };
             let m = &mut members[i];
             next[i] = sorties[i].plan(&mut m.planner, &m.goal, m.field, &seen, cancel, clock);
             if next[i].is_some() {
@@ -115,7 +131,9 @@ pub fn simulate_fleet(members: &mut [Member], traffic: &Traffic, cancel: Option<
                 sorties[i].fly(m.world, traffic, &m.goal, *p);
             }
         }
-        let stop = |i: usize, at: (f64, f64), announced: &mut [Announced]| announced[i] = Announced::new(t + dt, dt, vec![at], radius[i]);
+        let stop = |i: usize, at: (f64, f64), announced: &mut [Announced]| {
+            announced[i] = Announced::new(t + dt, dt, vec![at], radius[i])
+        };
         for i in 0..n {
             if next[i].is_some() && sorties[i].outcome.is_some() {
                 stop(i, position(&sorties[i]), &mut announced);

@@ -10,14 +10,14 @@
 //! velocity `[vx, vy, omega]` (m/s, m/s, rad/s).
 
 // The pipeline, bottom up: the map, the aircraft, the planner, flights, the wire, the service.
-pub mod world;
-pub mod vehicle;
-pub mod planner;
-pub mod sim;
-pub mod fleet;
 pub mod api;
+pub mod fleet;
+pub mod planner;
 #[cfg(feature = "server")]
 pub mod server;
+pub mod sim;
+pub mod vehicle;
+pub mod world;
 
 // Around it: the generated map suite, the built-in scenarios, pictures of flights and of responses.
 pub mod responses;

@@ -9,8 +9,8 @@ use hybrid_dwa::api::{ApiError, Code, Engine, Limits, PlanRequest, Scenario, Sim
 use hybrid_dwa::objective::ObjectiveKind;
 use hybrid_dwa::planner::PlanStatus;
 use hybrid_dwa::suite::{self, Family};
-use hybrid_dwa::window::Mode;
 use hybrid_dwa::vehicle::ResponseModel;
+use hybrid_dwa::window::Mode;
 
 #[derive(Parser)]
 #[command(name = "hdwa", version, about = "Hybrid dynamic window approach planner for VTOL UAVs")]
@@ -260,8 +260,12 @@ fn edit_distance(a: &str, b: &str) -> usize {
 fn status_words(status: PlanStatus) -> &'static str {
     match status {
         PlanStatus::Ok => "ok",
-        PlanStatus::NoAdmissibleCommand => "no admissible command (an unsafe state): flying the candidate that keeps clear longest",
-        PlanStatus::Evading => "evading: no way to rest keeps clear of the moving obstacles' paths, so the command flees them",
+        PlanStatus::NoAdmissibleCommand => {
+            "no admissible command (an unsafe state): flying the candidate that keeps clear longest"
+        }
+        PlanStatus::Evading => {
+            "evading: no way to rest keeps clear of the moving obstacles' paths, so the command flees them"
+        }
     }
 }
 
@@ -269,11 +273,7 @@ fn status_words(status: PlanStatus) -> &'static str {
 fn simulate_request(file: &str) -> Result<SimulateRequest, ApiError> {
     let bytes = read_input(file)?;
     let value: serde_json::Value = parse(&bytes)?;
-    if value.get("request").is_some() {
-        Ok(parse::<Scenario>(&bytes)?.request)
-    } else {
-        parse(&bytes)
-    }
+    if value.get("request").is_some() { Ok(parse::<Scenario>(&bytes)?.request) } else { parse(&bytes) }
 }
 
 fn summary(label: &str, r: &SimulateReply) -> String {
@@ -336,7 +336,10 @@ fn serve(args: ServeArgs) -> Result<(), ApiError> {
         return Err(ApiError::invalid("--cors", "must be an origin like http://127.0.0.1:3000 or *"));
     }
     let svc = Service::new(Engine::new(limits), config);
-    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build().map_err(|e| ApiError::new(Code::Io, e.to_string()))?;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| ApiError::new(Code::Io, e.to_string()))?;
     rt.block_on(async move {
         let _zenoh = start_zenoh(&svc, &args.zenoh).await?;
         server::http::serve(svc, args.http, server::http::shutdown_signal())
@@ -356,7 +359,10 @@ async fn start_zenoh(
         return Ok(None);
     }
     if !(args.zenoh_vehicle_ttl > 0.0 && args.zenoh_vehicle_ttl <= 86_400.0) {
-        return Err(ApiError::invalid("--zenoh-vehicle-ttl", "must be a positive number of seconds, at most 86400 (one day)"));
+        return Err(ApiError::invalid(
+            "--zenoh-vehicle-ttl",
+            "must be a positive number of seconds, at most 86400 (one day)",
+        ));
     }
     if !(args.zenoh_max_age > 0.0 && args.zenoh_max_age <= 3600.0) {
         return Err(ApiError::invalid("--zenoh-max-age", "must be a positive number of seconds, at most 3600"));
@@ -400,7 +406,8 @@ fn run(cli: Cli) -> Result<(), ApiError> {
         Cmd::Plan { file } => {
             let bytes = read_input(&file)?;
             let value: serde_json::Value = parse(&bytes)?;
-            let req: PlanRequest = if value.get("state").is_some() { parse(&bytes)? } else { simulate_request(&file)?.plan_at_start() };
+            let req: PlanRequest =
+                if value.get("state").is_some() { parse(&bytes)? } else { simulate_request(&file)?.plan_at_start() };
             let reply = engine.plan(&req)?;
             println!("{}", serde_json::to_string(&reply).expect("reply serialises"));
             // Without the evaluation map the braking check stops at the first candidate that passes,
@@ -423,7 +430,9 @@ fn run(cli: Cli) -> Result<(), ApiError> {
                 base.planner.objective = o;
             }
             let mut flights = Vec::new();
-            println!("| mode | outcome | time (s) | path (m) | min clearance (m) | top speed (m/s) | max abs vy (m/s) | plan median (us) |");
+            println!(
+                "| mode | outcome | time (s) | path (m) | min clearance (m) | top speed (m/s) | max abs vy (m/s) | plan median (us) |"
+            );
             println!("|---|---|---|---|---|---|---|---|");
             for mode in Mode::ALL {
                 let mut req = base.clone();
@@ -455,8 +464,15 @@ fn run(cli: Cli) -> Result<(), ApiError> {
                     .split(',')
                     .map(|name| {
                         Family::by_name(name.trim()).ok_or_else(|| {
-                            let names: Vec<&str> = Family::ALL.iter().chain(&Family::MOVING).map(|f| f.name()).collect();
-                            ApiError::invalid("--family", format!("unknown family `{name}`: use one or more of {}, separated by commas", names.join(", ")))
+                            let names: Vec<&str> =
+                                Family::ALL.iter().chain(&Family::MOVING).map(|f| f.name()).collect();
+                            ApiError::invalid(
+                                "--family",
+                                format!(
+                                    "unknown family `{name}`: use one or more of {}, separated by commas",
+                                    names.join(", ")
+                                ),
+                            )
                         })
                     })
                     .collect::<Result<_, _>>()?,
@@ -471,13 +487,20 @@ fn run(cli: Cli) -> Result<(), ApiError> {
                 }
                 None => None,
             };
-            let generate = |f: Family, i: usize| suite::generate_for(f, seed, i, vehicle.as_ref().unwrap_or(&f.vehicle())).map_err(|e| ApiError::invalid("--vehicle", e));
+            let generate = |f: Family, i: usize| {
+                suite::generate_for(f, seed, i, vehicle.as_ref().unwrap_or(&f.vehicle()))
+                    .map_err(|e| ApiError::invalid("--vehicle", e))
+            };
             if let Some(dir) = &dump {
-                std::fs::create_dir_all(dir).map_err(|e| ApiError::new(Code::Io, format!("cannot create {}: {e}", dir.display())))?;
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| ApiError::new(Code::Io, format!("cannot create {}: {e}", dir.display())))?;
                 for &f in &families {
                     for i in 0..maps {
                         let s = generate(f, i)?;
-                        write_file(&dir.join(format!("{}.json", s.name)), serde_json::to_string_pretty(&s).expect("scenario serialises"))?;
+                        write_file(
+                            &dir.join(format!("{}.json", s.name)),
+                            serde_json::to_string_pretty(&s).expect("scenario serialises"),
+                        )?;
                     }
                 }
             }
@@ -494,10 +517,27 @@ fn run(cli: Cli) -> Result<(), ApiError> {
             let progress = |done: usize, total: usize, r: &suite::Record| {
                 if watched {
                     let width = total.to_string().len();
-                    eprint!("\r[{done:>width$}/{total}] {} map {} {}: {}\x1b[K", r.family.name(), r.index, r.mode.name(), r.outcome.name());
+                    eprint!(
+                        "\r[{done:>width$}/{total}] {} map {} {}: {}\x1b[K",
+                        r.family.name(),
+                        r.index,
+                        r.mode.name(),
+                        r.outcome.name()
+                    );
                 }
             };
-            let records = suite::run_observed(&engine, seed, maps, &families, &modes, &planner, vehicle.as_ref(), model, threads, &progress);
+            let records = suite::run_observed(
+                &engine,
+                seed,
+                maps,
+                &families,
+                &modes,
+                &planner,
+                vehicle.as_ref(),
+                model,
+                threads,
+                &progress,
+            );
             if watched {
                 eprint!("\r\x1b[K");
             }
@@ -536,7 +576,9 @@ fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info,zenoh=warn".into()))
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info,zenoh=warn".into()),
+        )
         .init();
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,

@@ -64,7 +64,10 @@ pub fn plots() -> Vec<Plot> {
             file: "response-turn-rate.svg",
             title: "Turn-rate step at 25 m/s: omega 0 to 0.1 rad/s",
             unit: "deg/s",
-            series: vec![series("lags", "#1f77b4", &c, |p| deg(p.state.velocity.omega)), series("state space", "#d62728", &d, |p| deg(p.state.velocity.omega))],
+            series: vec![
+                series("lags", "#1f77b4", &c, |p| deg(p.state.velocity.omega)),
+                series("state space", "#d62728", &d, |p| deg(p.state.velocity.omega)),
+            ],
         },
         Plot {
             file: "response-side-slip.svg",
@@ -88,8 +91,13 @@ pub fn svg(plot: &Plot) -> String {
     let hi = all().map(|p| p.1).fold(0.0, f64::max).max(lo + 1e-9) * 1.05;
     let x = |t: f64| left + (t / t_max) * (w - left - right);
     let y = |v: f64| top + (hi - v) / (hi - lo) * (h - top - bottom);
-    let mut out = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n");
-    out += &format!("<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n<text x=\"{left}\" y=\"18\" font-size=\"14\">{}</text>\n", plot.title);
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n"
+    );
+    out += &format!(
+        "<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n<text x=\"{left}\" y=\"18\" font-size=\"14\">{}</text>\n",
+        plot.title
+    );
     out += &format!("<line x1=\"{left}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#888\"/>\n", y(0.0), w - right, y(0.0));
     out += &format!("<line x1=\"{left}\" y1=\"{top}\" x2=\"{left}\" y2=\"{}\" stroke=\"#888\"/>\n", h - bottom);
     for i in 0..=4 {
@@ -98,13 +106,30 @@ pub fn svg(plot: &Plot) -> String {
         let t = t_max * i as f64 / 4.0;
         out += &format!("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{t:.0}</text>\n", x(t), h - bottom + 16.0);
     }
-    out += &format!("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">t (s); values in {}</text>\n", (left + w - right) / 2.0, h - 6.0, plot.unit);
+    out += &format!(
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">t (s); values in {}</text>\n",
+        (left + w - right) / 2.0,
+        h - 6.0,
+        plot.unit
+    );
     for (i, s) in plot.series.iter().enumerate() {
         let path: Vec<String> = s.points.iter().map(|&(t, v)| format!("{:.1},{:.1}", x(t), y(v))).collect();
-        out += &format!("<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"2\" points=\"{}\"/>\n", s.colour, path.join(" "));
+        out += &format!(
+            "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"2\" points=\"{}\"/>\n",
+            s.colour,
+            path.join(" ")
+        );
         // The legend sits mid-height on the right, where these step responses leave room.
         let ly = top + (h - top - bottom) / 2.0 - 8.0 * plot.series.len() as f64 + 16.0 * i as f64;
-        out += &format!("<line x1=\"{}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{}\" stroke-width=\"2\"/><text x=\"{}\" y=\"{}\">{}</text>\n", w - 230.0, w - 210.0, s.colour, w - 205.0, ly + 4.0, s.name);
+        out += &format!(
+            "<line x1=\"{}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{}\" stroke-width=\"2\"/><text x=\"{}\" y=\"{}\">{}</text>\n",
+            w - 230.0,
+            w - 210.0,
+            s.colour,
+            w - 205.0,
+            ly + 4.0,
+            s.name
+        );
     }
     out + "</svg>\n"
 }

@@ -60,7 +60,11 @@ impl Budget {
     }
     /// `max_time` seconds with the stall rule scaled to `vehicle` (`scaling::stall_progress`).
     pub fn for_vehicle(max_time: f64, vehicle: &crate::vehicle::Vehicle) -> Self {
-        Budget { max_time, stall_window: crate::scaling::stall_window(vehicle), stall_progress: crate::scaling::stall_progress(vehicle) }
+        Budget {
+            max_time,
+            stall_window: crate::scaling::stall_window(vehicle),
+            stall_progress: crate::scaling::stall_progress(vehicle),
+        }
     }
 }
 
@@ -182,7 +186,8 @@ impl Sortie {
         let (dt, radius) = (planner.params.dt, planner.vehicle().reach());
         let outline = planner.vehicle().footprint.clone();
         let max_steps = (budget.max_time / dt).round() as usize;
-        let here = footprint_distance(world, outline.as_ref(), radius, start.x, start.y, start.heading).min(traffic.distance(start.x, start.y, 0.0));
+        let here = footprint_distance(world, outline.as_ref(), radius, start.x, start.y, start.heading)
+            .min(traffic.distance(start.x, start.y, 0.0));
         Sortie {
             pose: planner.response.pose(start),
             here,
@@ -207,7 +212,15 @@ impl Sortie {
 
     /// The next period: end the flight if it is over (returns `None`), else plan from the current
     /// state against `traffic` and return the pose the command leads to, not yet flown.
-    pub fn plan(&mut self, planner: &mut Planner, goal: &Goal, field: &ClearanceField, traffic: &Traffic, cancel: Option<&AtomicBool>, clock: Clock) -> Option<Pose> {
+    pub fn plan(
+        &mut self,
+        planner: &mut Planner,
+        goal: &Goal,
+        field: &ClearanceField,
+        traffic: &Traffic,
+        cancel: Option<&AtomicBool>,
+        clock: Clock,
+    ) -> Option<Pose> {
         if self.outcome.is_some() {
             return None;
         }
@@ -299,7 +312,11 @@ impl Sortie {
         self.here = there;
         if seg - radius <= 0.0 {
             // The contact happened inside this segment.
-            let outcome = if seg_still - radius <= 0.0 || driving_into(traffic, &s, a, b, t + dt) { Outcome::Collided } else { Outcome::Struck };
+            let outcome = if seg_still - radius <= 0.0 || driving_into(traffic, &s, a, b, t + dt) {
+                Outcome::Collided
+            } else {
+                Outcome::Struck
+            };
             self.end(outcome, t + dt, seg - radius);
         }
     }
@@ -315,7 +332,13 @@ impl Sortie {
 
     pub fn finish(self) -> Flight {
         let time = self.steps.last().map_or(0.0, |s| s.t);
-        Flight { outcome: self.outcome.unwrap_or(Outcome::Timeout), time, path_length: self.path_length, min_clearance: self.min_clearance, steps: self.steps }
+        Flight {
+            outcome: self.outcome.unwrap_or(Outcome::Timeout),
+            time,
+            path_length: self.path_length,
+            min_clearance: self.min_clearance,
+            steps: self.steps,
+        }
     }
 }
 

@@ -62,8 +62,15 @@ pub enum Family {
 }
 
 impl Family {
-    pub const ALL: [Family; 7] =
-        [Family::Forest, Family::City, Family::Corridor, Family::Wall, Family::DeadEnd, Family::Posts, Family::SPassage];
+    pub const ALL: [Family; 7] = [
+        Family::Forest,
+        Family::City,
+        Family::Corridor,
+        Family::Wall,
+        Family::DeadEnd,
+        Family::Posts,
+        Family::SPassage,
+    ];
     /// Families whose maps have moving obstacles.
     pub const MOVING: [Family; 1] = [Family::Encounters];
     /// Families flown with the map revealed by a range sensor.
@@ -117,7 +124,12 @@ pub fn small_vehicle() -> Vehicle {
 /// outline measured near contact) at 2 m/s, with a 270-degree lidar of 10 m and one ray per degree.
 pub fn barn_robot() -> Vehicle {
     let footprint = Outline::new(vec![[0.254, 0.215], [0.254, -0.215], [-0.254, -0.215], [-0.254, 0.215]]);
-    Vehicle { radius: footprint.reach(), footprint: Some(footprint), sensor: Some(RangeSensor { fov: 270f64.to_radians(), range: 10.0, rays: 270 }), ..small_vehicle() }
+    Vehicle {
+        radius: footprint.reach(),
+        footprint: Some(footprint),
+        sensor: Some(RangeSensor { fov: 270f64.to_radians(), range: 10.0, rays: 270 }),
+        ..small_vehicle()
+    }
 }
 
 /// The BARN family's field: `BARN_CELLS` x `BARN_CELLS` cells of `BARN_CELL` m from (0, -2.25).
@@ -144,7 +156,12 @@ fn cellular_field(rng: &mut Rng) -> Vec<i8> {
             }
             k
         };
-        filled = (0..n * n).map(|k| { let c = around(k % n, k / n, &filled); if filled[k] { c >= 1 } else { c >= 5 } }).collect();
+        filled = (0..n * n)
+            .map(|k| {
+                let c = around(k % n, k / n, &filled);
+                if filled[k] { c >= 1 } else { c >= 5 }
+            })
+            .collect();
     }
     filled.into_iter().map(|f| if f { 100 } else { 0 }).collect()
 }
@@ -197,7 +214,8 @@ fn obstacles(family: Family, rng: &mut Rng) -> (Vec<ObstacleShape>, Bounds) {
                         let rot = rng.range(-0.4, 0.4);
                         let local = [[0.0, 0.0], [a, 0.0], [a, b], [b, b], [b, a], [0.0, a]];
                         let (c, s) = (rot.cos(), rot.sin());
-                        let vertices = local.iter().map(|p| [cx + p[0] * c - p[1] * s, cy + p[0] * s + p[1] * c]).collect();
+                        let vertices =
+                            local.iter().map(|p| [cx + p[0] * c - p[1] * s, cy + p[0] * s + p[1] * c]).collect();
                         out.push(ObstacleShape::Polygon { vertices });
                     } else if rng.range(0.0, 1.0) < 0.85 {
                         out.push(rect(cx, cy, rng.range(8.0, 20.0), rng.range(8.0, 20.0), rng.range(-0.5, 0.5)));
@@ -227,7 +245,11 @@ fn obstacles(family: Family, rng: &mut Rng) -> (Vec<ObstacleShape>, Bounds) {
                     let off = side * (width / 2.0 + 2.0);
                     // Overlap the joints a little so bends have no gap.
                     let (ex, ey) = (dx / len * 6.0, dy / len * 6.0);
-                    out.push(bar([a[0] + nx * off - ex, a[1] + ny * off - ey], [b[0] + nx * off + ex, b[1] + ny * off + ey], 4.0));
+                    out.push(bar(
+                        [a[0] + nx * off - ex, a[1] + ny * off - ey],
+                        [b[0] + nx * off + ex, b[1] + ny * off + ey],
+                        4.0,
+                    ));
                 }
             }
         }
@@ -297,7 +319,15 @@ fn obstacles(family: Family, rng: &mut Rng) -> (Vec<ObstacleShape>, Bounds) {
         }
         Family::Barn => {
             let data = crate::world::GridData(cellular_field(rng));
-            out.push(ObstacleShape::OccupancyGrid { origin: [0.0, BARN_BOUNDS.min[1]], resolution: BARN_CELL, width: BARN_CELLS, height: BARN_CELLS, data, occupied_threshold: 65, unknown: Default::default() });
+            out.push(ObstacleShape::OccupancyGrid {
+                origin: [0.0, BARN_BOUNDS.min[1]],
+                resolution: BARN_CELL,
+                width: BARN_CELLS,
+                height: BARN_CELLS,
+                data,
+                occupied_threshold: 65,
+                unknown: Default::default(),
+            });
             bounds = BARN_BOUNDS;
         }
         Family::Encounters => {
@@ -349,7 +379,8 @@ fn connected(field: &ClearanceField, bounds: &Bounds, a: [f64; 2], b: [f64; 2], 
     let nx = ((bounds.max[0] - bounds.min[0]) / h) as usize + 1;
     let ny = ((bounds.max[1] - bounds.min[1]) / h) as usize + 1;
     let cell = |p: [f64; 2]| (((p[0] - bounds.min[0]) / h) as usize, ((p[1] - bounds.min[1]) / h) as usize);
-    let free = |i: usize, j: usize| field.lower_bound(bounds.min[0] + i as f64 * h, bounds.min[1] + j as f64 * h) > clear;
+    let free =
+        |i: usize, j: usize| field.lower_bound(bounds.min[0] + i as f64 * h, bounds.min[1] + j as f64 * h) > clear;
     let (start, goal) = (cell(a), cell(b));
     let mut seen = vec![false; nx * ny];
     let mut queue = VecDeque::from([start]);
@@ -404,11 +435,16 @@ pub fn generate_for(family: Family, seed: u64, index: usize, vehicle: &Vehicle) 
         let (shapes, bounds) = obstacles(family, &mut rng);
         let (start, goal) = ends(family, &mut rng);
         let moving = movers(family, &mut rng, start, goal);
-        let world = World::new(shapes.iter().cloned().map(|s| Obstacle::new(s).expect("generated shapes are valid")).collect(), Some(bounds));
+        let world = World::new(
+            shapes.iter().cloned().map(|s| Obstacle::new(s).expect("generated shapes are valid")).collect(),
+            Some(bounds),
+        );
         let field = ClearanceField::build(&world, 10.0, margin / 2.0, 1_000_000);
         let clear = vehicle.reach() + margin;
         // A moving obstacle may pass through the goal later, but not sit on the start at t = 0.
-        let start_free = moving.iter().all(|m| Obstacle::new(m.shape.clone()).is_ok_and(|o| o.signed_distance(start[0], start[1]) > clear + 2.0 * margin));
+        let start_free = moving.iter().all(|m| {
+            Obstacle::new(m.shape.clone()).is_ok_and(|o| o.signed_distance(start[0], start[1]) > clear + 2.0 * margin)
+        });
         if world.distance(start[0], start[1]) > clear + 2.0 * margin
             && start_free
             && world.distance(goal[0], goal[1]) > clear
@@ -422,14 +458,19 @@ pub fn generate_for(family: Family, seed: u64, index: usize, vehicle: &Vehicle) 
                     max_time: f64::max(max_time, 3.0 * distance / vehicle.transition_speed.min(vehicle.vx_max)),
                     vehicle,
                     planner: PlannerParams::default(),
-                    world: WorldSpec { obstacles: shapes.into_iter().map(Into::into).chain(moving).collect(), bounds: Some(bounds) },
+                    world: WorldSpec {
+                        obstacles: shapes.into_iter().map(Into::into).chain(moving).collect(),
+                        bounds: Some(bounds),
+                    },
                     start: StateSpec { position: start, heading: 0.0, velocity: Velocity::new(speed, 0.0, 0.0) },
                     goal: Goal { position: goal, radius: goal_radius },
                 },
             };
             if !can_brake_at_start(&scenario.request, world.distance(start[0], start[1])) {
                 scenario.request.start.velocity = Velocity::ZERO;
-                scenario.description.push_str(", starting at rest: the vehicle cannot brake from the moving start in the room it has");
+                scenario
+                    .description
+                    .push_str(", starting at rest: the vehicle cannot brake from the moving start in the room it has");
             }
             return Ok(scenario);
         }
@@ -505,7 +546,9 @@ fn struck_cause(req: &SimulateRequest, reply: &crate::api::SimulateReply) -> Opt
         .obstacles
         .iter()
         .enumerate()
-        .filter_map(|(i, o)| Some((i, crate::world::Mover { obstacle: Obstacle::new(o.shape.clone()).ok()?, velocity: o.velocity? })))
+        .filter_map(|(i, o)| {
+            Some((i, crate::world::Mover { obstacle: Obstacle::new(o.shape.clone()).ok()?, velocity: o.velocity? }))
+        })
         .min_by(|a, b| a.1.distance(x, y, end.t).total_cmp(&b.1.distance(x, y, end.t)))?;
     let size = match &req.world.obstacles[i].shape {
         ObstacleShape::Circle { radius, .. } => format!("{radius:.1} m circle"),
@@ -576,10 +619,21 @@ pub fn run_observed(
                     // The key the simulation built its map under (Engine::prepare), so this is a cache hit;
                     // the cost-to-go is cached on the map, so the other modes reuse it.
                     let reach = req.planner.clearance_horizon(&req.vehicle) + req.vehicle.reach();
-                    let map = engine.map(&req.world, reach, scaling::field_spacing(&req.vehicle)).expect("generated maps are valid");
+                    let map = engine
+                        .map(&req.world, reach, scaling::field_spacing(&req.vehicle))
+                        .expect("generated maps are valid");
                     let t_lb = lower_bound_time(&map, &req);
                     let cause = (reply.outcome == Outcome::Struck).then(|| struck_cause(&req, &reply)).flatten();
-                    let record = Record { family, index, mode, outcome: reply.outcome, time: reply.time, min_clearance: reply.min_clearance, t_lb, cause };
+                    let record = Record {
+                        family,
+                        index,
+                        mode,
+                        outcome: reply.outcome,
+                        time: reply.time,
+                        min_clearance: reply.min_clearance,
+                        t_lb,
+                        cause,
+                    };
                     let mut records = records.lock().unwrap();
                     done(records.len() + 1, jobs.len(), &record);
                     records.push(record);
@@ -607,7 +661,16 @@ fn figure(value: Option<f64>, digits: usize) -> String {
 pub fn flights_csv(records: &[Record]) -> String {
     let mut out = String::from("family,map,mode,outcome,time,min_clearance,t_lb\n");
     for r in records {
-        out.push_str(&format!("{},{},{},{},{:.2},{:.3},{:.2}\n", r.family.name(), r.index, r.mode.name(), r.outcome.name(), r.time, r.min_clearance, r.t_lb));
+        out.push_str(&format!(
+            "{},{},{},{},{:.2},{:.3},{:.2}\n",
+            r.family.name(),
+            r.index,
+            r.mode.name(),
+            r.outcome.name(),
+            r.time,
+            r.min_clearance,
+            r.t_lb
+        ));
     }
     out
 }
@@ -620,9 +683,14 @@ fn dominance(records: &[&Record]) -> (usize, usize) {
     let (mut dominated, mut contested) = (0, 0);
     for key in maps {
         let time = |mode: Mode| {
-            records.iter().find(|r| (r.family as usize, r.index) == key && r.mode == mode && r.outcome == Outcome::Reached).map(|r| r.time)
+            records
+                .iter()
+                .find(|r| (r.family as usize, r.index) == key && r.mode == mode && r.outcome == Outcome::Reached)
+                .map(|r| r.time)
         };
-        let Some(best) = [Mode::Holonomic, Mode::Nonholonomic].into_iter().filter_map(time).reduce(f64::min) else { continue };
+        let Some(best) = [Mode::Holonomic, Mode::Nonholonomic].into_iter().filter_map(time).reduce(f64::min) else {
+            continue;
+        };
         contested += 1;
         if time(Mode::Hybrid).is_some_and(|t| t <= 1.05 * best) {
             dominated += 1;
@@ -634,7 +702,8 @@ fn dominance(records: &[&Record]) -> (usize, usize) {
 /// The suite's two markdown tables: outcomes per family and mode, then the hybrid's dominance and
 /// every mode's time over the map's lower bound, per family. An `all` row totals several families.
 pub fn report(records: &[Record], families: &[Family], modes: &[Mode]) -> String {
-    let mut groups: Vec<(&str, Vec<&Record>)> = families.iter().map(|&f| (f.name(), records.iter().filter(|r| r.family == f).collect())).collect();
+    let mut groups: Vec<(&str, Vec<&Record>)> =
+        families.iter().map(|&f| (f.name(), records.iter().filter(|r| r.family == f).collect())).collect();
     if families.len() > 1 {
         groups.push(("all", records.iter().collect()));
     }
@@ -642,7 +711,10 @@ pub fn report(records: &[Record], families: &[Family], modes: &[Mode]) -> String
     // A `struck` column only where something moves, so that the still maps' tables keep their shape.
     let moving = families.iter().any(|f| Family::MOVING.contains(f));
     let struck_head = if moving { " struck |" } else { "" };
-    let _ = writeln!(out, "| family | mode | success | collided |{struck_head} stalled | timeout | median time to target (s) | median smallest clearance (m) | smallest clearance (m) |");
+    let _ = writeln!(
+        out,
+        "| family | mode | success | collided |{struck_head} stalled | timeout | median time to target (s) | median smallest clearance (m) | smallest clearance (m) |"
+    );
     let _ = writeln!(out, "|---|---|---|---|{}---|---|---|---|---|", if moving { "---|" } else { "" });
     for (name, group) in &groups {
         for &mode in modes {
@@ -739,7 +811,17 @@ mod tests {
     fn a_vehicle_that_cannot_brake_from_the_moving_start_starts_at_rest_and_a_slow_one_gets_the_time_it_needs() {
         let engine = Engine::default();
         // Brakes at 1.5 m/s^2 behind a 3 m footprint: from 5 m/s it needs over 8 m.
-        let heavy = Vehicle { vx_max: 25.0, vy_max: 3.0, ax_max: 1.5, ay_max: 1.0, omega_max: 0.3, omega_dot_max: 0.4, transition_speed: 12.0, radius: 3.0, ..Vehicle::default() };
+        let heavy = Vehicle {
+            vx_max: 25.0,
+            vy_max: 3.0,
+            ax_max: 1.5,
+            ay_max: 1.0,
+            omega_max: 0.3,
+            omega_dot_max: 0.4,
+            transition_speed: 12.0,
+            radius: 3.0,
+            ..Vehicle::default()
+        };
         let mut at_rest = 0;
         for index in 0..4 {
             let req = generate_for(Family::Corridor, 97, index, &heavy).unwrap().request;
@@ -748,13 +830,19 @@ mod tests {
                 let mut at = req.plan_at_start();
                 at.planner.mode = mode;
                 let plan = engine.plan(&at).unwrap();
-                assert_ne!(plan.status, crate::planner::PlanStatus::NoAdmissibleCommand, "map {index}, {}: an unsafe start", mode.name());
+                assert_ne!(
+                    plan.status,
+                    crate::planner::PlanStatus::NoAdmissibleCommand,
+                    "map {index}, {}: an unsafe start",
+                    mode.name()
+                );
             }
         }
         assert!(at_rest >= 1, "this draw has a wall close ahead of one start");
         let slow = Vehicle { vx_max: 1.5, vy_max: 0.8, transition_speed: 0.7, radius: 0.15, ..Vehicle::default() };
         let req = generate_for(Family::Forest, 97, 0, &slow).unwrap().request;
-        let distance = (req.goal.position[0] - req.start.position[0]).hypot(req.goal.position[1] - req.start.position[1]);
+        let distance =
+            (req.goal.position[0] - req.start.position[0]).hypot(req.goal.position[1] - req.start.position[1]);
         assert!(req.max_time >= 3.0 * distance / 0.7, "{} s for {distance} m at 0.7 m/s", req.max_time);
     }
 

@@ -44,16 +44,34 @@ pub fn draw(world: &World, req: &SimulateRequest, flights: &[(Mode, &SimulateRep
     let sx = |y: f64| (y - y0) * scale;
     let sy = |x: f64| (x1 - x) * scale;
     let mut s = String::new();
-    let _ = writeln!(s, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{:.0}" viewBox="0 0 {w:.1} {:.1}" font-family="sans-serif" font-size="12">"#, h + top + 24.0, h + top + 24.0);
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{:.0}" viewBox="0 0 {w:.1} {:.1}" font-family="sans-serif" font-size="12">"#,
+        h + top + 24.0,
+        h + top + 24.0
+    );
     let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="#fff"/>"##);
     let _ = writeln!(s, r#"<g transform="translate(0 {top:.1})">"#);
     if let Some(b) = &world.bounds {
-        let _ = writeln!(s, r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="none" stroke="#888" stroke-dasharray="4 3"/>"##, sx(b.min[1]), sy(b.max[0]), (b.max[1] - b.min[1]) * scale, (b.max[0] - b.min[0]) * scale);
+        let _ = writeln!(
+            s,
+            r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="none" stroke="#888" stroke-dasharray="4 3"/>"##,
+            sx(b.min[1]),
+            sy(b.max[0]),
+            (b.max[1] - b.min[1]) * scale,
+            (b.max[0] - b.min[0]) * scale
+        );
     }
     for o in &world.obstacles {
         match &o.shape {
             ObstacleShape::Circle { center, radius } => {
-                let _ = writeln!(s, r##"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="#555"/>"##, sx(center[1]), sy(center[0]), radius * scale);
+                let _ = writeln!(
+                    s,
+                    r##"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="#555"/>"##,
+                    sx(center[1]),
+                    sy(center[0]),
+                    radius * scale
+                );
             }
             ObstacleShape::Rectangle { center, size, rotation } => {
                 let (c, sn) = (rotation.cos(), rotation.sin());
@@ -77,12 +95,18 @@ pub fn draw(world: &World, req: &SimulateRequest, flights: &[(Mode, &SimulateRep
                     let side = c.resolution * scale;
                     for (i, j) in c.occupied() {
                         let [x, y] = c.corner(i + 1, j);
-                        let _ = writeln!(s, r##"<rect x="{:.1}" y="{:.1}" width="{side:.2}" height="{side:.2}" fill="#555"/>"##, sx(y), sy(x));
+                        let _ = writeln!(
+                            s,
+                            r##"<rect x="{:.1}" y="{:.1}" width="{side:.2}" height="{side:.2}" fill="#555"/>"##,
+                            sx(y),
+                            sy(x)
+                        );
                     }
                 }
                 Some(Sensed::Points(p)) => {
                     for q in p.iter() {
-                        let _ = writeln!(s, r##"<circle cx="{:.1}" cy="{:.1}" r="1.5" fill="#555"/>"##, sx(q[1]), sy(q[0]));
+                        let _ =
+                            writeln!(s, r##"<circle cx="{:.1}" cy="{:.1}" r="1.5" fill="#555"/>"##, sx(q[1]), sy(q[0]));
                     }
                 }
                 None => {}
@@ -90,15 +114,34 @@ pub fn draw(world: &World, req: &SimulateRequest, flights: &[(Mode, &SimulateRep
         }
     }
     let g = req.goal.position;
-    let _ = writeln!(s, r##"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="none" stroke="#e69f00" stroke-width="2"/>"##, sx(g[1]), sy(g[0]), req.goal.radius * scale);
+    let _ = writeln!(
+        s,
+        r##"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="none" stroke="#e69f00" stroke-width="2"/>"##,
+        sx(g[1]),
+        sy(g[0]),
+        req.goal.radius * scale
+    );
     let p = req.start.position;
     let _ = writeln!(s, r##"<circle cx="{:.1}" cy="{:.1}" r="4" fill="#000"/>"##, sx(p[1]), sy(p[0]));
     for (mode, f) in flights {
-        let pts: Vec<String> = f.trajectory.iter().map(|p| format!("{:.1},{:.1}", sx(p.position[1]), sy(p.position[0]))).collect();
-        let _ = writeln!(s, r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2" stroke-opacity="0.8"/>"#, pts.join(" "), colour(*mode));
+        let pts: Vec<String> =
+            f.trajectory.iter().map(|p| format!("{:.1},{:.1}", sx(p.position[1]), sy(p.position[0]))).collect();
+        let _ = writeln!(
+            s,
+            r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2" stroke-opacity="0.8"/>"#,
+            pts.join(" "),
+            colour(*mode)
+        );
     }
     // Scale bar: 50 m.
-    let _ = writeln!(s, r##"<line x1="8" y1="{0:.1}" x2="{1:.1}" y2="{0:.1}" stroke="#000" stroke-width="2"/><text x="{2:.1}" y="{3:.1}">50 m, north up</text>"##, h + 14.0, 8.0 + 50.0 * scale, 14.0 + 50.0 * scale, h + 18.0);
+    let _ = writeln!(
+        s,
+        r##"<line x1="8" y1="{0:.1}" x2="{1:.1}" y2="{0:.1}" stroke="#000" stroke-width="2"/><text x="{2:.1}" y="{3:.1}">50 m, north up</text>"##,
+        h + 14.0,
+        8.0 + 50.0 * scale,
+        14.0 + 50.0 * scale,
+        h + 18.0
+    );
     s.push_str("</g>\n");
     for (i, (mode, f)) in flights.iter().enumerate() {
         let _ = writeln!(

@@ -78,7 +78,10 @@ fn a_misspelt_scenario_name_gets_the_closest_built_in_and_the_list() {
     ] {
         let (status, stderr) = hdwa_in_empty_folder(args, "typo");
         assert_eq!(status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(stderr.contains(&format!("`{}` is neither a file nor a built-in scenario", args[1])), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(&format!("`{}` is neither a file nor a built-in scenario", args[1])),
+            "{args:?}: {stderr}"
+        );
         for name in &names {
             assert!(stderr.contains(name.as_str()), "{args:?}: `{name}` not listed in {stderr}");
         }

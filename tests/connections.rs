@@ -27,7 +27,8 @@ async fn until_closed(c: &mut TcpStream, wait: Duration) -> Option<String> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_half_sent_head_is_cut_off_at_the_read_timeout() {
-    let s = Server::start(Limits::default(), Config { read_timeout: Duration::from_millis(500), ..Config::default() }).await;
+    let s = Server::start(Limits::default(), Config { read_timeout: Duration::from_millis(500), ..Config::default() })
+        .await;
     let mut c = TcpStream::connect(addr(&s)).await.unwrap();
     c.write_all(b"POST /v1/plan HTTP/1.1\r\nHost: x\r\nContent-Type: appl").await.unwrap();
     // Well past the timeout but far short of forever (before, such a socket stayed open > 45 s).
@@ -40,10 +41,17 @@ async fn a_half_sent_head_is_cut_off_at_the_read_timeout() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_trickled_body_gets_408_and_gives_its_place_back() {
-    let s = Server::start(Limits::default(), Config { workers: 1, queue: 0, read_timeout: Duration::from_millis(500), ..Config::default() }).await;
+    let s = Server::start(
+        Limits::default(),
+        Config { workers: 1, queue: 0, read_timeout: Duration::from_millis(500), ..Config::default() },
+    )
+    .await;
     let body = serde_json::to_string(&plan_request("aligned")).unwrap();
     let mut c = TcpStream::connect(addr(&s)).await.unwrap();
-    let head = format!("POST /v1/plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n", body.len());
+    let head = format!(
+        "POST /v1/plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+        body.len()
+    );
     c.write_all(head.as_bytes()).await.unwrap();
     c.write_all(&body.as_bytes()[..10]).await.unwrap();
     let reply = until_closed(&mut c, Duration::from_secs(10)).await.expect("the connection stayed open");
@@ -56,18 +64,27 @@ async fn a_trickled_body_gets_408_and_gives_its_place_back() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn past_the_connection_cap_a_client_waits_for_a_place() {
-    let s = Server::start(Limits::default(), Config { max_connections: 2, read_timeout: Duration::from_secs(60), ..Config::default() }).await;
+    let s = Server::start(
+        Limits::default(),
+        Config { max_connections: 2, read_timeout: Duration::from_secs(60), ..Config::default() },
+    )
+    .await;
     let mut idle: Vec<TcpStream> = Vec::new();
     for _ in 0..2 {
         idle.push(TcpStream::connect(addr(&s)).await.unwrap());
     }
     let url = s.url("/healthz");
-    let waiting = tokio::spawn(async move { reqwest::Client::new().get(url).send().await.map(|r| r.status().as_u16()) });
+    let waiting =
+        tokio::spawn(async move { reqwest::Client::new().get(url).send().await.map(|r| r.status().as_u16()) });
     // Both places are held by clients that say nothing: the third is not served...
     tokio::time::sleep(Duration::from_millis(500)).await;
     assert!(!waiting.is_finished(), "a third connection was served past a cap of 2");
     // ...until one of them leaves.
     drop(idle.pop());
-    let status = tokio::time::timeout(Duration::from_secs(10), waiting).await.expect("still waiting after a place freed").unwrap().unwrap();
+    let status = tokio::time::timeout(Duration::from_secs(10), waiting)
+        .await
+        .expect("still waiting after a place freed")
+        .unwrap()
+        .unwrap();
     assert_eq!(status, 200);
 }

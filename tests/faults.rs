@@ -41,7 +41,17 @@ fn zenoh_config(dir: &std::path::Path, mode: &str) -> String {
 fn planner(prefix: &str, id: &str, config: &str, router: u16) -> Killed {
     let ep = format!("tcp/127.0.0.1:{router}");
     let (child, _) = common::spawn_hdwa(&[
-        "serve", "--http", "127.0.0.1:0", "--zenoh-config", config, "--zenoh-connect", &ep, "--zenoh-prefix", prefix, "--zenoh-instance", id,
+        "serve",
+        "--http",
+        "127.0.0.1:0",
+        "--zenoh-config",
+        config,
+        "--zenoh-connect",
+        &ep,
+        "--zenoh-prefix",
+        prefix,
+        "--zenoh-instance",
+        id,
     ]);
     Killed(child)
 }
@@ -59,17 +69,28 @@ fn none_stale(st: &Station, fleet: &[String], strict: bool) {
     for v in fleet {
         let cmds = st.commands(v);
         let ordered = cmds.windows(2).all(|w| if strict { w[0].seq < w[1].seq } else { w[0].seq <= w[1].seq });
-        assert!(ordered, "{v}: answered seq went back{}: {:?}", if strict { " or repeated" } else { "" }, cmds.iter().map(|c| c.seq).collect::<Vec<_>>());
+        assert!(
+            ordered,
+            "{v}: answered seq went back{}: {:?}",
+            if strict { " or repeated" } else { "" },
+            cmds.iter().map(|c| c.seq).collect::<Vec<_>>()
+        );
         for c in &cmds {
             let age = c.at - sent[&c.seq];
-            assert!(age <= Duration::from_secs(1), "{v}: seq {} answered by {} {age:?} after it was sent", c.seq, c.instance);
+            assert!(
+                age <= Duration::from_secs(1),
+                "{v}: seq {} answered by {} {age:?} after it was sent",
+                c.seq,
+                c.instance
+            );
         }
     }
 }
 
 /// Every vehicle b owned was commanded by a within the lease plus 1 s of b's fault at `since`.
 fn a_took_over_within_the_lease(st: &Station, fleet: &[String], since: Instant, fault: &str) {
-    let owned_by_b: Vec<&String> = fleet.iter().filter(|v| hybrid_dwa::server::zenoh::shard::owner(["a", "b"], v) == Some("b")).collect();
+    let owned_by_b: Vec<&String> =
+        fleet.iter().filter(|v| hybrid_dwa::server::zenoh::shard::owner(["a", "b"], v) == Some("b")).collect();
     assert!(!owned_by_b.is_empty());
     for v in owned_by_b {
         let first = st.commands(v).into_iter().find(|c| c.at > since && c.instance == "a").expect("a took over");
@@ -112,7 +133,11 @@ impl Station {
             while let Ok(s) = sub.recv_async().await {
                 let v = payload(&s);
                 let id = s.key_expr().as_str().split('/').nth(2).unwrap().to_string();
-                let seen = Seen { seq: v["seq"].as_u64().unwrap(), instance: v["instance"].as_str().unwrap().into(), at: Instant::now() };
+                let seen = Seen {
+                    seq: v["seq"].as_u64().unwrap(),
+                    instance: v["instance"].as_str().unwrap().into(),
+                    at: Instant::now(),
+                };
                 l.lock().unwrap().entry(id).or_default().push(seen);
             }
         });
@@ -149,11 +174,18 @@ impl Station {
     async fn all_answered_after(&self, fleet: &[String], since: Instant, within: Duration) -> Vec<String> {
         let t0 = Instant::now();
         loop {
-            let last: Vec<Option<String>> = fleet.iter().map(|v| self.commands(v).into_iter().rfind(|c| c.at > since).map(|c| c.instance)).collect();
+            let last: Vec<Option<String>> = fleet
+                .iter()
+                .map(|v| self.commands(v).into_iter().rfind(|c| c.at > since).map(|c| c.instance))
+                .collect();
             if last.iter().all(Option::is_some) {
                 return last.into_iter().map(Option::unwrap).collect();
             }
-            assert!(t0.elapsed() < within, "no command after the event within {within:?} for {:?}", fleet.iter().zip(&last).filter(|(_, l)| l.is_none()).map(|(v, _)| v).collect::<Vec<_>>());
+            assert!(
+                t0.elapsed() < within,
+                "no command after the event within {within:?} for {:?}",
+                fleet.iter().zip(&last).filter(|(_, l)| l.is_none()).map(|(v, _)| v).collect::<Vec<_>>()
+            );
             tokio::time::sleep(Duration::from_millis(20)).await;
         }
     }
@@ -257,7 +289,8 @@ async fn the_fleet_resumes_after_the_router_is_killed_and_restarted() {
     let down = Instant::now();
     tokio::time::sleep(Duration::from_secs(2)).await;
     // While the router is down nothing can be answered.
-    let during: usize = fleet.iter().map(|v| st.commands(v).iter().filter(|c| c.at > down + Duration::from_millis(500)).count()).sum();
+    let during: usize =
+        fleet.iter().map(|v| st.commands(v).iter().filter(|c| c.at > down + Duration::from_millis(500)).count()).sum();
     assert_eq!(during, 0);
     let _zenohd_2 = zenohd(router);
     let back = Instant::now();

@@ -105,7 +105,11 @@ async fn bad_fleets_get_a_4xx_naming_the_field() {
         (with(&|v| v["vehicles"][1]["start"]["position"] = json!([49, 0.5])), 400, "vehicles.1.start.position"),
         (with(&|v| v["vehicles"][0]["goal"]["position"] = json!([1e300, 0])), 400, "vehicles.0.goal.position.0"),
         (with(&|v| v["vehicles"][0]["colour"] = json!("red")), 400, "vehicles.0.colour"),
-        (with(&|v| v["world"]["obstacles"] = json!([{"type": "circle", "center": [0, 0], "radius": -2}])), 400, "world.obstacles.0.radius"),
+        (
+            with(&|v| v["world"]["obstacles"] = json!([{"type": "circle", "center": [0, 0], "radius": -2}])),
+            400,
+            "world.obstacles.0.radius",
+        ),
         (with(&|v| v["vehicles"] = json!(vec![base["vehicles"][0].clone(); 17])), 413, "vehicles"),
     ];
     for (body, status, field) in cases {

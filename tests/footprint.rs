@@ -41,7 +41,8 @@ async fn a_rectangle_passes_a_slot_its_circle_cannot_and_clearance_is_measured_f
     let server = Server::default().await;
     let client = reqwest::Client::new();
     // 0.47 m: 4 cm wider than the robot, 0.2 m narrower than its circle.
-    let (status, _, reply) = post(&client, &server.url("/v1/simulate"), &slot_flight(0.47, robot(Some(rectangle())))).await;
+    let (status, _, reply) =
+        post(&client, &server.url("/v1/simulate"), &slot_flight(0.47, robot(Some(rectangle())))).await;
     assert_eq!(status, 200, "{reply}");
     assert_eq!(reply["outcome"], "reached", "{}", reply["outcome"]);
     let min = reply["min_clearance"].as_f64().unwrap();
@@ -95,10 +96,23 @@ async fn bad_outlines_are_refused_by_name() {
         (json!([[0.4, 0.2], [-0.3, -0.2], [0.3, -0.2], [-0.3, 0.3]]), 400, "vehicle.footprint", "cross"),
         (json!([[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0]]), 400, "vehicle.footprint", "origin"),
         (json!([[0.3, "a"], [0.0, 0.3], [-0.3, 0.0]]), 400, "vehicle", ""),
-        (Value::Array((0..100).map(|k| { let a = k as f64 * 0.0628; json!([0.3 * a.cos(), 0.3 * a.sin()]) }).collect()), 413, "vehicle.footprint", "64"),
+        (
+            Value::Array(
+                (0..100)
+                    .map(|k| {
+                        let a = k as f64 * 0.0628;
+                        json!([0.3 * a.cos(), 0.3 * a.sin()])
+                    })
+                    .collect(),
+            ),
+            413,
+            "vehicle.footprint",
+            "64",
+        ),
     ];
     for (footprint, code, field, words) in cases {
-        let (status, _, reply) = post(&client, &server.url("/v1/simulate"), &slot_flight(0.47, robot(Some(footprint.clone())))).await;
+        let (status, _, reply) =
+            post(&client, &server.url("/v1/simulate"), &slot_flight(0.47, robot(Some(footprint.clone())))).await;
         assert_eq!(status, code, "{footprint}: {reply}");
         assert!(reply["error"]["field"].as_str().unwrap_or("").starts_with(field), "{footprint}: {reply}");
         assert!(reply["error"]["message"].as_str().unwrap().contains(words), "{footprint}: {reply}");

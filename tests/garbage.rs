@@ -40,8 +40,21 @@ fn garbage() -> impl Strategy<Value = Value> {
         Just(json!([])),
         Just(json!({})),
         Just(json!([1, 2, 3, 4])),
-        prop::sample::select(vec![0.0, -0.0, -1.0, 1e-300, 1e-9, 0.5, 7.0, 1e9, 1e300, -1e300, f64::MAX, f64::MIN_POSITIVE])
-            .prop_map(|x| json!(x)),
+        prop::sample::select(vec![
+            0.0,
+            -0.0,
+            -1.0,
+            1e-300,
+            1e-9,
+            0.5,
+            7.0,
+            1e9,
+            1e300,
+            -1e300,
+            f64::MAX,
+            f64::MIN_POSITIVE
+        ])
+        .prop_map(|x| json!(x)),
         any::<i64>().prop_map(|x| json!(x)),
         (-500.0f64..500.0).prop_map(|x| json!(x)),
         Just(json!({"type": "polygon", "vertices": [[0, 0], [1, 1], [0, 1], [1, 0]]})),
@@ -81,9 +94,16 @@ fn mutate(mut v: Value, picks: &[(prop::sample::Index, Value, bool)]) -> Value {
 }
 
 fn base_plan() -> Value {
-    let mut v = serde_json::to_value(hybrid_dwa::scenarios::by_name("aligned").unwrap().request.plan_at_start()).unwrap();
-    v["world"]["obstacles"].as_array_mut().unwrap().push(json!({"type": "rectangle", "center": [60, 30], "size": [8, 4], "rotation": 0.4}));
-    v["world"]["obstacles"].as_array_mut().unwrap().push(json!({"type": "polygon", "vertices": [[200, -40], [220, -40], [220, -20], [210, -30], [200, -20]]}));
+    let mut v =
+        serde_json::to_value(hybrid_dwa::scenarios::by_name("aligned").unwrap().request.plan_at_start()).unwrap();
+    v["world"]["obstacles"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"type": "rectangle", "center": [60, 30], "size": [8, 4], "rotation": 0.4}));
+    v["world"]["obstacles"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"type": "polygon", "vertices": [[200, -40], [220, -40], [220, -20], [210, -30], [200, -20]]}));
     v
 }
 

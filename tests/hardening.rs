@@ -133,7 +133,8 @@ async fn only_json_bodies_are_planned() {
 
 #[test]
 fn an_absurd_deadline_is_refused_with_a_message_not_a_panic() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hdwa")).args(["serve", "--deadline", "1e300"]).output().unwrap();
+    let out =
+        std::process::Command::new(env!("CARGO_BIN_EXE_hdwa")).args(["serve", "--deadline", "1e300"]).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_ne!(out.status.code(), Some(101), "panicked: {stderr}");
     assert!(!out.status.success(), "accepted --deadline 1e300");
@@ -174,6 +175,11 @@ async fn a_flight_a_million_metres_out_is_the_flight_at_home() {
     assert_eq!((a["outcome"].as_str(), b["outcome"].as_str()), (Some("reached"), Some("reached")));
     let (ca, cb) = (a["min_clearance"].as_f64().unwrap(), b["min_clearance"].as_f64().unwrap());
     assert!(cb > 0.0, "touched: {cb}");
-    assert!((a["time"].as_f64().unwrap() - b["time"].as_f64().unwrap()).abs() <= 1.0, "{} s at home, {} s away", a["time"], b["time"]);
+    assert!(
+        (a["time"].as_f64().unwrap() - b["time"].as_f64().unwrap()).abs() <= 1.0,
+        "{} s at home, {} s away",
+        a["time"],
+        b["time"]
+    );
     assert!((ca - cb).abs() < 0.3, "smallest clearance {ca} m at home, {cb} m away");
 }

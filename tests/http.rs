@@ -22,7 +22,10 @@ async fn health_scenarios_metrics_and_the_page() {
 
     let list: Value = c.get(s.url("/v1/scenarios")).send().await.unwrap().json().await.unwrap();
     let names: Vec<&str> = list.as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["aligned", "narrow-passage", "wall-before-target", "s-passage", "crossing-aircraft", "head-on", "overtaking"]);
+    assert_eq!(
+        names,
+        ["aligned", "narrow-passage", "wall-before-target", "s-passage", "crossing-aircraft", "head-on", "overtaking"]
+    );
     assert!(list[1]["request"]["world"]["obstacles"].as_array().unwrap().len() == 299);
 
     let page = c.get(s.url("/")).send().await.unwrap();
@@ -96,7 +99,9 @@ async fn simulate_a_scenario() {
     assert_eq!(traj.len() as u64, r["stats"]["steps"].as_u64().unwrap());
     assert!(r["time"].as_f64().unwrap() > 0.0 && r["path_length"].as_f64().unwrap() > 250.0);
     assert!(r["min_clearance"].as_f64().unwrap() > 0.0);
-    assert!(r["stats"]["plan_time_us"]["median"].as_u64().unwrap() <= r["stats"]["plan_time_us"]["p99"].as_u64().unwrap());
+    assert!(
+        r["stats"]["plan_time_us"]["median"].as_u64().unwrap() <= r["stats"]["plan_time_us"]["p99"].as_u64().unwrap()
+    );
     // An empty map with no bounds is clear everywhere: still a number on the wire.
     let empty = json!({"world": {"obstacles": []}, "start": {"position": [0, 0]}, "goal": {"position": [60, 0]}});
     let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &empty).await;
@@ -179,7 +184,8 @@ async fn a_slow_turner_that_must_go_round_is_not_called_stalled_on_the_way() {
         // the radius) closer than ever before.
         let (mut best, mut since, mut longest) = (f64::INFINITY, 0.0, 0.0f64);
         for p in r["trajectory"].as_array().unwrap() {
-            let (t, x, y) = (p["t"].as_f64().unwrap(), p["position"][0].as_f64().unwrap(), p["position"][1].as_f64().unwrap());
+            let (t, x, y) =
+                (p["t"].as_f64().unwrap(), p["position"][0].as_f64().unwrap(), p["position"][1].as_f64().unwrap());
             let d = (x - 60.0).hypot(y - 40.0);
             if d < best - 1.0 {
                 (best, since) = (d, t);
@@ -200,7 +206,8 @@ async fn the_objectives_list_the_terms_replies_score() {
     let kinds: Vec<&str> = list.as_array().unwrap().iter().map(|o| o["objective"].as_str().unwrap()).collect();
     assert_eq!(kinds, ["paper", "progress", "navigation"]);
     let scored = |m: &Value, skip: &[&str]| -> Vec<String> {
-        let mut k: Vec<String> = m.as_object().unwrap().keys().filter(|k| !skip.contains(&k.as_str())).cloned().collect();
+        let mut k: Vec<String> =
+            m.as_object().unwrap().keys().filter(|k| !skip.contains(&k.as_str())).cloned().collect();
         k.sort_unstable();
         k
     };
@@ -217,10 +224,19 @@ async fn the_objectives_list_the_terms_replies_score() {
         for e in plain["evaluation"].as_array().unwrap() {
             assert_eq!(scored(e, &["command", "admissible", "straightened", "deferred", "total"]), names);
         }
-        req["planner"]["weights"] = terms.iter().map(|t| (t["name"].as_str().unwrap().to_string(), t["weight"].clone())).collect::<serde_json::Map<_, _>>().into();
+        req["planner"]["weights"] = terms
+            .iter()
+            .map(|t| (t["name"].as_str().unwrap().to_string(), t["weight"].clone()))
+            .collect::<serde_json::Map<_, _>>()
+            .into();
         let (status, _, weighted) = post(&c, &s.url("/v1/plan"), &req).await;
         assert_eq!(status, 200, "{weighted}");
-        assert_eq!((&weighted["command"], &weighted["score"]), (&plain["command"], &plain["score"]), "{}", o["objective"]);
+        assert_eq!(
+            (&weighted["command"], &weighted["score"]),
+            (&plain["command"], &plain["score"]),
+            "{}",
+            o["objective"]
+        );
     }
 }
 
@@ -239,21 +255,58 @@ fn bad_inputs() -> Vec<(&'static str, Value, u16, Option<&'static str>)> {
         ("huge number", with(&|v| v["state"]["heading"] = json!(1e300)), 400, Some("state.heading")),
         ("unknown mode", with(&|v| v["planner"]["mode"] = json!("rocket")), 400, Some("planner.mode")),
         ("unknown field", with(&|v| v["planner"]["horizn"] = json!(5)), 400, Some("planner.horizn")),
-        ("unknown weight", with(&|v| v["planner"]["weights"] = json!({"heading": 1, "foo": 1})), 400, Some("planner.weights.foo")),
-        ("negative weight", with(&|v| v["planner"]["weights"] = json!({"distance": -0.5})), 400, Some("planner.weights.distance")),
-        ("unknown obstacle type", with(&|v| v["world"]["obstacles"][0] = json!({"type": "hexagon"})), 400, Some("world.obstacles.0.type")),
-        ("bad circle radius", with(&|v| v["world"]["obstacles"][1]["radius"] = json!(0)), 400, Some("world.obstacles.1.radius")),
-        ("radius of the wrong type", with(&|v| v["world"]["obstacles"][2]["radius"] = json!("big")), 400, Some("world.obstacles.2.radius")),
-        ("vertex of the wrong shape", with(&|v| v["world"]["obstacles"][0] = json!({"type": "polygon", "vertices": [[0, 50], [10, 50, 3], [5, 60]]})), 400, Some("world.obstacles.0.vertices.1")),
+        (
+            "unknown weight",
+            with(&|v| v["planner"]["weights"] = json!({"heading": 1, "foo": 1})),
+            400,
+            Some("planner.weights.foo"),
+        ),
+        (
+            "negative weight",
+            with(&|v| v["planner"]["weights"] = json!({"distance": -0.5})),
+            400,
+            Some("planner.weights.distance"),
+        ),
+        (
+            "unknown obstacle type",
+            with(&|v| v["world"]["obstacles"][0] = json!({"type": "hexagon"})),
+            400,
+            Some("world.obstacles.0.type"),
+        ),
+        (
+            "bad circle radius",
+            with(&|v| v["world"]["obstacles"][1]["radius"] = json!(0)),
+            400,
+            Some("world.obstacles.1.radius"),
+        ),
+        (
+            "radius of the wrong type",
+            with(&|v| v["world"]["obstacles"][2]["radius"] = json!("big")),
+            400,
+            Some("world.obstacles.2.radius"),
+        ),
+        (
+            "vertex of the wrong shape",
+            with(&|v| {
+                v["world"]["obstacles"][0] = json!({"type": "polygon", "vertices": [[0, 50], [10, 50, 3], [5, 60]]})
+            }),
+            400,
+            Some("world.obstacles.0.vertices.1"),
+        ),
         (
             "degenerate polygon",
-            with(&|v| v["world"]["obstacles"][0] = json!({"type": "polygon", "vertices": [[0, 50], [10, 50], [20, 50]]})),
+            with(&|v| {
+                v["world"]["obstacles"][0] = json!({"type": "polygon", "vertices": [[0, 50], [10, 50], [20, 50]]})
+            }),
             400,
             Some("world.obstacles.0.vertices"),
         ),
         (
             "self-intersecting polygon",
-            with(&|v| v["world"]["obstacles"][0] = json!({"type": "polygon", "vertices": [[100, 50], [110, 60], [110, 50], [100, 60]]})),
+            with(&|v| {
+                v["world"]["obstacles"][0] =
+                    json!({"type": "polygon", "vertices": [[100, 50], [110, 60], [110, 50], [100, 60]]})
+            }),
             400,
             Some("world.obstacles.0.vertices"),
         ),
@@ -262,10 +315,22 @@ fn bad_inputs() -> Vec<(&'static str, Value, u16, Option<&'static str>)> {
         ("start outside the bounds", with(&|v| v["state"]["position"] = json!([-100, 0])), 400, Some("state.position")),
         ("inverted bounds", with(&|v| v["world"]["bounds"]["min"] = json!([400, 0])), 400, Some("world.bounds")),
         ("vx_min above zero", with(&|v| v["vehicle"]["vx_min"] = json!(3)), 400, Some("vehicle.vx_min")),
-        ("candidates over the cap", with(&|v| v["planner"]["turn_rate_resolution"] = json!(1e-5)), 413, Some("planner.turn_rate_resolution")),
+        (
+            "candidates over the cap",
+            with(&|v| v["planner"]["turn_rate_resolution"] = json!(1e-5)),
+            413,
+            Some("planner.turn_rate_resolution"),
+        ),
         ("rollout over the cap", with(&|v| v["planner"]["horizon"] = json!(500)), 413, Some("planner.horizon")),
         ("unknown search", with(&|v| v["planner"]["search"] = json!("greedy")), 400, Some("planner.search")),
-        ("missing state", with(&|v| { v.as_object_mut().unwrap().remove("state"); }), 400, None),
+        (
+            "missing state",
+            with(&|v| {
+                v.as_object_mut().unwrap().remove("state");
+            }),
+            400,
+            None,
+        ),
     ]
 }
 
@@ -289,7 +354,12 @@ async fn the_hybrid_searches_coarse_to_fine_and_keeps_both_subsets_whole() {
     let (_, _, every) = post(&c, &s.url("/v1/plan"), &map(Some("exhaustive"))).await;
     assert_eq!((coarse["status"].as_str(), every["status"].as_str()), (Some("ok"), Some("ok")), "{coarse} {every}");
     let commands = |r: &Value| -> Vec<(Vec<f64>, bool)> {
-        r["evaluation"].as_array().unwrap().iter().map(|e| (serde_json::from_value(e["command"].clone()).unwrap(), e["straightened"] == true)).collect()
+        r["evaluation"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| (serde_json::from_value(e["command"].clone()).unwrap(), e["straightened"] == true))
+            .collect()
     };
     let (coarse_map, every_map) = (commands(&coarse), commands(&every));
     assert_eq!(every_map.len() as u64, every["candidates"]["evaluated"].as_u64().unwrap());
@@ -328,8 +398,13 @@ async fn a_side_step_that_would_not_arrive_sooner_is_deferred() {
             let (cvx, cvy) = (e["command"][0].as_f64().unwrap(), e["command"][1].as_f64().unwrap());
             assert!(cvy != 0.0 && cvx < vx, "{name}: deferred {} is not a slowing side-step", e["command"]);
         }
-        let chosen: Vec<&Value> = ev.iter().filter(|e| e["command"] == r["command"] && e["admissible"] == true).collect();
-        assert!(!chosen.is_empty() && chosen.iter().any(|e| e["deferred"] == false), "{name}: chose a deferred command {}", r["command"]);
+        let chosen: Vec<&Value> =
+            ev.iter().filter(|e| e["command"] == r["command"] && e["admissible"] == true).collect();
+        assert!(
+            !chosen.is_empty() && chosen.iter().any(|e| e["deferred"] == false),
+            "{name}: chose a deferred command {}",
+            r["command"]
+        );
         let lateral = r["command"][1].as_f64().unwrap();
         assert_eq!(lateral != 0.0, side_steps, "{name}: command {}", r["command"]);
     }
@@ -363,7 +438,9 @@ async fn a_vehicle_at_rest_where_nothing_moves_does_not_hold_still() {
     }
     plan["state"] = json!({"position": [74.15, 47.95], "heading": 0.0, "velocity": [0, 0, 0]});
     plan["evaluation"] = json!(true);
-    let hold = |r: &Value| r["evaluation"].as_array().unwrap().iter().find(|e| e["command"] == json!([0.0, 0.0, 0.0])).cloned().unwrap();
+    let hold = |r: &Value| {
+        r["evaluation"].as_array().unwrap().iter().find(|e| e["command"] == json!([0.0, 0.0, 0.0])).cloned().unwrap()
+    };
     let (status, _, r) = post(&c, &s.url("/v1/plan"), &plan).await;
     assert_eq!(status, 200, "{r}");
     assert_eq!(hold(&r)["deferred"], true, "{}", hold(&r));
@@ -375,7 +452,10 @@ async fn a_vehicle_at_rest_where_nothing_moves_does_not_hold_still() {
     assert_eq!(status, 200, "{r}");
     assert_eq!(hold(&r)["deferred"], false, "{}", hold(&r));
     // A moving obstacle far off: the hold is a command like any other.
-    plan["world"]["obstacles"].as_array_mut().unwrap().push(json!({"type": "circle", "center": [260.0, 80.0], "radius": 1, "velocity": [0, 1]}));
+    plan["world"]["obstacles"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"type": "circle", "center": [260.0, 80.0], "radius": 1, "velocity": [0, 1]}));
     let (status, _, r) = post(&c, &s.url("/v1/plan"), &plan).await;
     assert_eq!(status, 200, "{r}");
     assert_eq!(hold(&r)["deferred"], false, "{}", hold(&r));
@@ -401,18 +481,31 @@ async fn bad_input_gets_a_4xx_naming_the_field() {
     let message = r["error"]["message"].as_str().unwrap();
     assert!(message.contains("`heading`, `velocity`, `distance`, `hysteresis`, `arrival`"), "{message}");
     // A number JSON can write but f64 cannot hold.
-    let r = c.post(s.url("/v1/plan")).header("content-type", "application/json").body(r#"{"world":{},"state":{"position":[1e999,0]},"goal":{"position":[1,1]}}"#).send().await.unwrap();
+    let r = c
+        .post(s.url("/v1/plan"))
+        .header("content-type", "application/json")
+        .body(r#"{"world":{},"state":{"position":[1e999,0]},"goal":{"position":[1,1]}}"#)
+        .send()
+        .await
+        .unwrap();
     assert_eq!(r.status(), 400);
     let v: Value = r.json().await.unwrap();
     assert_eq!(v["error"]["field"], "state.position.0", "{v}");
     // A position of three numbers: JSON, but the field takes two.
-    let r = c.post(s.url("/v1/plan")).header("content-type", "application/json").body(r#"{"world":{},"state":{"position":[1,0,5]},"goal":{"position":[1,1]}}"#).send().await.unwrap();
+    let r = c
+        .post(s.url("/v1/plan"))
+        .header("content-type", "application/json")
+        .body(r#"{"world":{},"state":{"position":[1,0,5]},"goal":{"position":[1,1]}}"#)
+        .send()
+        .await
+        .unwrap();
     assert_eq!(r.status(), 400);
     let v: Value = r.json().await.unwrap();
     assert_eq!(v["error"]["field"], "state.position", "{v}");
     assert_eq!(v["error"]["message"], "has 3 elements, more than this field takes", "{v}");
     // Not JSON at all.
-    let r = c.post(s.url("/v1/plan")).header("content-type", "application/json").body("{not json").send().await.unwrap();
+    let r =
+        c.post(s.url("/v1/plan")).header("content-type", "application/json").body("{not json").send().await.unwrap();
     assert_eq!(r.status(), 400);
     let v: Value = r.json().await.unwrap();
     assert!(v["error"]["message"].as_str().unwrap().contains("not valid JSON"));
@@ -707,15 +800,33 @@ async fn only_computed_plans_are_counted_in_the_plan_histogram() {
     let s = Server::default().await;
     let c = client();
     let refused = [
-        (400, "start inside an obstacle", { let mut v = plan_request("aligned"); v["state"]["position"] = json!([150, 2]); v }),
-        (413, "candidates over the cap", { let mut v = plan_request("aligned"); v["planner"]["turn_rate_resolution"] = json!(1e-5); v }),
-        (400, "negative stamp", { let mut v = plan_request("aligned"); v["stamp"] = json!(-1); v }),
+        (400, "start inside an obstacle", {
+            let mut v = plan_request("aligned");
+            v["state"]["position"] = json!([150, 2]);
+            v
+        }),
+        (413, "candidates over the cap", {
+            let mut v = plan_request("aligned");
+            v["planner"]["turn_rate_resolution"] = json!(1e-5);
+            v
+        }),
+        (400, "negative stamp", {
+            let mut v = plan_request("aligned");
+            v["stamp"] = json!(-1);
+            v
+        }),
     ];
     for (status, what, body) in &refused {
         let (got, _, r) = post(&c, &s.url("/v1/plan"), body).await;
         assert_eq!(got, *status, "{what}: {r}");
     }
-    let r = c.post(s.url("/v1/plan")).header("content-type", "text/plain").body(plan_request("aligned").to_string()).send().await.unwrap();
+    let r = c
+        .post(s.url("/v1/plan"))
+        .header("content-type", "text/plain")
+        .body(plan_request("aligned").to_string())
+        .send()
+        .await
+        .unwrap();
     assert_eq!(r.status(), 415);
     let mut sim = scenario("aligned");
     sim["start"]["position"] = json!([150, 2]);

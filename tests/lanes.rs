@@ -31,7 +31,12 @@ async fn a_plan_does_not_wait_behind_flights_and_says_what_it_answers() {
     let s = Server::start(Limits::default(), config).await;
     let c = reqwest::Client::builder().timeout(Duration::from_secs(3)).build().unwrap();
     // One after the other: the second queues once the first holds the thread.
-    let started = |n: usize| s.svc.metrics.render([&s.svc.plans, &s.svc.flights], s.svc.engine.cache_stats()).contains(&format!(r#"hdwa_queue_wait_seconds_count{{lane="flight"}} {n}"#));
+    let started = |n: usize| {
+        s.svc
+            .metrics
+            .render([&s.svc.plans, &s.svc.flights], s.svc.engine.cache_stats())
+            .contains(&format!(r#"hdwa_queue_wait_seconds_count{{lane="flight"}} {n}"#))
+    };
     let mut flights = Vec::new();
     for n in 1..=2 {
         let (c, url) = (c.clone(), s.url("/v1/simulate"));
@@ -67,7 +72,10 @@ async fn a_plan_does_not_wait_behind_flights_and_says_what_it_answers() {
     // Queue waits are counted per lane.
     let metrics = c.get(s.url("/metrics")).send().await.unwrap().text().await.unwrap();
     assert!(metrics.contains(r#"hdwa_queue_wait_seconds_count{lane="plan"} 5"#), "{metrics}");
-    assert!(metrics.contains(r#"hdwa_queue_wait_seconds_count{lane="flight"} 1"#), "the second flight still queues: {metrics}");
+    assert!(
+        metrics.contains(r#"hdwa_queue_wait_seconds_count{lane="flight"} 1"#),
+        "the second flight still queues: {metrics}"
+    );
     for f in flights {
         f.abort();
     }
@@ -91,7 +99,12 @@ async fn a_plan_that_cannot_start_within_its_deadline_is_refused_not_answered_la
         tokio::spawn(async move { post(&c, &url, &slow).await })
     };
     // Until it has left the queue for the thread (its body is read and parsed first).
-    let started = || s.svc.metrics.render([&s.svc.plans, &s.svc.flights], s.svc.engine.cache_stats()).contains(r#"hdwa_queue_wait_seconds_count{lane="plan"} 1"#);
+    let started = || {
+        s.svc
+            .metrics
+            .render([&s.svc.plans, &s.svc.flights], s.svc.engine.cache_stats())
+            .contains(r#"hdwa_queue_wait_seconds_count{lane="plan"} 1"#)
+    };
     for _ in 0..1000 {
         if started() {
             break;
@@ -106,7 +119,9 @@ async fn a_plan_that_cannot_start_within_its_deadline_is_refused_not_answered_la
     let (status, _, r) = slow_job.await.unwrap();
     assert_eq!(status, 200, "{r}");
     // Bad deadlines and stamps are refused by name.
-    for (field, value) in [("deadline", json!(0)), ("deadline", json!(0.005)), ("deadline", json!(1e6)), ("stamp", json!(-1))] {
+    for (field, value) in
+        [("deadline", json!(0)), ("deadline", json!(0.005)), ("deadline", json!(1e6)), ("stamp", json!(-1))]
+    {
         let mut body = plan_request("aligned");
         body[field] = value;
         let (status, _, r) = post(&c, &s.url("/v1/plan"), &body).await;

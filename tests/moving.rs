@@ -144,20 +144,42 @@ async fn bad_velocities_get_a_4xx_naming_the_field() {
                "state": {"position": [0, 0]}, "goal": {"position": [100, 0]}})
     };
     let cases = [
-        (json!({"type": "circle", "center": [80, 0], "radius": 1, "velocity": [0, "x"]}), 400, "world.obstacles.1.velocity.1"),
-        (json!({"type": "circle", "center": [80, 0], "radius": 1, "velocity": null}), 400, "world.obstacles.1.velocity"),
-        (json!({"type": "circle", "center": [80, 0], "radius": 1, "velocity": [0, 300]}), 400, "world.obstacles.1.velocity"),
-        (json!({"type": "rectangle", "center": [80, 0], "size": [2, 2], "velocity": [1e300, 1e300]}), 400, "world.obstacles.1.velocity.0"),
+        (
+            json!({"type": "circle", "center": [80, 0], "radius": 1, "velocity": [0, "x"]}),
+            400,
+            "world.obstacles.1.velocity.1",
+        ),
+        (
+            json!({"type": "circle", "center": [80, 0], "radius": 1, "velocity": null}),
+            400,
+            "world.obstacles.1.velocity",
+        ),
+        (
+            json!({"type": "circle", "center": [80, 0], "radius": 1, "velocity": [0, 300]}),
+            400,
+            "world.obstacles.1.velocity",
+        ),
+        (
+            json!({"type": "rectangle", "center": [80, 0], "size": [2, 2], "velocity": [1e300, 1e300]}),
+            400,
+            "world.obstacles.1.velocity.0",
+        ),
         // Where it is at t = 0 it covers the vehicle.
         (json!({"type": "circle", "center": [1, 0], "radius": 1, "velocity": [5, 0]}), 400, "state.position"),
-        (json!({"type": "circle", "center": [80, 0], "radius": 1, "velocity": [0, 1], "speed": 3}), 400, "world.obstacles.1.speed"),
+        (
+            json!({"type": "circle", "center": [80, 0], "radius": 1, "velocity": [0, 1], "speed": 3}),
+            400,
+            "world.obstacles.1.speed",
+        ),
     ];
     for (o, status, field) in cases {
         let (got, _, r) = post(&client(), &s.url("/v1/plan"), &with(o.clone())).await;
         assert_eq!((got, r["error"]["field"].as_str()), (status, Some(field)), "{o}: {r}");
     }
     // More moving obstacles than the cap: refused before any work.
-    let many: Vec<Value> = (0..40).map(|i| json!({"type": "circle", "center": [100 + 10 * i, 50], "radius": 1, "velocity": [0, 1]})).collect();
+    let many: Vec<Value> = (0..40)
+        .map(|i| json!({"type": "circle", "center": [100 + 10 * i, 50], "radius": 1, "velocity": [0, 1]}))
+        .collect();
     let body = json!({"world": {"obstacles": many}, "state": {"position": [0, 0]}, "goal": {"position": [100, 0]}});
     let (got, _, r) = post(&client(), &s.url("/v1/plan"), &body).await;
     assert_eq!((got, r["error"]["field"].as_str()), (413, Some("world.obstacles")), "{r}");

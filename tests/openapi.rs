@@ -59,7 +59,8 @@ fn check_reply(spec: &Value, path: &str, method: &str, status: u16, body: &Value
         "allOf": [schema],
     });
     let validator = jsonschema::validator_for(&root).unwrap();
-    let errors: Vec<String> = validator.iter_errors(body).map(|e| format!("{} at {}", e, e.instance_path)).take(5).collect();
+    let errors: Vec<String> =
+        validator.iter_errors(body).map(|e| format!("{} at {}", e, e.instance_path)).take(5).collect();
     assert!(errors.is_empty(), "{method} {path} {status}: {errors:?}");
 }
 

@@ -58,7 +58,12 @@ fn fly_clear(engine: &Engine, req: &SimulateRequest) -> Result<SimulateReply, Te
     prop_assert_ne!(r.outcome, Outcome::Collided);
     prop_assert!(r.min_clearance > 0.0, "min clearance {}", r.min_clearance);
     for p in &r.trajectory {
-        prop_assert!(in_space(req.planner.mode, &req.vehicle, &p.command), "{:?} outside the {} space", p.command, req.planner.mode.name());
+        prop_assert!(
+            in_space(req.planner.mode, &req.vehicle, &p.command),
+            "{:?} outside the {} space",
+            p.command,
+            req.planner.mode.name()
+        );
     }
     Ok(r)
 }

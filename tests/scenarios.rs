@@ -15,7 +15,11 @@ fn fly(name: &str, mode: Mode) -> hybrid_dwa::api::SimulateReply {
 }
 
 /// The scenario flown in `mode`, its request changed by `edit` first.
-fn fly_with(name: &str, mode: Mode, edit: impl FnOnce(&mut hybrid_dwa::api::SimulateRequest)) -> hybrid_dwa::api::SimulateReply {
+fn fly_with(
+    name: &str,
+    mode: Mode,
+    edit: impl FnOnce(&mut hybrid_dwa::api::SimulateRequest),
+) -> hybrid_dwa::api::SimulateReply {
     let mut req = scenarios::by_name(name).expect("built-in scenario").request;
     req.planner.mode = mode;
     edit(&mut req);
@@ -76,16 +80,33 @@ fn s_passage() {
 fn in_front_of_the_wall_the_paper_planner_stops_without_lateral_speed_and_the_hybrid_side_steps_through() {
     // Paper Fig. 15-16 is a claim about its local planner (our `progress` objective): the
     // non-holonomic DWA stops in front of the wall, the hybrid side-steps and arrives.
-    let fly_progress = |mode| fly_with("wall-before-target", mode, |req| req.planner.objective = hybrid_dwa::objective::ObjectiveKind::Progress);
+    let fly_progress = |mode| {
+        fly_with("wall-before-target", mode, |req| {
+            req.planner.objective = hybrid_dwa::objective::ObjectiveKind::Progress
+        })
+    };
     let hybrid = fly_progress(Mode::Hybrid);
     let nonholonomic = fly_progress(Mode::Nonholonomic);
     assert_eq!(hybrid.outcome, Outcome::Reached);
-    assert!(hybrid.stats.max_lateral_speed > 1.0, "the hybrid never side-stepped: |vy| <= {}", hybrid.stats.max_lateral_speed);
-    assert_ne!(nonholonomic.outcome, Outcome::Reached, "the paper's non-holonomic DWA got past the wall ({} s)", nonholonomic.time);
+    assert!(
+        hybrid.stats.max_lateral_speed > 1.0,
+        "the hybrid never side-stepped: |vy| <= {}",
+        hybrid.stats.max_lateral_speed
+    );
+    assert_ne!(
+        nonholonomic.outcome,
+        Outcome::Reached,
+        "the paper's non-holonomic DWA got past the wall ({} s)",
+        nonholonomic.time
+    );
     // With the default objective both get round; the hybrid still side-steps on the way.
     let hybrid = fly("wall-before-target", Mode::Hybrid);
     assert_eq!(hybrid.outcome, Outcome::Reached);
-    assert!(hybrid.stats.max_lateral_speed > 1.0, "default objective: the hybrid never side-stepped: |vy| <= {}", hybrid.stats.max_lateral_speed);
+    assert!(
+        hybrid.stats.max_lateral_speed > 1.0,
+        "default objective: the hybrid never side-stepped: |vy| <= {}",
+        hybrid.stats.max_lateral_speed
+    );
 }
 
 #[test]
@@ -99,7 +120,14 @@ fn the_paper_objective_never_collides_either() {
             assert_ne!(r.outcome, Outcome::Collided, "{}/{} paper objective collided", s.name, mode.name());
             // Run down at rest or moving away by a moving obstacle is the one contact passive safety allows.
             if r.outcome != Outcome::Struck {
-                assert!(r.min_clearance > 0.0, "{}/{}: {:?} with min clearance {}", s.name, mode.name(), r.outcome, r.min_clearance);
+                assert!(
+                    r.min_clearance > 0.0,
+                    "{}/{}: {:?} with min clearance {}",
+                    s.name,
+                    mode.name(),
+                    r.outcome,
+                    r.min_clearance
+                );
             }
         }
     }
@@ -153,7 +181,13 @@ fn check_encounter(name: &str) {
         let r = fly(name, mode);
         assert_ne!(r.outcome, Outcome::Collided, "{name}/{}: collided", mode.name());
         if r.outcome != Outcome::Struck {
-            assert!(r.min_clearance > 0.0, "{name}/{}: {:?} with min clearance {}", mode.name(), r.outcome, r.min_clearance);
+            assert!(
+                r.min_clearance > 0.0,
+                "{name}/{}: {:?} with min clearance {}",
+                mode.name(),
+                r.outcome,
+                r.min_clearance
+            );
         }
     }
     assert_eq!(fly(name, Mode::Hybrid).outcome, Outcome::Reached, "{name}: the hybrid planner must reach the target");

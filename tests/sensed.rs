@@ -41,7 +41,9 @@ fn base64(bytes: &[i8]) -> String {
     const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut out = String::new();
     for c in bytes.chunks(3) {
-        let n = (c[0] as u8 as u32) << 16 | (*c.get(1).unwrap_or(&0) as u8 as u32) << 8 | *c.get(2).unwrap_or(&0) as u8 as u32;
+        let n = (c[0] as u8 as u32) << 16
+            | (*c.get(1).unwrap_or(&0) as u8 as u32) << 8
+            | *c.get(2).unwrap_or(&0) as u8 as u32;
         for k in 0..4 {
             out.push(if k <= c.len() { A[(n >> (18 - 6 * k)) as usize & 63] as char } else { '=' });
         }
@@ -132,7 +134,8 @@ async fn grid_cells_are_exact_squares_and_unknown_cells_are_free_unless_asked() 
     // A threshold above every cell: nothing is occupied.
     let mut body = plan_at([38.55, 20.0], None);
     body["world"]["obstacles"][0]["occupied_threshold"] = json!(100);
-    body["world"]["obstacles"][0]["data"] = json!(base64(&data.iter().map(|&v| if v == 100 { 99 } else { v }).collect::<Vec<_>>()));
+    body["world"]["obstacles"][0]["data"] =
+        json!(base64(&data.iter().map(|&v| if v == 100 { 99 } else { v }).collect::<Vec<_>>()));
     assert_eq!(post(&client(), &s.url("/v1/plan"), &body).await.0, 200);
 }
 
@@ -164,8 +167,10 @@ async fn a_scan_and_a_point_set_are_flown_around_mixed_with_drawn_shapes() {
     let (scan, returns) = wall_scan();
     assert!(returns.len() > 40, "{} returns", returns.len());
     // A drawn post beside the scan's gap, and a point cloud of a second wall farther on.
-    let cloud: Vec<[f64; 2]> = (0..400).map(|k| [75.0, -70.0 + k as f64 * 0.25]).filter(|p| !(-40.0..-28.0).contains(&p[1])).collect();
-    let obstacles = json!([scan, {"type": "circle", "center": [50, 10], "radius": 2}, {"type": "points", "points": cloud}]);
+    let cloud: Vec<[f64; 2]> =
+        (0..400).map(|k| [75.0, -70.0 + k as f64 * 0.25]).filter(|p| !(-40.0..-28.0).contains(&p[1])).collect();
+    let obstacles =
+        json!([scan, {"type": "circle", "center": [50, 10], "radius": 2}, {"type": "points", "points": cloud}]);
     let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &flight(obstacles)).await;
     assert_eq!(status, 200, "{r}");
     assert_eq!(r["outcome"], "reached", "{}", r["outcome"]);
@@ -204,16 +209,35 @@ async fn bad_sensed_input_gets_a_400_naming_the_field() {
         ("a cell above 100", edit(&|o| o["data"] = json!(base64(&[120; 12000]))), "world.obstacles.1.data.0"),
         ("zero resolution", edit(&|o| o["resolution"] = json!(0)), "world.obstacles.1.resolution"),
         ("negative resolution", edit(&|o| o["resolution"] = json!(-0.05)), "world.obstacles.1.resolution"),
-        ("zero width", edit(&|o| { o["width"] = json!(0); o["data"] = json!(""); }), "world.obstacles.1.width"),
+        (
+            "zero width",
+            edit(&|o| {
+                o["width"] = json!(0);
+                o["data"] = json!("");
+            }),
+            "world.obstacles.1.width",
+        ),
         ("threshold over 100", edit(&|o| o["occupied_threshold"] = json!(101)), "world.obstacles.1.occupied_threshold"),
         ("unknown unknown", edit(&|o| o["unknown"] = json!("maybe")), "world.obstacles.1.unknown"),
         ("a grid past the bounds", edit(&|o| o["origin"] = json!([20, -60])), "world.obstacles.1"),
         ("a moving grid", edit(&|o| o["velocity"] = json!([1, 0])), "world.obstacles.1.velocity"),
         ("a range of the wrong type", scan_with(&|o| o["ranges"][3] = json!("far")), "world.obstacles.1.ranges.3"),
         ("range_max under range_min", scan_with(&|o| o["range_min"] = json!(70)), "world.obstacles.1.range_max"),
-        ("a non-finite angle", scan_with(&|o| o["angle_increment"] = json!(1e300)), "world.obstacles.1.angle_increment"),
-        ("a point of three numbers", with(json!({"type": "points", "points": [[1, 2], [1, 2, 3]]})), "world.obstacles.1.points.1"),
-        ("a huge point", with(json!({"type": "points", "points": [[1, 2], [1e300, 2]]})), "world.obstacles.1.points.1.0"),
+        (
+            "a non-finite angle",
+            scan_with(&|o| o["angle_increment"] = json!(1e300)),
+            "world.obstacles.1.angle_increment",
+        ),
+        (
+            "a point of three numbers",
+            with(json!({"type": "points", "points": [[1, 2], [1, 2, 3]]})),
+            "world.obstacles.1.points.1",
+        ),
+        (
+            "a huge point",
+            with(json!({"type": "points", "points": [[1, 2], [1e300, 2]]})),
+            "world.obstacles.1.points.1.0",
+        ),
     ];
     for (what, body, field) in cases {
         let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &body).await;
@@ -222,7 +246,13 @@ async fn bad_sensed_input_gets_a_400_naming_the_field() {
     }
     // A range JSON can write but f64 cannot hold.
     let text = serde_json::to_string(&with(scan.clone())).unwrap().replacen("null", "1e999", 1);
-    let r = client().post(s.url("/v1/simulate")).header("content-type", "application/json").body(text).send().await.unwrap();
+    let r = client()
+        .post(s.url("/v1/simulate"))
+        .header("content-type", "application/json")
+        .body(text)
+        .send()
+        .await
+        .unwrap();
     assert_eq!(r.status(), 400);
     let v: Value = r.json().await.unwrap();
     assert!(v["error"]["field"].as_str().unwrap().starts_with("world.obstacles.1.ranges."), "{v}");
@@ -239,12 +269,16 @@ async fn sensed_obstacles_have_caps_of_their_own() {
         ("12000 cells", json!([grid(json!(base64(&data)))])),
         ("181 rays", json!([scan])),
         ("51 points", json!([{"type": "points", "points": points}])),
-        ("two point sets of 30", json!([{"type": "points", "points": &points[..30]}, {"type": "points", "points": &points[21..]}])),
+        (
+            "two point sets of 30",
+            json!([{"type": "points", "points": &points[..30]}, {"type": "points", "points": &points[21..]}]),
+        ),
     ] {
         let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &flight(obstacles)).await;
         assert_eq!((status, r["error"]["field"].as_str()), (413, Some("world.obstacles")), "{what}: {r}");
     }
-    let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &flight(json!([{"type": "points", "points": &points[..50]}]))).await;
+    let (status, _, r) =
+        post(&client(), &s.url("/v1/simulate"), &flight(json!([{"type": "points", "points": &points[..50]}]))).await;
     assert_eq!(status, 200, "{r}");
 }
 
@@ -267,11 +301,17 @@ async fn a_flight_with_a_range_sensor_plans_on_what_it_has_seen() {
     let t: Vec<f64> = r["seen"]["t"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect();
     assert_eq!(points.len(), t.len());
     assert!(points.len() > 50, "{} returns", points.len());
-    assert!(t.windows(2).all(|w| w[0] <= w[1]) && t[0] == 0.0 && *t.last().unwrap() > 0.0, "seen as the flight went on");
+    assert!(
+        t.windows(2).all(|w| w[0] <= w[1]) && t[0] == 0.0 && *t.last().unwrap() > 0.0,
+        "seen as the flight went on"
+    );
     // Every return lies on an occupied cell's surface (within the tracer's millimetre).
     for p in points {
         let (x, y) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
-        let d = squares.iter().map(|&(x0, y0)| (x0 - x).max(x - x0 - 1.0).max(0.0).hypot((y0 - y).max(y - y0 - 1.0).max(0.0))).fold(f64::INFINITY, f64::min);
+        let d = squares
+            .iter()
+            .map(|&(x0, y0)| (x0 - x).max(x - x0 - 1.0).max(0.0).hypot((y0 - y).max(y - y0 - 1.0).max(0.0)))
+            .fold(f64::INFINITY, f64::min);
         assert!(d < 2e-3, "a return at ({x}, {y}) is {d} m off every cell");
     }
     // Handed the whole map, the same vehicle flies another flight.

@@ -25,7 +25,10 @@ fn rss_kib(pid: u32) -> u64 {
 /// The aligned scenario's plan request in world `w` of 8 (a post moved along the route).
 fn plan_body(w: usize, i: u64) -> Value {
     let mut v = common::plan_request("aligned");
-    v["world"]["obstacles"].as_array_mut().unwrap().push(json!({"type": "circle", "center": [40.0 + 10.0 * w as f64, 30.0], "radius": 1.0}));
+    v["world"]["obstacles"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"type": "circle", "center": [40.0 + 10.0 * w as f64, 30.0], "radius": 1.0}));
     v["state"]["position"][1] = json!(v["state"]["position"][1].as_f64().unwrap() + (i % 5) as f64 * 0.1);
     v
 }
@@ -41,7 +44,8 @@ async fn hours_in_minutes_memory_and_latency_stay_flat() {
     let secs: u64 = std::env::var("HDWA_SOAK_SECS").ok().and_then(|s| s.parse().ok()).unwrap_or(60);
     let port = free_port();
     let listen = format!("tcp/127.0.0.1:{port}");
-    let (child, base) = common::spawn_hdwa(&["serve", "--http", "127.0.0.1:0", "--zenoh-listen", &listen, "--zenoh-prefix", "soak"]);
+    let (child, base) =
+        common::spawn_hdwa(&["serve", "--http", "127.0.0.1:0", "--zenoh-listen", &listen, "--zenoh-prefix", "soak"]);
     let child = Arc::new(Mutex::new(child));
     let pid = child.lock().unwrap().id();
     let stop = Arc::new(AtomicBool::new(false));
@@ -52,7 +56,8 @@ async fn hours_in_minutes_memory_and_latency_stay_flat() {
 
     let http = reqwest::Client::builder().timeout(Duration::from_secs(30)).build().unwrap();
     for client in 0..2u64 {
-        let (http, base, stop, lat, fail) = (http.clone(), base.clone(), stop.clone(), latencies.clone(), failures.clone());
+        let (http, base, stop, lat, fail) =
+            (http.clone(), base.clone(), stop.clone(), latencies.clone(), failures.clone());
         tasks.push(tokio::spawn(async move {
             let mut i = client;
             while !stop.load(Ordering::Relaxed) {
@@ -60,7 +65,9 @@ async fn hours_in_minutes_memory_and_latency_stay_flat() {
                 let r = http.post(format!("{base}/v1/plan")).json(&plan_body((i % 8) as usize, i)).send().await;
                 let ok = matches!(&r, Ok(r) if r.status() == 200);
                 if ok {
-                    lat.lock().unwrap().push((t0.duration_since(began).as_secs_f64(), t0.elapsed().as_secs_f64() * 1e3));
+                    lat.lock()
+                        .unwrap()
+                        .push((t0.duration_since(began).as_secs_f64(), t0.elapsed().as_secs_f64() * 1e3));
                 } else {
                     fail.fetch_add(1, Ordering::Relaxed);
                 }
@@ -92,7 +99,8 @@ async fn hours_in_minutes_memory_and_latency_stay_flat() {
         tasks.push(tokio::spawn(async move {
             let body = plan_body(0, 0).to_string();
             while !stop.load(Ordering::Relaxed) {
-                let replies = session.get("soak/plan").payload(body.clone()).timeout(Duration::from_secs(20)).await.unwrap();
+                let replies =
+                    session.get("soak/plan").payload(body.clone()).timeout(Duration::from_secs(20)).await.unwrap();
                 match replies.recv_async().await {
                     Ok(r) if r.result().is_ok() => {}
                     _ => {

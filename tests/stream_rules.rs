@@ -98,10 +98,15 @@ async fn a_bad_context_is_refused_whole_and_never_stored() {
 async fn worlds_are_charged_against_the_store_budget() {
     let port = free_port();
     // Room for one world of 200 circles, not two.
-    let settings = Settings { prefix: "r2".into(), instance: Some("only".into()), context_bytes: 30_000, ..Settings::default() };
+    let settings =
+        Settings { prefix: "r2".into(), instance: Some("only".into()), context_bytes: 30_000, ..Settings::default() };
     let (_svc, t) = instance_with(settings, port, &[]).await;
     let mut big = context();
-    big["world"]["obstacles"] = json!((0..200).map(|i| json!({"type": "circle", "center": [i as f64 * 3.0, 40.0], "radius": 0.5})).collect::<Vec<_>>());
+    big["world"]["obstacles"] = json!(
+        (0..200)
+            .map(|i| json!({"type": "circle", "center": [i as f64 * 3.0, 40.0], "radius": 0.5}))
+            .collect::<Vec<_>>()
+    );
     let a = Station::new(port, "r2", "a").await;
     a.send(msg(0, big.clone())).await.expect("the first world fits");
     let held = t.stream_stats().context_bytes;
@@ -166,7 +171,8 @@ async fn a_stored_world_takes_sensed_updates_without_being_resent() {
     // A point set straight ahead of the vehicle (the aligned start heads north at [0, 0]): the
     // same state, planned on the updated world, gets another command.
     let ahead: Vec<[f64; 2]> = (0..40).map(|k| [25.0, -10.0 + k as f64 * 0.5]).collect();
-    let seen = a.send(msg(1, json!({"sensed": [{"type": "points", "points": ahead}]}))).await.expect("planned on the update");
+    let seen =
+        a.send(msg(1, json!({"sensed": [{"type": "points", "points": ahead}]}))).await.expect("planned on the update");
     assert_ne!(seen["command"], first["command"], "the sensed wall changed nothing");
     let held = t.stream_stats().context_bytes;
     // The next update replaces the last one: an empty scan leaves the drawn world alone.

@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 use common::zenoh::*;
 
 use hybrid_dwa::api::{Engine, SimulateRequest, StateSpec};
-use hybrid_dwa::server::zenoh::shard;
 use hybrid_dwa::server::Service;
+use hybrid_dwa::server::zenoh::shard;
 use serde_json::{Value, json};
 use zenoh::Session;
 
@@ -37,7 +37,13 @@ async fn queryables_answer_exactly_what_http_answers() {
     let mut plan = aligned().plan_at_start();
     plan.evaluation = true;
     let body = serde_json::to_string(&plan).unwrap();
-    let over_http = web.post(format!("{base}/v1/plan")).header("content-type", "application/json").body(body.clone()).send().await.unwrap();
+    let over_http = web
+        .post(format!("{base}/v1/plan"))
+        .header("content-type", "application/json")
+        .body(body.clone())
+        .send()
+        .await
+        .unwrap();
     assert_eq!(over_http.status(), 200);
     let over_http = over_http.text().await.unwrap();
     for key in ["t1/plan", "t1/instance/only/plan"] {
@@ -49,9 +55,20 @@ async fn queryables_answer_exactly_what_http_answers() {
     let mut sim = aligned();
     sim.max_time = 4.0;
     let body = serde_json::to_string(&sim).unwrap();
-    let over_http: Value = web.post(format!("{base}/v1/simulate")).header("content-type", "application/json").body(body.clone()).send().await.unwrap().json().await.unwrap();
+    let over_http: Value = web
+        .post(format!("{base}/v1/simulate"))
+        .header("content-type", "application/json")
+        .body(body.clone())
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
     for key in ["t1/simulate", "t1/instance/only/simulate"] {
-        let over_zenoh: Value = serde_json::from_str(&ask(&querier(&c, key).await, body.clone()).await.expect("simulate succeeds")).unwrap();
+        let over_zenoh: Value =
+            serde_json::from_str(&ask(&querier(&c, key).await, body.clone()).await.expect("simulate succeeds"))
+                .unwrap();
         assert_eq!(without_timing(over_zenoh), without_timing(over_http.clone()), "{key}");
     }
     assert!(over_http["trajectory"].as_array().unwrap().len() > 10);
@@ -62,7 +79,10 @@ async fn queryables_answer_exactly_what_http_answers() {
 fn unstamped(body: &str) -> Value {
     let mut v: Value = serde_json::from_str(body).unwrap();
     let m = v.as_object_mut().unwrap();
-    assert!(m.remove("computed_at").is_some_and(|t| t.as_f64().unwrap() > 1.7e9), "a plan says when it was computed: {body}");
+    assert!(
+        m.remove("computed_at").is_some_and(|t| t.as_f64().unwrap() > 1.7e9),
+        "a plan says when it was computed: {body}"
+    );
     assert!(m.remove("queued").is_some_and(|t| t.as_f64().unwrap() >= 0.0));
     v
 }
@@ -109,7 +129,9 @@ async fn bad_payloads_get_reply_errors_naming_the_field() {
     assert_eq!(e["code"], "invalid_request");
 
     // Still serving.
-    let ok: Value = serde_json::from_str(&ask(&plan, serde_json::to_string(&aligned().plan_at_start()).unwrap()).await.unwrap()).unwrap();
+    let ok: Value =
+        serde_json::from_str(&ask(&plan, serde_json::to_string(&aligned().plan_at_start()).unwrap()).await.unwrap())
+            .unwrap();
     assert_eq!(ok["status"], "ok");
 
     // A bad state message gets its error on .../error, with its seq.
@@ -137,7 +159,8 @@ async fn twenty_states_get_twenty_commands_in_order() {
     let mut seqs = Vec::new();
     for seq in 0..20u64 {
         // The state as the service will read it (serde_json's float parsing is not bit-exact).
-        let state: StateSpec = serde_json::from_str(&serde_json::to_string(&StateSpec::from(&pose.state)).unwrap()).unwrap();
+        let state: StateSpec =
+            serde_json::from_str(&serde_json::to_string(&StateSpec::from(&pose.state)).unwrap()).unwrap();
         publisher.put(state_msg(&req, state, seq, seq == 0)).await.unwrap();
         let s = tokio::time::timeout(WAIT, commands.recv_async()).await.expect("a command in time").unwrap();
         let v = payload(&s);
@@ -214,7 +237,8 @@ async fn a_burst_of_states_is_coalesced_to_the_newest() {
     }
     let mut seqs = Vec::new();
     while seqs.last() != Some(&50) {
-        let s = tokio::time::timeout(WAIT, commands.recv_async()).await.expect("the last state gets its command").unwrap();
+        let s =
+            tokio::time::timeout(WAIT, commands.recv_async()).await.expect("the last state gets its command").unwrap();
         let v = payload(&s);
         // Each command answers the state it names.
         let mut plan = req.plan_at_start();
@@ -239,11 +263,22 @@ async fn a_burst_of_states_is_coalesced_to_the_newest() {
 /// One round of a fleet: every vehicle publishes state `seq` and waits for its command; a vehicle
 /// without an answer after a while resends (membership changes take a moment to reach everyone).
 /// Returns which instance answered each vehicle.
-async fn round(c: &Session, commands: &zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>, prefix: &str, fleet: &[String], req: &SimulateRequest, seq: u64) -> Vec<String> {
+async fn round(
+    c: &Session,
+    commands: &zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    prefix: &str,
+    fleet: &[String],
+    req: &SimulateRequest,
+    seq: u64,
+) -> Vec<String> {
     let mut answered: Vec<Option<String>> = vec![None; fleet.len()];
     let t0 = Instant::now();
     while answered.iter().any(Option::is_none) {
-        assert!(t0.elapsed() < WAIT, "round {seq}: no command for {:?}", fleet.iter().zip(&answered).filter(|(_, a)| a.is_none()).map(|(v, _)| v).collect::<Vec<_>>());
+        assert!(
+            t0.elapsed() < WAIT,
+            "round {seq}: no command for {:?}",
+            fleet.iter().zip(&answered).filter(|(_, a)| a.is_none()).map(|(v, _)| v).collect::<Vec<_>>()
+        );
         for (v, a) in fleet.iter().zip(&answered) {
             if a.is_none() {
                 let mut s = req.start;
@@ -313,8 +348,17 @@ async fn the_binary_serves_zenoh_beside_http() {
     std::fs::write(&cfg, "{ mode: 'peer', scouting: { multicast: { enabled: false } } }\n").unwrap();
     let listen = format!("tcp/127.0.0.1:{port}");
     let (mut child, base) = common::spawn_hdwa(&[
-        "serve", "--http", "127.0.0.1:0", "--zenoh-prefix", "e2e/hdwa", "--zenoh-instance", "bin-1",
-        "--zenoh-config", cfg.to_str().unwrap(), "--zenoh-listen", &listen,
+        "serve",
+        "--http",
+        "127.0.0.1:0",
+        "--zenoh-prefix",
+        "e2e/hdwa",
+        "--zenoh-instance",
+        "bin-1",
+        "--zenoh-config",
+        cfg.to_str().unwrap(),
+        "--zenoh-listen",
+        &listen,
     ]);
 
     let s = client(&[port]).await;

@@ -9,10 +9,10 @@ mod common;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use common::zenoh::*;
+use hybrid_dwa::api::Engine;
 use hybrid_dwa::api::{StateSpec, WorldSpec};
 use hybrid_dwa::planner::PlannerParams;
 use hybrid_dwa::rollout::Goal;
-use hybrid_dwa::api::Engine;
 use hybrid_dwa::server::zenoh::{self as hz, Settings, StateMessage, Transport, shard};
 use hybrid_dwa::server::{Config, Service};
 use hybrid_dwa::vehicle::{Pose, Response, State, Vehicle, Velocity};
@@ -40,7 +40,15 @@ impl Aircraft {
     fn new(id: String, position: [f64; 2], heading: f64, goal: [f64; 2]) -> Self {
         let planner = PlannerParams { mode: Mode::Hybrid, ..PlannerParams::default() };
         let state = State { x: position[0], y: position[1], heading, velocity: Velocity::ZERO };
-        Aircraft { id, state, goal: Goal { position: goal, radius: 5.0 }, vehicle: Vehicle::default(), planner, streams: true, arrived: None }
+        Aircraft {
+            id,
+            state,
+            goal: Goal { position: goal, radius: 5.0 },
+            vehicle: Vehicle::default(),
+            planner,
+            streams: true,
+            arrived: None,
+        }
     }
 
     fn message(&self, seq: u64, stamp: f64, world: &WorldSpec) -> String {
@@ -64,7 +72,12 @@ impl Aircraft {
 /// (a stamp is when a state holds; the test flies faster or slower than the wall clock).
 async fn two_instances(prefix: &str) -> (Transport, Transport, Session) {
     let (pa, pb) = (free_port(), free_port());
-    let settings = |id: &str| Settings { prefix: prefix.into(), instance: Some(id.into()), max_age: Duration::from_secs(3600), ..Settings::default() };
+    let settings = |id: &str| Settings {
+        prefix: prefix.into(),
+        instance: Some(id.into()),
+        max_age: Duration::from_secs(3600),
+        ..Settings::default()
+    };
     let (_, a) = instance_with(settings("a"), pa, &[]).await;
     let (_, b) = instance_with(settings("b"), pb, &[pa]).await;
     until("the instances to see each other", || a.live_instances().len() == 2 && b.live_instances().len() == 2).await;
@@ -80,7 +93,12 @@ async fn two_instances(prefix: &str) -> (Transport, Transport, Session) {
 /// Two instances `a` and `b` under `prefix`, clients of the router on `port` (zenohd), as is the
 /// ground station: nothing goes from one to another but through the router.
 async fn two_routed_instances(prefix: &str, port: u16) -> (Transport, Transport, Session) {
-    let settings = |id: &str| Settings { prefix: prefix.into(), instance: Some(id.into()), max_age: Duration::from_secs(3600), ..Settings::default() };
+    let settings = |id: &str| Settings {
+        prefix: prefix.into(),
+        instance: Some(id.into()),
+        max_age: Duration::from_secs(3600),
+        ..Settings::default()
+    };
     let start = |id: &str| {
         let svc = Service::new(Engine::default(), Config::default());
         hz::start(svc, client_config(port), settings(id))
@@ -140,7 +158,9 @@ async fn fly(c: &Session, prefix: &str, fleet: &mut [Aircraft], world: &WorldSpe
         while waiting.iter().any(|&i| answer[i].is_none()) {
             assert!(t0.elapsed() < Duration::from_secs(30), "step {k}: no command for some vehicle");
             for &i in waiting.iter().filter(|&&i| answer[i].is_none()) {
-                c.put(format!("{prefix}/vehicle/{}/state", fleet[i].id), fleet[i].message(k as u64, stamp, world)).await.unwrap();
+                c.put(format!("{prefix}/vehicle/{}/state", fleet[i].id), fleet[i].message(k as u64, stamp, world))
+                    .await
+                    .unwrap();
             }
             let resend = Instant::now() + Duration::from_secs(3);
             while waiting.iter().any(|&i| answer[i].is_none()) {
@@ -195,7 +215,12 @@ async fn four_vehicles_on_two_instances_swap_sides_apart() {
     let (closest, by) = fly(&c, "zf1", &mut fleet, &WorldSpec::default(), 400).await;
     all_swapped("antipodal swap of 4 over two instances", &fleet, closest, &by, &a, &b);
     // Each instance planned around the other's vehicles by the intents it heard.
-    assert!(a.stream_stats().intents > 0 && b.stream_stats().intents > 0, "{:?} / {:?}", a.stream_stats(), b.stream_stats());
+    assert!(
+        a.stream_stats().intents > 0 && b.stream_stats().intents > 0,
+        "{:?} / {:?}",
+        a.stream_stats(),
+        b.stream_stats()
+    );
     close(c, a, b).await;
 }
 
@@ -205,7 +230,12 @@ fn all_swapped(what: &str, fleet: &[Aircraft], closest: f64, by: &[String], a: &
     for v in fleet {
         assert!(v.arrived.is_some(), "{what}: {} did not arrive: at ({:.1}, {:.1})", v.id, v.state.x, v.state.y);
     }
-    assert!(closest > 0.0, "{what}: two footprints touched: gap {closest:.3} m; {:?} / {:?}", a.stream_stats(), b.stream_stats());
+    assert!(
+        closest > 0.0,
+        "{what}: two footprints touched: gap {closest:.3} m; {:?} / {:?}",
+        a.stream_stats(),
+        b.stream_stats()
+    );
     assert!(by.iter().any(|i| i == "a") && by.iter().any(|i| i == "b"), "{what}: both instances planned: {by:?}");
     println!(
         "{what}: closest approach {closest:.3} m, arrivals {:?}, gave way late {} / {}",
@@ -234,7 +264,12 @@ async fn a_quiet_vehicle_is_still_flown_around() {
     parked.streams = false;
     let mut fleet = [flyer, parked];
     let (closest, _) = fly(&c, "zf2", &mut fleet, &WorldSpec::default(), 300).await;
-    assert!(fleet[0].arrived.is_some(), "the flyer did not arrive: at ({:.1}, {:.1})", fleet[0].state.x, fleet[0].state.y);
+    assert!(
+        fleet[0].arrived.is_some(),
+        "the flyer did not arrive: at ({:.1}, {:.1})",
+        fleet[0].state.x,
+        fleet[0].state.y
+    );
     assert!(closest > 0.0, "the flyer touched the quiet vehicle: gap {closest:.2} m");
     close(c, a, b).await;
 }

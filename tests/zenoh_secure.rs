@@ -19,7 +19,9 @@ const EXAMPLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/secure");
 
 /// A CA, and a router certificate it signed for localhost and 127.0.0.1.
 fn certificates(dir: &Path) {
-    use rcgen::{BasicConstraints, CertificateParams, DnType, ExtendedKeyUsagePurpose, IsCa, Issuer, KeyPair, KeyUsagePurpose};
+    use rcgen::{
+        BasicConstraints, CertificateParams, DnType, ExtendedKeyUsagePurpose, IsCa, Issuer, KeyPair, KeyUsagePurpose,
+    };
     let mut ca = CertificateParams::new(Vec::<String>::new()).unwrap();
     ca.distinguished_name.push(DnType::CommonName, "hdwa test CA");
     ca.is_ca = IsCa::Ca(BasicConstraints::Unconstrained);
@@ -53,7 +55,11 @@ impl Site {
         let dir = std::env::temp_dir().join(format!("hdwa-secure-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         certificates(&dir);
-        std::fs::write(dir.join("users.txt"), "ground-1:pw-ground-1\nground-2:pw-ground-2\nplanner-1:pw-planner-1\nplanner-2:pw-planner-2\n").unwrap();
+        std::fs::write(
+            dir.join("users.txt"),
+            "ground-1:pw-ground-1\nground-2:pw-ground-2\nplanner-1:pw-planner-1\nplanner-2:pw-planner-2\n",
+        )
+        .unwrap();
         Site { dir, port: free_port() }
     }
 
@@ -62,7 +68,8 @@ impl Site {
     }
 
     fn router(&self) -> zenoh::Config {
-        let mut c = zenoh::Config::from_file(format!("{EXAMPLES}/router.json5")).expect("the example router config loads");
+        let mut c =
+            zenoh::Config::from_file(format!("{EXAMPLES}/router.json5")).expect("the example router config loads");
         set(&mut c, "listen/endpoints", [format!("tls/127.0.0.1:{}", self.port)]);
         set(&mut c, "transport/link/tls/listen_certificate", self.path("router.pem"));
         set(&mut c, "transport/link/tls/listen_private_key", self.path("router-key.pem"));
@@ -86,7 +93,10 @@ impl Site {
 }
 
 /// The first command on `sub` within `wait`, skipping none.
-async fn next(sub: &zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>, wait: Duration) -> Option<Value> {
+async fn next(
+    sub: &zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    wait: Duration,
+) -> Option<Value> {
     tokio::time::timeout(wait, sub.recv_async()).await.ok().map(|s| payload(&s.unwrap()))
 }
 
@@ -103,7 +113,9 @@ async fn only_named_users_connect_and_each_does_only_its_job() {
     let _router = zenoh::open(site.router()).await.expect("the example router opens");
     let svc = Service::new(Engine::default(), Config::default());
     let settings = Settings { instance: Some("planner-1".into()), ..Settings::default() };
-    let planner = hz::start(svc, site.client("planner.json5", "planner-1", "pw-planner-1"), settings).await.expect("the planner connects");
+    let planner = hz::start(svc, site.client("planner.json5", "planner-1", "pw-planner-1"), settings)
+        .await
+        .expect("the planner connects");
 
     // A ground station flies as usual through the router, over TLS.
     let ground = site.open("ground.json5", "ground-1", "pw-ground-1").await;
@@ -138,7 +150,9 @@ async fn only_named_users_connect_and_each_does_only_its_job() {
 
     // Nobody else gets in: a wrong password, an unknown user, or plain TCP to the TLS port.
     for (user, password) in [("ground-1", "wrong"), ("intruder", "pw-ground-1")] {
-        let r = tokio::time::timeout(WAIT, zenoh::open(site.client("ground.json5", user, password))).await.expect("open gives up");
+        let r = tokio::time::timeout(WAIT, zenoh::open(site.client("ground.json5", user, password)))
+            .await
+            .expect("open gives up");
         assert!(r.is_err(), "{user} with password {password} connected");
     }
     let mut plain = site.client("ground.json5", "ground-1", "pw-ground-1");

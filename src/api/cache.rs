@@ -31,7 +31,9 @@ impl Map {
     /// where it can, on a grid of spacing `h`, built on first use.
     pub fn navigation(&self, goal: [f64; 2], radius: f64, margin: f64, h: f64) -> Arc<CostToGo> {
         let key = [goal[0].to_bits(), goal[1].to_bits(), radius.to_bits(), margin.to_bits(), h.to_bits()];
-        if let Some((_, nav)) = self.navigation.lock().unwrap_or_else(|p| p.into_inner()).iter().find(|(k, _)| *k == key) {
+        if let Some((_, nav)) =
+            self.navigation.lock().unwrap_or_else(|p| p.into_inner()).iter().find(|(k, _)| *k == key)
+        {
             return nav.clone();
         }
         let domain = match (&self.world.bounds, self.world.extent()) {
@@ -40,7 +42,8 @@ impl Map {
             (None, None) => Bounds { min: goal, max: goal }.expanded(50.0),
         };
         let nav = Arc::new(
-            CostToGo::build(&self.field, &domain, goal, radius, margin, h, NAVIGATION_NODES).with_goal_clearance(self.world.distance(goal[0], goal[1])),
+            CostToGo::build(&self.field, &domain, goal, radius, margin, h, NAVIGATION_NODES)
+                .with_goal_clearance(self.world.distance(goal[0], goal[1])),
         );
         let mut list = self.navigation.lock().unwrap_or_else(|p| p.into_inner());
         if list.len() >= GOALS_PER_MAP {
@@ -90,7 +93,15 @@ pub struct CacheStats {
 impl MapCache {
     pub fn new(max_bytes: usize) -> Self {
         MapCache {
-            inner: Mutex::new(Inner { entries: HashMap::new(), building: HashMap::new(), bytes: 0, clock: 0, hits: 0, misses: 0, joined: 0 }),
+            inner: Mutex::new(Inner {
+                entries: HashMap::new(),
+                building: HashMap::new(),
+                bytes: 0,
+                clock: 0,
+                hits: 0,
+                misses: 0,
+                joined: 0,
+            }),
             max_bytes,
         }
     }
@@ -99,7 +110,11 @@ impl MapCache {
     /// (an error: it cannot be built, and nothing is cached). The build runs outside the cache's lock;
     /// a request that misses while another builds the same key waits for that build and shares its
     /// result, error included.
-    pub fn get_or_build(&self, key: Vec<u8>, build: impl FnOnce() -> Result<Map, ApiError>) -> Result<Arc<Map>, ApiError> {
+    pub fn get_or_build(
+        &self,
+        key: Vec<u8>,
+        build: impl FnOnce() -> Result<Map, ApiError>,
+    ) -> Result<Arc<Map>, ApiError> {
         let (flight, mine) = {
             let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
             g.clock += 1;

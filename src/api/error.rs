@@ -113,15 +113,19 @@ pub fn parse<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError
         let field = dotted(e.path());
         let inner = e.into_inner();
         let message = match inner.classify() {
-            serde_json::error::Category::Syntax | serde_json::error::Category::Eof => match serde_json::from_slice::<serde_json::Value>(bytes) {
-                // Valid JSON after all: serde reads an array longer than a fixed-length field (a
-                // position of three numbers) as trailing characters.
-                Ok(body) => match value_at(&body, &field) {
-                    Some(serde_json::Value::Array(items)) => format!("has {} elements, more than this field takes", items.len()),
-                    _ => format!("does not have this field's form: {inner}"),
-                },
-                Err(_) => format!("the body is not valid JSON: {inner}"),
-            },
+            serde_json::error::Category::Syntax | serde_json::error::Category::Eof => {
+                match serde_json::from_slice::<serde_json::Value>(bytes) {
+                    // Valid JSON after all: serde reads an array longer than a fixed-length field (a
+                    // position of three numbers) as trailing characters.
+                    Ok(body) => match value_at(&body, &field) {
+                        Some(serde_json::Value::Array(items)) => {
+                            format!("has {} elements, more than this field takes", items.len())
+                        }
+                        _ => format!("does not have this field's form: {inner}"),
+                    },
+                    Err(_) => format!("the body is not valid JSON: {inner}"),
+                }
+            }
             _ => inner.to_string(),
         };
         let field = if field.is_empty() || field == "?" { None } else { Some(field) };

@@ -14,10 +14,10 @@ pub use cache::{CacheStats, Map, MapCache};
 pub use error::{ApiError, Code, parse};
 pub use types::*;
 
+use crate::fleet;
 use crate::objective::Objective;
 use crate::planner::{Plan, Planner};
 use crate::sim::{self, Budget};
-use crate::fleet;
 use crate::vehicle::State;
 use crate::world::{Announced, ClearanceField, Mover, Obstacle, Traffic, World};
 
@@ -150,7 +150,12 @@ impl Engine {
 
     /// What of a stream context can be checked without building its map: the vehicle, the planner
     /// settings against it, and the world's shapes and caps.
-    pub fn check_context(&self, vehicle: &crate::vehicle::Vehicle, planner: &crate::planner::PlannerParams, world: Option<&WorldSpec>) -> Result<(), ApiError> {
+    pub fn check_context(
+        &self,
+        vehicle: &crate::vehicle::Vehicle,
+        planner: &crate::planner::PlannerParams,
+        world: Option<&WorldSpec>,
+    ) -> Result<(), ApiError> {
         validate::vehicle(vehicle)?;
         validate::planner(planner, vehicle, &self.limits)?;
         let Some(world) = world else { return Ok(()) };
@@ -166,10 +171,19 @@ impl Engine {
         Ok(())
     }
 
-    fn prepare(&self, vehicle: &crate::vehicle::Vehicle, planner: &crate::planner::PlannerParams, world: &WorldSpec) -> Result<(Arc<Map>, Traffic), ApiError> {
+    fn prepare(
+        &self,
+        vehicle: &crate::vehicle::Vehicle,
+        planner: &crate::planner::PlannerParams,
+        world: &WorldSpec,
+    ) -> Result<(Arc<Map>, Traffic), ApiError> {
         validate::vehicle(vehicle)?;
         validate::planner(planner, vehicle, &self.limits)?;
-        let map = self.map(world, planner.clearance_horizon(vehicle) + vehicle.keep_out(), crate::scaling::field_spacing(vehicle))?;
+        let map = self.map(
+            world,
+            planner.clearance_horizon(vehicle) + vehicle.keep_out(),
+            crate::scaling::field_spacing(vehicle),
+        )?;
         Ok((map, traffic(world)?))
     }
 
@@ -190,7 +204,12 @@ impl Engine {
             // Under the shortest control period the service plans for, a deadline would refuse
             // plans that merely took their turn.
             if !(d.is_finite() && d >= MIN_DEADLINE && d <= cap) {
-                return Err(ApiError::invalid("deadline", format!("must be a number of seconds from {MIN_DEADLINE} to {cap} (the service's deadline), got {d}")));
+                return Err(ApiError::invalid(
+                    "deadline",
+                    format!(
+                        "must be a number of seconds from {MIN_DEADLINE} to {cap} (the service's deadline), got {d}"
+                    ),
+                ));
             }
         }
         // The default follows planner.dt, which the plan itself validates.
@@ -202,13 +221,18 @@ impl Engine {
     /// will be if it flies the command for one period and then brakes, one point per `dt`). The
     /// others do not count against the start: a stale path over the vehicle is planned around
     /// (at worst, the stop command), not refused.
-    pub fn plan_among(&self, req: &PlanRequest, others: Vec<Announced>) -> Result<(PlanReply, Vec<(f64, f64)>), ApiError> {
+    pub fn plan_among(
+        &self,
+        req: &PlanRequest,
+        others: Vec<Announced>,
+    ) -> Result<(PlanReply, Vec<(f64, f64)>), ApiError> {
         let (map, mut traffic) = self.prepare(&req.vehicle, &req.planner, &req.world)?;
         validate::state("state", &req.state, &req.vehicle, &map.world, &traffic)?;
         validate::goal(&req.goal, &map.world)?;
         traffic.announced = others;
         let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
-        let mut plan = planner.plan_among(&State::from(&req.state), &req.goal, &map.field, &traffic, 0.0, req.evaluation);
+        let mut plan =
+            planner.plan_among(&State::from(&req.state), &req.goal, &map.field, &traffic, 0.0, req.evaluation);
         let intent = std::mem::take(&mut plan.intent);
         let mut reply = plan_reply(&planner.objective, plan);
         reply.stamp = req.stamp;
@@ -226,7 +250,10 @@ impl Engine {
             if work > sensing::MAX_SENSED_WORK {
                 return Err(ApiError::too_large(
                     "vehicle.sensor",
-                    format!("a flight on what the sensor sees rebuilds its maps every cycle: {work:.1e} node visits for max_time / dt cycles, over the cap of {:.1e}: shorten max_time, raise planner.dt or use fewer rays", sensing::MAX_SENSED_WORK),
+                    format!(
+                        "a flight on what the sensor sees rebuilds its maps every cycle: {work:.1e} node visits for max_time / dt cycles, over the cap of {:.1e}: shorten max_time, raise planner.dt or use fewer rays",
+                        sensing::MAX_SENSED_WORK
+                    ),
                 ));
             }
             let (flight, objective, seen) = sensing::fly(self, req, &map, &traffic, sensor, cancel);
@@ -259,7 +286,10 @@ impl Engine {
             return Err(ApiError::invalid("vehicles", "a fleet needs at least one vehicle"));
         }
         if n > self.limits.max_fleet {
-            return Err(ApiError::too_large("vehicles", format!("{n} vehicles, over the cap of {}", self.limits.max_fleet)));
+            return Err(ApiError::too_large(
+                "vehicles",
+                format!("{n} vehicles, over the cap of {}", self.limits.max_fleet),
+            ));
         }
         validate::world(&req.world, &self.limits)?;
         let dt = req.vehicles[0].planner.dt;
@@ -269,19 +299,30 @@ impl Engine {
         for (i, m) in req.vehicles.iter().enumerate() {
             let under = |e: ApiError| within(&format!("vehicles.{i}"), e);
             if m.vehicle.sensor.is_some() {
-                return Err(ApiError::invalid(format!("vehicles.{i}.vehicle.sensor"), "a simulated range sensor flies in /v1/simulate and the suite; a fleet's vehicles are handed the whole map"));
+                return Err(ApiError::invalid(
+                    format!("vehicles.{i}.vehicle.sensor"),
+                    "a simulated range sensor flies in /v1/simulate and the suite; a fleet's vehicles are handed the whole map",
+                ));
             }
             let (map, traffic) = self.prepare(&m.vehicle, &m.planner, &req.world).map_err(under)?;
             validate::state("start", &m.start, &m.vehicle, &map.world, &traffic).map_err(under)?;
             validate::goal(&m.goal, &map.world).map_err(under)?;
             validate::max_time(req.max_time, m.planner.dt, &self.limits)?;
             if m.planner.dt != dt {
-                return Err(ApiError::invalid(format!("vehicles.{i}.planner.dt"), format!("every vehicle of a fleet plans at the same dt (the fleet's clock): vehicles.0 has {dt} s")));
+                return Err(ApiError::invalid(
+                    format!("vehicles.{i}.planner.dt"),
+                    format!("every vehicle of a fleet plans at the same dt (the fleet's clock): vehicles.0 has {dt} s"),
+                ));
             }
             for (j, o) in req.vehicles[..i].iter().enumerate() {
-                let gap = (m.start.position[0] - o.start.position[0]).hypot(m.start.position[1] - o.start.position[1]) - m.vehicle.reach() - o.vehicle.reach();
+                let gap = (m.start.position[0] - o.start.position[0]).hypot(m.start.position[1] - o.start.position[1])
+                    - m.vehicle.reach()
+                    - o.vehicle.reach();
                 if gap <= 0.0 {
-                    return Err(ApiError::invalid(format!("vehicles.{i}.start.position"), format!("the footprint overlaps that of vehicles.{j} (gap {gap:.2} m)")));
+                    return Err(ApiError::invalid(
+                        format!("vehicles.{i}.start.position"),
+                        format!("the footprint overlaps that of vehicles.{j} (gap {gap:.2} m)"),
+                    ));
                 }
             }
             maps.push(map);
@@ -302,8 +343,16 @@ impl Engine {
             .collect();
         let flown = fleet::simulate_fleet(&mut members, &moving, cancel, self.clock);
         Ok(FleetReply {
-            vehicles: members.iter().zip(&flown.flights).map(|(m, f)| simulate_reply(&m.planner.objective, f)).collect(),
-            closest_approach: flown.closest.map(|c| ApproachReply { distance: c.distance.min(MAX_REPORTED_CLEARANCE), between: c.between, t: c.t }),
+            vehicles: members
+                .iter()
+                .zip(&flown.flights)
+                .map(|(m, f)| simulate_reply(&m.planner.objective, f))
+                .collect(),
+            closest_approach: flown.closest.map(|c| ApproachReply {
+                distance: c.distance.min(MAX_REPORTED_CLEARANCE),
+                between: c.between,
+                t: c.t,
+            }),
         })
     }
 }
@@ -324,7 +373,8 @@ fn traffic(world: &WorldSpec) -> Result<Traffic, ApiError> {
     let mut movers = Vec::new();
     for (i, o) in world.obstacles.iter().enumerate() {
         if let Some(velocity) = o.velocity {
-            let obstacle = Obstacle::new(o.shape.clone()).map_err(|e| ApiError::invalid(format!("world.obstacles.{i}"), e))?;
+            let obstacle =
+                Obstacle::new(o.shape.clone()).map_err(|e| ApiError::invalid(format!("world.obstacles.{i}"), e))?;
             movers.push(Mover { obstacle, velocity });
         }
     }
@@ -345,10 +395,20 @@ fn field_reach(reach: f64) -> f64 {
 pub const MAX_REPORTED_CLEARANCE: f64 = 1.0e6;
 
 /// A planner for one request; the `navigation` objective gets the map's cost-to-go to the goal.
-pub fn planner_for(vehicle: &crate::vehicle::Vehicle, params: &crate::planner::PlannerParams, map: &Map, goal: &crate::rollout::Goal) -> Planner {
-    let navigation = crate::objective::composition(params.objective)
-        .navigation
-        .then(|| map.navigation(goal.position, guide_radius(vehicle, params.mode), params.clearance_scale(vehicle), crate::scaling::navigation_spacing(vehicle)));
+pub fn planner_for(
+    vehicle: &crate::vehicle::Vehicle,
+    params: &crate::planner::PlannerParams,
+    map: &Map,
+    goal: &crate::rollout::Goal,
+) -> Planner {
+    let navigation = crate::objective::composition(params.objective).navigation.then(|| {
+        map.navigation(
+            goal.position,
+            guide_radius(vehicle, params.mode),
+            params.clearance_scale(vehicle),
+            crate::scaling::navigation_spacing(vehicle),
+        )
+    });
     Planner::with_navigation(vehicle, params, navigation)
 }
 
@@ -368,7 +428,10 @@ fn guide_radius(vehicle: &crate::vehicle::Vehicle, mode: crate::window::Mode) ->
 pub fn objectives() -> Vec<ObjectiveEntry> {
     crate::objective::COMPOSITIONS
         .iter()
-        .map(|c| ObjectiveEntry { objective: c.kind, terms: c.terms.iter().map(|t| TermEntry { name: t.name, weight: t.weight }).collect() })
+        .map(|c| ObjectiveEntry {
+            objective: c.kind,
+            terms: c.terms.iter().map(|t| TermEntry { name: t.name, weight: t.weight }).collect(),
+        })
         .collect()
 }
 

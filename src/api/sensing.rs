@@ -19,7 +19,9 @@ use crate::planner::Planner;
 use crate::sim::{Budget, Flight, Sortie};
 use crate::vehicle::{RangeSensor, State, Vehicle};
 use crate::world::raycast::first_hit;
-use crate::world::{Bounds, ClearanceField, GridData, Obstacle, ObstacleShape, Outline, Traffic, Unknown, World, outline};
+use crate::world::{
+    Bounds, ClearanceField, GridData, Obstacle, ObstacleShape, Outline, Traffic, Unknown, World, outline,
+};
 
 /// The returns seen so far, one per cell of half the clearance field's spacing (the first return
 /// in a cell stands for it: more in one cell would add nothing the field shows), each with the time
@@ -79,7 +81,9 @@ impl Swept {
 
     /// Marks the cells that overlap `poly` (world frame): where an outline stood, refereed clear.
     fn polygon(&mut self, poly: &[[f64; 2]]) {
-        let (lo, hi) = poly.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])]));
+        let (lo, hi) = poly.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
+            ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+        });
         for (i, j) in self.cells_in(lo, hi) {
             let [x, y] = [self.origin[0] + i as f64 * self.side, self.origin[1] + j as f64 * self.side];
             let square = [[x, y], [x + self.side, y], [x + self.side, y + self.side], [x, y + self.side]];
@@ -228,7 +232,14 @@ fn planner(vehicle: &Vehicle, req: &SimulateRequest, guide: &Map) -> Planner {
 
 /// Flies `req` with `sensor`, refereed against `truth`: the flight, the objective it was scored
 /// with (for the reply's term names) and what the sensor saw.
-pub fn fly(engine: &Engine, req: &SimulateRequest, truth: &Map, traffic: &Traffic, sensor: RangeSensor, cancel: Option<&AtomicBool>) -> (Flight, Objective, Seen) {
+pub fn fly(
+    engine: &Engine,
+    req: &SimulateRequest,
+    truth: &Map,
+    traffic: &Traffic,
+    sensor: RangeSensor,
+    cancel: Option<&AtomicBool>,
+) -> (Flight, Objective, Seen) {
     let area = area(req, &sensor);
     let spacing = spacing(&area, crate::scaling::field_spacing(&req.vehicle).max(engine.limits.field_spacing));
     let reach = super::field_reach(req.planner.clearance_horizon(&req.vehicle) + req.vehicle.keep_out());
@@ -250,7 +261,8 @@ pub fn fly(engine: &Engine, req: &SimulateRequest, truth: &Map, traffic: &Traffi
     seen.look(&truth.world, &start, &sensor, footprint, 0.0);
     let bounds = truth.world.bounds;
     let mut planner = planner(&vehicle, req, &guide_map(engine, &seen, bounds, reach, spacing));
-    let mut sortie = Sortie::new(&planner, &truth.world, traffic, &start, Budget::for_vehicle(req.max_time, &req.vehicle));
+    let mut sortie =
+        Sortie::new(&planner, &truth.world, traffic, &start, Budget::for_vehicle(req.max_time, &req.vehicle));
     loop {
         // Every look sweeps new space, so the safety map is built anew each cycle; the guidance
         // only when a return was new.
@@ -260,7 +272,9 @@ pub fn fly(engine: &Engine, req: &SimulateRequest, truth: &Map, traffic: &Traffi
             planner = self::planner(&vehicle, req, &guide_map(engine, &seen, bounds, reach, spacing));
         }
         let safe = safe_map(engine, &seen, bounds, reach, spacing);
-        let Some(next) = sortie.plan(&mut planner, &req.goal, &safe.field, traffic, cancel, engine.clock) else { break };
+        let Some(next) = sortie.plan(&mut planner, &req.goal, &safe.field, traffic, cancel, engine.clock) else {
+            break;
+        };
         sortie.fly(&truth.world, traffic, &req.goal, next);
     }
     (sortie.finish(), planner.objective, seen)

@@ -42,7 +42,10 @@ impl From<ObstacleShape> for ObstacleSpec {
 impl WorldSpec {
     /// The same world without its moving obstacles: what the cached map is built from.
     pub fn still(&self) -> WorldSpec {
-        WorldSpec { obstacles: self.obstacles.iter().filter(|o| o.velocity.is_none()).cloned().collect(), bounds: self.bounds }
+        WorldSpec {
+            obstacles: self.obstacles.iter().filter(|o| o.velocity.is_none()).cloned().collect(),
+            bounds: self.bounds,
+        }
     }
 }
 
@@ -67,7 +70,12 @@ pub struct StateSpec {
 
 impl From<&StateSpec> for State {
     fn from(s: &StateSpec) -> State {
-        State { x: s.position[0], y: s.position[1], heading: crate::vehicle::wrap_angle(s.heading), velocity: s.velocity }
+        State {
+            x: s.position[0],
+            y: s.position[1],
+            heading: crate::vehicle::wrap_angle(s.heading),
+            velocity: s.velocity,
+        }
     }
 }
 

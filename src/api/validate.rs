@@ -1,9 +1,9 @@
 //! Validation at the edge: every number finite and in range, every cost under the caps, start and goal
 //! in free space. Each failure names the field by its dotted path and says what would be accepted.
 
+use super::Limits;
 use super::error::ApiError;
 use super::types::{StateSpec, WorldSpec};
-use super::Limits;
 use crate::planner::PlannerParams;
 use crate::rollout::Goal;
 use crate::vehicle::{Response, Vehicle};
@@ -28,7 +28,10 @@ pub(crate) fn finite(field: &str, v: f64) -> Check {
     if v.is_finite() && v.abs() <= MAX_MAGNITUDE {
         Ok(())
     } else {
-        Err(ApiError::invalid(field, format!("must be a finite number of magnitude at most {MAX_MAGNITUDE}, got {v:e}")))
+        Err(ApiError::invalid(
+            field,
+            format!("must be a finite number of magnitude at most {MAX_MAGNITUDE}, got {v:e}"),
+        ))
     }
 }
 
@@ -80,16 +83,29 @@ pub fn vehicle(v: &Vehicle) -> Check {
     // A keep-out wider than this is no margin but another vehicle: it sizes the field's reach and
     // the navigation function's search from a pocket, whose cost grows with it.
     if v.margin > MAX_MARGIN_RADII * v.reach() {
-        return Err(ApiError::too_large("vehicle.margin", format!("must be at most {MAX_MARGIN_RADII} footprint radii ({} m), got {} m", MAX_MARGIN_RADII * v.reach(), v.margin)));
+        return Err(ApiError::too_large(
+            "vehicle.margin",
+            format!(
+                "must be at most {MAX_MARGIN_RADII} footprint radii ({} m), got {} m",
+                MAX_MARGIN_RADII * v.reach(),
+                v.margin
+            ),
+        ));
     }
     if let Some(s) = &v.sensor {
         positive("vehicle.sensor.fov", s.fov)?;
         if s.fov > std::f64::consts::TAU + 1e-9 {
-            return Err(ApiError::invalid("vehicle.sensor.fov", format!("{} rad is more than all round (2 pi)", s.fov)));
+            return Err(ApiError::invalid(
+                "vehicle.sensor.fov",
+                format!("{} rad is more than all round (2 pi)", s.fov),
+            ));
         }
         positive("vehicle.sensor.range", s.range)?;
         if s.rays == 0 || s.rays > MAX_SENSOR_RAYS {
-            return Err(ApiError::invalid("vehicle.sensor.rays", format!("must be 1 to {MAX_SENSOR_RAYS}, got {}", s.rays)));
+            return Err(ApiError::invalid(
+                "vehicle.sensor.rays",
+                format!("must be 1 to {MAX_SENSOR_RAYS}, got {}", s.rays),
+            ));
         }
     }
     for (name, speed) in [("vehicle.vx_max", v.vx_max), ("vehicle.vy_max", v.vy_max)] {
@@ -123,7 +139,10 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
         return Err(ApiError::invalid("planner.dt", "must not exceed planner.horizon"));
     }
     if p.dt < limits.min_dt || p.dt > limits.max_dt {
-        return Err(ApiError::invalid("planner.dt", format!("must be between {} s and {} s", limits.min_dt, limits.max_dt)));
+        return Err(ApiError::invalid(
+            "planner.dt",
+            format!("must be between {} s and {} s", limits.min_dt, limits.max_dt),
+        ));
     }
     if p.horizon > limits.max_horizon {
         return Err(ApiError::too_large("planner.horizon", format!("must be at most {} s", limits.max_horizon)));
@@ -140,7 +159,10 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
     if steps_per_rollout > limits.max_rollout_steps {
         return Err(ApiError::too_large(
             "planner.horizon",
-            format!("horizon / dt = {steps_per_rollout} rollout steps, over the cap of {}: shorten the horizon or raise dt", limits.max_rollout_steps),
+            format!(
+                "horizon / dt = {steps_per_rollout} rollout steps, over the cap of {}: shorten the horizon or raise dt",
+                limits.max_rollout_steps
+            ),
         ));
     }
     // Count the grid before building it: a tiny resolution must be refused, not enumerated.
@@ -190,7 +212,10 @@ pub fn planner(p: &PlannerParams, v: &Vehicle, limits: &Limits) -> Check {
     if rows > limits.max_table_rows {
         return Err(ApiError::too_large(
             "planner.turn_rate_resolution",
-            format!("the rollout tables would hold {rows:.3e} rows, over the cap of {:.0e}: coarsen the resolutions or raise planner.dt", limits.max_table_rows),
+            format!(
+                "the rollout tables would hold {rows:.3e} rows, over the cap of {:.0e}: coarsen the resolutions or raise planner.dt",
+                limits.max_table_rows
+            ),
         ));
     }
     Ok(())
@@ -233,7 +258,10 @@ pub fn world(w: &WorldSpec, limits: &Limits) -> Check {
             finite(&format!("{f}.velocity.0"), v[0])?;
             finite(&format!("{f}.velocity.1"), v[1])?;
             if v[0].hypot(v[1]) > MAX_OBSTACLE_SPEED {
-                return Err(ApiError::invalid(format!("{f}.velocity"), format!("faster than {MAX_OBSTACLE_SPEED} m/s")));
+                return Err(ApiError::invalid(
+                    format!("{f}.velocity"),
+                    format!("faster than {MAX_OBSTACLE_SPEED} m/s"),
+                ));
             }
         }
         match &o.shape {
@@ -258,21 +286,38 @@ pub fn world(w: &WorldSpec, limits: &Limits) -> Check {
                 }
                 let cells = width.saturating_mul(*height);
                 if data.0.len() != cells {
-                    return Err(ApiError::invalid(format!("{f}.data"), format!("holds {} cells, not width * height = {width} * {height} = {cells}", data.0.len())));
+                    return Err(ApiError::invalid(
+                        format!("{f}.data"),
+                        format!("holds {} cells, not width * height = {width} * {height} = {cells}", data.0.len()),
+                    ));
                 }
                 if let Some(k) = data.0.iter().position(|&v| !(-1..=100).contains(&v)) {
-                    return Err(ApiError::invalid(format!("{f}.data.{k}"), format!("is {}: a cell holds 0-100 (occupancy) or -1 (unknown)", data.0[k])));
+                    return Err(ApiError::invalid(
+                        format!("{f}.data.{k}"),
+                        format!("is {}: a cell holds 0-100 (occupancy) or -1 (unknown)", data.0[k]),
+                    ));
                 }
                 if !(0..=100).contains(occupied_threshold) {
-                    return Err(ApiError::invalid(format!("{f}.occupied_threshold"), format!("is {occupied_threshold}: must be 0-100")));
+                    return Err(ApiError::invalid(
+                        format!("{f}.occupied_threshold"),
+                        format!("is {occupied_threshold}: must be 0-100"),
+                    ));
                 }
                 let far = [origin[0] + *width as f64 * resolution, origin[1] + *height as f64 * resolution];
-                point(&format!("{f}.origin"), &far).map_err(|_| ApiError::invalid(format!("{f}.resolution"), format!("the grid reaches {far:?}, beyond {MAX_MAGNITUDE:e} m")))?;
+                point(&format!("{f}.origin"), &far).map_err(|_| {
+                    ApiError::invalid(
+                        format!("{f}.resolution"),
+                        format!("the grid reaches {far:?}, beyond {MAX_MAGNITUDE:e} m"),
+                    )
+                })?;
                 if let Some(b) = &w.bounds {
                     if origin[0] < b.min[0] || origin[1] < b.min[1] || far[0] > b.max[0] || far[1] > b.max[1] {
                         return Err(ApiError::invalid(
                             f,
-                            format!("the grid covers {origin:?} to {far:?}, which overflows world.bounds ({:?} to {:?}): crop the grid or widen the bounds", b.min, b.max),
+                            format!(
+                                "the grid covers {origin:?} to {far:?}, which overflows world.bounds ({:?} to {:?}): crop the grid or widen the bounds",
+                                b.min, b.max
+                            ),
                         ));
                     }
                 }
@@ -285,7 +330,10 @@ pub fn world(w: &WorldSpec, limits: &Limits) -> Check {
                 non_negative(&format!("{f}.range_min"), *range_min)?;
                 positive(&format!("{f}.range_max"), *range_max)?;
                 if range_max <= range_min {
-                    return Err(ApiError::invalid(format!("{f}.range_max"), format!("must be above range_min ({range_min})")));
+                    return Err(ApiError::invalid(
+                        format!("{f}.range_max"),
+                        format!("must be above range_min ({range_min})"),
+                    ));
                 }
                 for (k, r) in ranges.iter().enumerate() {
                     if let Some(r) = r {
@@ -308,13 +356,19 @@ fn sensed_caps(w: &WorldSpec, limits: &Limits) -> Check {
     let (mut cells, mut rays, mut points) = (0usize, 0usize, 0usize);
     for o in &w.obstacles {
         match &o.shape {
-            ObstacleShape::OccupancyGrid { width, height, .. } => cells = cells.saturating_add(width.saturating_mul(*height)),
+            ObstacleShape::OccupancyGrid { width, height, .. } => {
+                cells = cells.saturating_add(width.saturating_mul(*height))
+            }
             ObstacleShape::Scan { ranges, .. } => rays += ranges.len(),
             ObstacleShape::Points { points: p } => points += p.len(),
             _ => {}
         }
     }
-    for (what, n, cap) in [("grid cells", cells, limits.max_grid_cells), ("scan rays", rays, limits.max_scan_rays), ("points", points, limits.max_points)] {
+    for (what, n, cap) in [
+        ("grid cells", cells, limits.max_grid_cells),
+        ("scan rays", rays, limits.max_scan_rays),
+        ("points", points, limits.max_points),
+    ] {
         if n > cap {
             return Err(ApiError::too_large("world.obstacles", format!("{n} {what} in all, over the cap of {cap}")));
         }
@@ -333,7 +387,10 @@ fn footprint(o: &crate::world::Outline) -> Check {
     let field = "vehicle.footprint";
     simple_polygon(field, o.vertices(), MAX_FOOTPRINT_VERTICES)?;
     if !crate::world::outline::contains(o.vertices(), [0.0, 0.0]) || o.inner() <= 0.0 {
-        return Err(ApiError::invalid(field, "must hold the body origin [0, 0] inside it (the point the state's position gives): list the vertices about the vehicle's centre, x forward, y starboard"));
+        return Err(ApiError::invalid(
+            field,
+            "must hold the body origin [0, 0] inside it (the point the state's position gives): list the vertices about the vehicle's centre, x forward, y starboard",
+        ));
     }
     Ok(())
 }
@@ -352,10 +409,12 @@ fn simple_polygon(field: &str, vertices: &[[f64; 2]], max: usize) -> Check {
         point(&format!("{field}.{i}"), v)?;
     }
     let n = vertices.len();
-    let area2: f64 = (0..n).map(|i| {
-        let (a, b) = (vertices[i], vertices[(i + 1) % n]);
-        a[0] * b[1] - b[0] * a[1]
-    }).sum();
+    let area2: f64 = (0..n)
+        .map(|i| {
+            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum();
     if area2.abs() < 1e-6 {
         return Err(ApiError::invalid(field, "the polygon has no area (degenerate)"));
     }
@@ -391,7 +450,10 @@ fn segments_touch(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
     if o1 * o2 < 0.0 && o3 * o4 < 0.0 {
         return true;
     }
-    (o1 == 0.0 && on_segment(a, b, c)) || (o2 == 0.0 && on_segment(a, b, d)) || (o3 == 0.0 && on_segment(c, d, a)) || (o4 == 0.0 && on_segment(c, d, b))
+    (o1 == 0.0 && on_segment(a, b, c))
+        || (o2 == 0.0 && on_segment(a, b, d))
+        || (o3 == 0.0 && on_segment(c, d, a))
+        || (o4 == 0.0 && on_segment(c, d, b))
 }
 
 pub fn state(field: &str, s: &StateSpec, v: &Vehicle, world: &World, traffic: &Traffic) -> Check {
@@ -410,7 +472,11 @@ pub fn state(field: &str, s: &StateSpec, v: &Vehicle, world: &World, traffic: &T
         Some(o) => world.outline_clearance(o, s.position[0], s.position[1], s.heading),
     };
     if clearance <= 0.0 {
-        let footprint = if v.footprint.is_some() { "the footprint (outline)".to_string() } else { format!("the footprint (radius {} m)", v.radius) };
+        let footprint = if v.footprint.is_some() {
+            "the footprint (outline)".to_string()
+        } else {
+            format!("the footprint (radius {} m)", v.radius)
+        };
         return Err(ApiError::invalid(
             format!("{field}.position"),
             format!("{footprint} overlaps an obstacle or leaves the bounds (clearance {clearance:.2} m)"),
@@ -420,7 +486,10 @@ pub fn state(field: &str, s: &StateSpec, v: &Vehicle, world: &World, traffic: &T
     if clearance <= 0.0 {
         return Err(ApiError::invalid(
             format!("{field}.position"),
-            format!("the footprint (radius {} m) overlaps a moving obstacle where it is now (clearance {clearance:.2} m)", v.reach()),
+            format!(
+                "the footprint (radius {} m) overlaps a moving obstacle where it is now (clearance {clearance:.2} m)",
+                v.reach()
+            ),
         ));
     }
     Ok(())
@@ -441,7 +510,10 @@ pub fn max_time(t: f64, dt: f64, limits: &Limits) -> Check {
         return Err(ApiError::too_large("max_time", format!("must be at most {} s", limits.max_sim_time)));
     }
     if t / dt > limits.max_sim_steps as f64 {
-        return Err(ApiError::too_large("max_time", format!("max_time / dt is over the cap of {} steps", limits.max_sim_steps)));
+        return Err(ApiError::too_large(
+            "max_time",
+            format!("max_time / dt is over the cap of {} steps", limits.max_sim_steps),
+        ));
     }
     Ok(())
 }

@@ -41,7 +41,14 @@ impl Fan {
         self.profile_index.clear();
     }
 
-    fn turn_rows(response: &Response, start: &Pose, command: &Command, tail: Option<(usize, Command)>, pair: &[(f64, f64)], out: &mut Vec<(f64, f64, f64, f64)>) {
+    fn turn_rows(
+        response: &Response,
+        start: &Pose,
+        command: &Command,
+        tail: Option<(usize, Command)>,
+        pair: &[(f64, f64)],
+        out: &mut Vec<(f64, f64, f64, f64)>,
+    ) {
         let (mut cos, mut sin) = start.cos_sin();
         let mut heading = start.state.heading;
         let mut omega = start.state.velocity.omega;
@@ -56,7 +63,13 @@ impl Fan {
     /// `tail` after its step count (`RolloutSetup::tail`; within one cycle a (vx, vy) pair's tail
     /// pair is always the same). Candidates should come grouped by (vx, vy), as `window::candidates`
     /// orders them, for the pair table to be reused.
-    pub fn poses<'a>(&'a mut self, response: &'a Response, start: &Pose, command: &Command, tail: Option<(usize, Command)>) -> impl FnMut(usize) -> Pose + 'a {
+    pub fn poses<'a>(
+        &'a mut self,
+        response: &'a Response,
+        start: &Pose,
+        command: &Command,
+        tail: Option<(usize, Command)>,
+    ) -> impl FnMut(usize) -> Pose + 'a {
         let n = self.steps;
         if self.pair_cmd != Some((command.vx, command.vy, tail.is_some())) {
             self.pair.clear();
@@ -112,7 +125,13 @@ mod tests {
             for start_v in [Velocity::new(3.0, 1.0, 0.1), Velocity::new(22.0, 0.0, -0.05)] {
                 let start = Pose::new(State { x: 5.0, y: -3.0, heading: 3.1, velocity: start_v });
                 fan.reset(25);
-                for c in [Velocity::new(10.0, 2.0, 0.2), Velocity::new(10.0, 2.0, -0.3), Velocity::new(10.0, -1.0, 0.2), Velocity::new(25.0, 0.0, 0.1), Velocity::new(10.0, 2.0, 0.2)] {
+                for c in [
+                    Velocity::new(10.0, 2.0, 0.2),
+                    Velocity::new(10.0, 2.0, -0.3),
+                    Velocity::new(10.0, -1.0, 0.2),
+                    Velocity::new(25.0, 0.0, 0.1),
+                    Velocity::new(10.0, 2.0, 0.2),
+                ] {
                     let tail = straighten.map(|after| (after, Velocity::new(c.vx, 0.0, 0.0)));
                     let mut p = start;
                     let mut poses = fan.poses(&r, &start, &c, tail);

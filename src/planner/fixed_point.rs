@@ -24,7 +24,9 @@ const AT_REST: f64 = 1e-3;
 
 /// Is `v` at rest for `vehicle`?
 fn at_rest(vehicle: &Vehicle, v: &Velocity) -> bool {
-    v.vx.abs() <= AT_REST * vehicle.vx_max && v.vy.abs() <= AT_REST * vehicle.vx_max && v.omega.abs() <= AT_REST * vehicle.omega_max
+    v.vx.abs() <= AT_REST * vehicle.vx_max
+        && v.vy.abs() <= AT_REST * vehicle.vx_max
+        && v.omega.abs() <= AT_REST * vehicle.omega_max
 }
 
 /// Defer the zero command of a cycle that starts at rest. Call only where nothing moves and the
@@ -54,7 +56,8 @@ mod tests {
     #[test]
     fn only_the_hold_from_rest_is_deferred() {
         let vehicle = Vehicle::default();
-        let mut rollouts = vec![scored(Velocity::ZERO), scored(Velocity::new(1.0, 0.0, 0.0)), scored(Velocity::new(0.0, 0.0, 0.1))];
+        let mut rollouts =
+            vec![scored(Velocity::ZERO), scored(Velocity::new(1.0, 0.0, 0.0)), scored(Velocity::new(0.0, 0.0, 0.1))];
         defer(&vehicle, &Velocity::new(0.01, 0.0, 0.0), &mut rollouts);
         let deferred: Vec<bool> = rollouts.iter().map(|(_, s)| s.deferred).collect();
         assert_eq!(deferred, [true, false, false]);

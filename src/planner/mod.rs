@@ -29,10 +29,10 @@ use crate::envelope::EnvelopeReading;
 use crate::fan::Fan;
 use crate::objective::{Objective, ObjectiveKind, Score, Weights};
 use crate::rollout::{Goal, Rollout, RolloutSetup};
-use search::{Refinement, Search};
 use crate::vehicle::{Command, Pose, Response, State, Vehicle, Velocity};
-use window::{Mode, Resolution, WindowReading};
 use crate::world::{ClearanceField, Traffic};
+use search::{Refinement, Search};
+use window::{Mode, Resolution, WindowReading};
 
 /// Planner settings. Missing fields take the paper's Table 2; the ones in m or m/s that are left out
 /// follow the vehicle (`scaling`), which gives Table 2 exactly for the paper's vehicle.
@@ -188,7 +188,11 @@ fn rank(a: &(Rollout, Score), b: &(Rollout, Score)) -> Ordering {
 /// something.
 fn contact_time(r: &Rollout, setup: &RolloutSetup) -> f64 {
     let (dt, horizon) = (setup.response.dt, setup.steps as f64 * setup.response.dt);
-    if r.min_clearance > 0.0 && (r.arrival.is_some() || r.duration > horizon - 0.5 * dt) { f64::INFINITY } else { r.duration }
+    if r.min_clearance > 0.0 && (r.arrival.is_some() || r.duration > horizon - 0.5 * dt) {
+        f64::INFINITY
+    } else {
+        r.duration
+    }
 }
 
 /// Which rollout keeps clear of everything longer: the later contact (none is latest), then the
@@ -224,7 +228,13 @@ fn last_resort(rollouts: &[(Rollout, Score)], order: &[usize], moving: bool) -> 
 /// within the refuge after comes first: by the horizon alone, fleeing down a moving obstacle's
 /// track (it gains on the vehicle, but not within 5 s) tied with leaving the track, and vehicles
 /// fled ahead of what chased them.
-fn evade(setup: &RolloutSetup, start: &Pose, start_lb: f64, rollouts: &[(Rollout, Score)], order: &[usize]) -> Option<usize> {
+fn evade(
+    setup: &RolloutSetup,
+    start: &Pose,
+    start_lb: f64,
+    rollouts: &[(Rollout, Score)],
+    order: &[usize],
+) -> Option<usize> {
     let cooperative = Traffic { movers: Vec::new(), announced: setup.traffic.announced.clone() };
     let still = RolloutSetup { traffic: &cooperative, traffic_speed: cooperative.top_speed(), ..*setup };
     let enough = setup.response.vehicle.keep_out() + 1e-6;
@@ -239,7 +249,9 @@ fn evade(setup: &RolloutSetup, start: &Pose, start_lb: f64, rollouts: &[(Rollout
         let (ca, cb) = (classes[a], classes[b]);
         cb.0.cmp(&ca.0).then(cb.1.total_cmp(&ca.1)).then(cb.2.cmp(&ca.2))
     });
-    order.into_iter().find(|&i| still.first_period_clear(start, start_lb, &rollouts[i].0) && still.can_stop(&rollouts[i].0.first))
+    order
+        .into_iter()
+        .find(|&i| still.first_period_clear(start, start_lb, &rollouts[i].0) && still.can_stop(&rollouts[i].0.first))
 }
 
 /// Can rollout `i` still come to rest (the braking check after its first period)? Asked at most
@@ -252,7 +264,16 @@ fn can_stop_at(memo: &mut [Option<bool>], setup: &RolloutSetup, rollouts: &[(Rol
 /// Roll out `commands` and append them to the cycle's rollouts with their eligibility: each held
 /// for the horizon, then (where the objective asks for it) each straightening out after its
 /// hold, each pass in the candidates' order so that the fan's (vx, vy) tables are shared.
-fn roll_out(setup: &RolloutSetup, fan: &mut Fan, scratch: &mut Vec<crate::rollout::Sample>, out: &mut Vec<(Rollout, Score)>, eligible: &mut Vec<bool>, start: &Pose, start_lb: f64, commands: &[Command]) {
+fn roll_out(
+    setup: &RolloutSetup,
+    fan: &mut Fan,
+    scratch: &mut Vec<crate::rollout::Sample>,
+    out: &mut Vec<(Rollout, Score)>,
+    eligible: &mut Vec<bool>,
+    start: &Pose,
+    start_lb: f64,
+    commands: &[Command],
+) {
     // The state-space model couples lateral speed and turn rate: no tables to share, each
     // candidate steps the whole model (docs/vehicle.md, "The state-space model").
     let coupled = setup.response.coupled();
@@ -281,7 +302,9 @@ fn roll_out(setup: &RolloutSetup, fan: &mut Fan, scratch: &mut Vec<crate::rollou
     // command that touches later in its rollout is dropped too, except a fallback, whose rollout
     // is its own braking path and was proven clear by the braking check of the cycle before.
     let fallbacks = setup.fallbacks;
-    eligible.extend(out[from..].iter().map(|(r, _)| r.first_clear && (r.min_clearance > 0.0 || fallbacks.contains(&r.command))));
+    eligible.extend(
+        out[from..].iter().map(|(r, _)| r.first_clear && (r.min_clearance > 0.0 || fallbacks.contains(&r.command))),
+    );
 }
 
 impl Planner {
@@ -290,7 +313,11 @@ impl Planner {
     }
 
     /// A planner whose `navigation` objective measures along `navigation`.
-    pub fn with_navigation(vehicle: &Vehicle, params: &PlannerParams, navigation: Option<std::sync::Arc<crate::world::CostToGo>>) -> Self {
+    pub fn with_navigation(
+        vehicle: &Vehicle,
+        params: &PlannerParams,
+        navigation: Option<std::sync::Arc<crate::world::CostToGo>>,
+    ) -> Self {
         Planner {
             params: params.clone(),
             response: Response::new(vehicle, params.dt, params.envelope),
@@ -317,18 +344,41 @@ impl Planner {
 
     /// [`plan`](Self::plan) among moving obstacles: `state` is the vehicle at time `t` (s) on the
     /// traffic's clock, and every rollout and braking path meets each obstacle where it will be.
-    pub fn plan_among(&mut self, state: &State, goal: &Goal, field: &ClearanceField, traffic: &Traffic, t: f64, evaluation: bool) -> Plan {
+    pub fn plan_among(
+        &mut self,
+        state: &State,
+        goal: &Goal,
+        field: &ClearanceField,
+        traffic: &Traffic,
+        t: f64,
+        evaluation: bool,
+    ) -> Plan {
         self.plan_from(&self.response.pose(state), goal, field, traffic, t, evaluation)
     }
 
     /// [`plan_among`](Self::plan_among) from a pose: the simulator's, whose attitude (the
     /// state-space model's hidden states) the wire does not carry.
-    pub fn plan_from(&mut self, start: &Pose, goal: &Goal, field: &ClearanceField, traffic: &Traffic, t: f64, evaluation: bool) -> Plan {
+    pub fn plan_from(
+        &mut self,
+        start: &Pose,
+        goal: &Goal,
+        field: &ClearanceField,
+        traffic: &Traffic,
+        t: f64,
+        evaluation: bool,
+    ) -> Plan {
         let (start, state) = (*start, &start.state);
         let p = &self.params;
         let vehicle = &self.response.vehicle;
         let window_time = p.window_time();
-        window::candidates(p.mode, &self.response, &state.velocity, p.resolution(vehicle), window_time, &mut self.candidates);
+        window::candidates(
+            p.mode,
+            &self.response,
+            &state.velocity,
+            p.resolution(vehicle),
+            window_time,
+            &mut self.candidates,
+        );
 
         let setup = RolloutSetup {
             response: &self.response,
@@ -363,7 +413,16 @@ impl Planner {
         self.eligible.clear();
         let mut refinement = Refinement::split(p.search, &mut self.candidates, p.resolution(vehicle), &self.fallbacks);
         let mut batch = std::mem::take(&mut self.candidates);
-        roll_out(&setup, &mut self.fan, &mut self.scratch, &mut self.rollouts, &mut self.eligible, &start, start_lb, &batch);
+        roll_out(
+            &setup,
+            &mut self.fan,
+            &mut self.scratch,
+            &mut self.rollouts,
+            &mut self.eligible,
+            &start,
+            start_lb,
+            &batch,
+        );
         self.objective.score_all(&cx, &mut self.rollouts, &self.eligible);
         // Where nothing moves, holding still at rest short of the target is a fixed point
         // (`fixed_point`); at the target it is the point. Marked after every scoring round: each
@@ -412,7 +471,16 @@ impl Planner {
             if batch.is_empty() {
                 break;
             }
-            roll_out(&setup, &mut self.fan, &mut self.scratch, &mut self.rollouts, &mut self.eligible, &start, start_lb, &batch);
+            roll_out(
+                &setup,
+                &mut self.fan,
+                &mut self.scratch,
+                &mut self.rollouts,
+                &mut self.eligible,
+                &start,
+                start_lb,
+                &batch,
+            );
             self.objective.score_more(&cx, &mut self.rollouts, &self.eligible);
             if still {
                 fixed_point::defer(vehicle, &state.velocity, &mut self.rollouts);
@@ -454,9 +522,13 @@ impl Planner {
             let mut order: Vec<usize> = (0..rollouts.len()).collect();
             order.sort_by(|&a, &b| {
                 let (ra, rb) = (&rollouts[a].0, &rollouts[b].0);
-                rb.first_clear.cmp(&ra.first_clear).then(stays_clear(rb, ra, &setup)).then_with(|| rank(&rollouts[a], &rollouts[b]))
+                rb.first_clear
+                    .cmp(&ra.first_clear)
+                    .then(stays_clear(rb, ra, &setup))
+                    .then_with(|| rank(&rollouts[a], &rollouts[b]))
             });
-            let evasion = if traffic.movers.is_empty() { None } else { evade(&setup, &start, start_lb, rollouts, &order) };
+            let evasion =
+                if traffic.movers.is_empty() { None } else { evade(&setup, &start, start_lb, rollouts, &order) };
             (chosen, status) = match evasion {
                 Some(e) => (Some(e), PlanStatus::Evading),
                 None => (last_resort(rollouts, &order, !traffic.is_empty()), PlanStatus::NoAdmissibleCommand),
@@ -481,11 +553,25 @@ impl Planner {
             rollouts
                 .iter()
                 .zip(&admissible)
-                .map(|((r, s), &a)| Evaluated { command: r.command, admissible: a, straightened: r.straightened, score: *s })
+                .map(|((r, s), &a)| Evaluated {
+                    command: r.command,
+                    admissible: a,
+                    straightened: r.straightened,
+                    score: *s,
+                })
                 .collect()
         });
         let mut intent = vec![(state.x, state.y)];
         intent.extend(setup.braking_path(&self.response.step(&start, &command)));
-        Plan { command, status, score, predicted, evaluated: rollouts.len(), admissible: admissible_count, evaluation, intent }
+        Plan {
+            command,
+            status,
+            score,
+            predicted,
+            evaluated: rollouts.len(),
+            admissible: admissible_count,
+            evaluation,
+            intent,
+        }
     }
 }

@@ -11,14 +11,15 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 use crate::critics::{
-    Arrival, Clearance, Critic, CycleContext, EscapeClearance, Heading, Hysteresis, PaperDistance, PaperHeading, PaperVelocity, Progress,
+    Arrival, Clearance, Critic, CycleContext, EscapeClearance, Heading, Hysteresis, PaperDistance, PaperHeading,
+    PaperVelocity, Progress,
 };
-use crate::vehicle::{Response, Vehicle};
-use crate::window::Mode;
-use crate::world::CostToGo;
 use crate::planner::PlannerParams;
 use crate::rollout::{Escape, Rollout, Straighten};
 use crate::scaling;
+use crate::vehicle::{Response, Vehicle};
+use crate::window::Mode;
+use crate::world::CostToGo;
 
 /// Which objective the planner maximises.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -88,10 +89,19 @@ pub const COMPOSITIONS: &[Composition] = &[
         terms: &[
             Term { name: "heading", weight: 1.0, build: |_| Box::new(PaperHeading) },
             Term { name: "velocity", weight: 1.0, build: |_| Box::new(PaperVelocity) },
-            Term { name: "distance", weight: 0.5, build: |b| Box::new(PaperDistance { influence: b.params.obstacle_influence }) },
+            Term {
+                name: "distance",
+                weight: 0.5,
+                build: |b| Box::new(PaperDistance { influence: b.params.obstacle_influence }),
+            },
         ],
         navigation: false,
-        needs: |p, _| RolloutNeeds { clearance_reach: p.obstacle_influence, escape: None, stop_at_goal: false, straighten: None },
+        needs: |p, _| RolloutNeeds {
+            clearance_reach: p.obstacle_influence,
+            escape: None,
+            stop_at_goal: false,
+            straighten: None,
+        },
         clearance_setting: "obstacle_influence",
     },
     Composition {
@@ -103,7 +113,12 @@ pub const COMPOSITIONS: &[Composition] = &[
             Term { name: "hysteresis", weight: 0.05, build: |_| Box::new(Hysteresis) },
         ],
         navigation: false,
-        needs: |p, v| RolloutNeeds { clearance_reach: p.clearance_scale(v), escape: None, stop_at_goal: true, straighten: None },
+        needs: |p, v| RolloutNeeds {
+            clearance_reach: p.clearance_scale(v),
+            escape: None,
+            stop_at_goal: true,
+            straighten: None,
+        },
         clearance_setting: "clearance_scale",
     },
     Composition {
@@ -114,15 +129,25 @@ pub const COMPOSITIONS: &[Composition] = &[
                 weight: 1.0,
                 build: |b| {
                     let p = b.params;
-                    let navigation = b.navigation.expect("the navigation objective is built with the map's cost-to-go").clone();
-                    Box::new(Arrival::new(navigation, Response::new(b.vehicle, p.dt, p.envelope), p.mode != Mode::Holonomic, p.horizon))
+                    let navigation =
+                        b.navigation.expect("the navigation objective is built with the map's cost-to-go").clone();
+                    Box::new(Arrival::new(
+                        navigation,
+                        Response::new(b.vehicle, p.dt, p.envelope),
+                        p.mode != Mode::Holonomic,
+                        p.horizon,
+                    ))
                 },
             },
             // Twice the paper's weight: with `turn_loss` pricing turns at what they cost, 0.5 let
             // every mode trade its comfort for time (suite seed 91, median smallest clearance of
             // the hybrid 0.59 m, non-holonomic 0.18 m); at 1.0 they keep 1.06 and 0.77 m and the
             // hybrid is still 10 % faster than before the turn model (docs/decisions.md, "Turns priced").
-            Term { name: "distance", weight: 1.0, build: |b| Box::new(EscapeClearance::new(b.clearance_scale(), b.navigation.cloned())) },
+            Term {
+                name: "distance",
+                weight: 1.0,
+                build: |b| Box::new(EscapeClearance::new(b.clearance_scale(), b.navigation.cloned())),
+            },
             Term { name: "hysteresis", weight: 0.05, build: |_| Box::new(Hysteresis) },
             #[cfg(test)]
             Term { name: "probe", weight: 0.0, build: |_| Box::new(crate::critics::Probe) },
@@ -130,9 +155,16 @@ pub const COMPOSITIONS: &[Composition] = &[
         navigation: true,
         needs: |p, v| RolloutNeeds {
             clearance_reach: CONTACT_ONLY,
-            escape: Some(Escape { acceleration: scaling::escape_acceleration(v), after: p.dt + scaling::escape_lag(v), reach: p.clearance_scale(v) }),
+            escape: Some(Escape {
+                acceleration: scaling::escape_acceleration(v),
+                after: p.dt + scaling::escape_lag(v),
+                reach: p.clearance_scale(v),
+            }),
             stop_at_goal: true,
-            straighten: Some(Straighten { after: ((scaling::straighten_after(v) / p.dt).round() as usize).max(1), keep_lateral: p.mode == Mode::Holonomic }),
+            straighten: Some(Straighten {
+                after: ((scaling::straighten_after(v) / p.dt).round() as usize).max(1),
+                keep_lateral: p.mode == Mode::Holonomic,
+            }),
         },
         clearance_setting: "clearance_scale",
     },
@@ -301,7 +333,11 @@ impl Objective {
             c = composition(ObjectiveKind::Progress);
         }
         let build = Build { params: p, vehicle, navigation: navigation.as_ref() };
-        let terms: Vec<Weighted> = c.terms.iter().map(|t| Weighted { name: t.name, critic: (t.build)(&build), weight: p.weights.of(t) }).collect();
+        let terms: Vec<Weighted> = c
+            .terms
+            .iter()
+            .map(|t| Weighted { name: t.name, critic: (t.build)(&build), weight: p.weights.of(t) })
+            .collect();
         let side_steps = if p.mode == Mode::Hybrid { terms.iter().position(|t| t.name == "arrival") } else { None };
         Objective { terms, needs: (c.needs)(p, vehicle), raw: Vec::new(), column: Vec::new(), side_steps }
     }
@@ -385,7 +421,12 @@ mod tests {
         assert_eq!(serde_json::to_value(&w).unwrap(), serde_json::json!({"heading": 2.0, "arrival": 0.5}));
         assert_eq!(serde_json::to_value(Weights::default()).unwrap(), serde_json::json!({}));
         let e = serde_json::from_str::<Weights>(r#"{"foo": 1}"#).unwrap_err().to_string();
-        assert!(e.contains("unknown term `foo`, expected one of `heading`, `velocity`, `distance`, `hysteresis`, `arrival`"), "{e}");
+        assert!(
+            e.contains(
+                "unknown term `foo`, expected one of `heading`, `velocity`, `distance`, `hysteresis`, `arrival`"
+            ),
+            "{e}"
+        );
         assert!(serde_json::from_str::<Weights>(r#"{"heading": 1, "heading": 2}"#).is_err());
     }
 
@@ -413,7 +454,10 @@ mod tests {
         for (a, b) in plain.iter().zip(weighted) {
             let probe = a["probe"].as_f64().expect("every entry scores the probe");
             assert!((probe - a["command"][0].as_f64().unwrap() / 30.0).abs() < 1e-12, "{a}");
-            assert!((b["total"].as_f64().unwrap() - a["total"].as_f64().unwrap() - 2.0 * probe).abs() < 1e-9, "{a} {b}");
+            assert!(
+                (b["total"].as_f64().unwrap() - a["total"].as_f64().unwrap() - 2.0 * probe).abs() < 1e-9,
+                "{a} {b}"
+            );
         }
     }
 }

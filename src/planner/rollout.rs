@@ -330,7 +330,8 @@ impl RolloutSetup<'_> {
                 if guess > best.min(cap) && guess >= escape_cap {
                     (here, guess)
                 } else {
-                    (moving_anchor, moving_flown) = (self.traffic.distance(next.state.x, next.state.y, self.time(k)), 0.0);
+                    (moving_anchor, moving_flown) =
+                        (self.traffic.distance(next.state.x, next.state.y, self.time(k)), 0.0);
                     (here, moving_anchor)
                 }
             };
@@ -345,7 +346,8 @@ impl RolloutSetup<'_> {
                 // A moving obstacle's contact gets no escape bonus: it closes on the vehicle by its
                 // own motion too, so waiting to side-step later is not the way out it is for a
                 // still one (a vehicle at rest, counting on it, was run down).
-                let escape = if moving <= radius { radius } else { self.sidestep(&next.state, bonus).min(radius + bonus) };
+                let escape =
+                    if moving <= radius { radius } else { self.sidestep(&next.state, bonus).min(radius + bonus) };
                 escape_best = escape_best.min(escape);
                 cut = true;
                 break;
@@ -366,7 +368,8 @@ impl RolloutSetup<'_> {
             }
             if k == 1 {
                 first = next;
-                first_clear = self.segment_clear(&start.state, &next.state, self.t0, start_lb, self.clearance(&next.state));
+                first_clear =
+                    self.segment_clear(&start.state, &next.state, self.t0, start_lb, self.clearance(&next.state));
             }
             pose = next;
             if here <= radius {
@@ -410,15 +413,26 @@ impl RolloutSetup<'_> {
             // its length, cannot lie below the target.
             if !self.traffic.is_empty() && low > radius {
                 for (i, w) in scratch.windows(2).enumerate() {
-                    let (Sample { x: ax, y: ay, moving: da, .. }, Sample { x: bx, y: by, moving: db, .. }) = (w[0], w[1]);
+                    let (Sample { x: ax, y: ay, moving: da, .. }, Sample { x: bx, y: by, moving: db, .. }) =
+                        (w[0], w[1]);
                     let (a, b) = ((ax, ay), (bx, by));
                     // da, db >= T and (da + db - len - closing) / 2 >= T, without a square root.
                     let floor = target - tol;
                     let spare = da + db - 2.0 * floor - closing;
-                    if da.min(db) >= floor && spare >= 0.0 && spare * spare >= (bx - ax) * (bx - ax) + (by - ay) * (by - ay) {
+                    if da.min(db) >= floor
+                        && spare >= 0.0
+                        && spare * spare >= (bx - ax) * (bx - ax) + (by - ay) * (by - ay)
+                    {
                         continue;
                     }
-                    low = low.min(self.traffic.segment_clearance(a, self.time(i), b, self.time(i + 1), target - tol, tol));
+                    low = low.min(self.traffic.segment_clearance(
+                        a,
+                        self.time(i),
+                        b,
+                        self.time(i + 1),
+                        target - tol,
+                        tol,
+                    ));
                     if low <= radius {
                         break;
                     }
@@ -428,7 +442,20 @@ impl RolloutSetup<'_> {
             low = best;
         }
         let escape_clearance = if self.escape.is_some() { escape_best.min(escape_cap) - radius } else { low - radius };
-        Rollout { command: *command, end: pose.state, duration, first, first_clear, min_clearance: low - radius, escape_clearance, arrival, proximity, straightened: false, cut, halfway }
+        Rollout {
+            command: *command,
+            end: pose.state,
+            duration,
+            first,
+            first_clear,
+            min_clearance: low - radius,
+            escape_clearance,
+            arrival,
+            proximity,
+            straightened: false,
+            cut,
+            halfway,
+        }
     }
 
     /// Centre distance (m) the vehicle would have at `s`'s position had it escaped sideways by `by`
@@ -461,8 +488,15 @@ impl RolloutSetup<'_> {
         let (a, b) = ((sa.x, sa.y), (sb.x, sb.y));
         da > radius
             && db > radius
-            && self.segment_clearance(&Sample::new(sa, da, 0.0), &Sample::new(sb, db, 0.0), radius + 1e-6, tolerance(da.min(db), radius)) > radius
-            && (self.traffic.is_empty() || self.traffic.segment_clearance(a, ta, b, ta + self.response.dt, radius + 1e-6, CLEARANCE_TOL) > radius)
+            && self.segment_clearance(
+                &Sample::new(sa, da, 0.0),
+                &Sample::new(sb, db, 0.0),
+                radius + 1e-6,
+                tolerance(da.min(db), radius),
+            ) > radius
+            && (self.traffic.is_empty()
+                || self.traffic.segment_clearance(a, ta, b, ta + self.response.dt, radius + 1e-6, CLEARANCE_TOL)
+                    > radius)
     }
 
     /// The static obstacles' lower bound (m, as [`clearance`](Self::clearance)) along the segment
@@ -471,7 +505,16 @@ impl RolloutSetup<'_> {
         let turn_reach = self.turn_reach();
         if turn_reach > 0.0 {
             let lb = |x: f64, y: f64, heading: f64| self.clearance_at(x, y, heading);
-            pose_segment_clearance(&lb, (a.x, a.y, a.heading), (b.x, b.y, b.heading), a.still, b.still, turn_reach, enough, tol)
+            pose_segment_clearance(
+                &lb,
+                (a.x, a.y, a.heading),
+                (b.x, b.y, b.heading),
+                a.still,
+                b.still,
+                turn_reach,
+                enough,
+                tol,
+            )
         } else {
             let lb = |x: f64, y: f64| self.field.lower_bound(x, y);
             segment_clearance(&lb, (a.x, a.y), (b.x, b.y), a.still, b.still, enough, tol)
@@ -527,7 +570,10 @@ impl RolloutSetup<'_> {
     /// (s) through the refuge? Distances below `enough` (m) are refined.
     pub fn sheltered(&self, p: (f64, f64), t: f64, enough: f64) -> bool {
         let radius = self.response.vehicle.keep_out();
-        self.traffic.movers.iter().all(|m| m.segment_clearance(p, t, p, t + self.refuge, enough, CLEARANCE_TOL) > radius)
+        self.traffic
+            .movers
+            .iter()
+            .all(|m| m.segment_clearance(p, t, p, t + self.refuge, enough, CLEARANCE_TOL) > radius)
     }
 
     /// Can the vehicle, from `from` (where it is one control period into the cycle), come to rest by
@@ -539,7 +585,12 @@ impl RolloutSetup<'_> {
     /// Positions (m) from `from` to rest along the first fallback the braking check accepts from
     /// there (straight braking if none does): what a fleet's vehicle announces after its first period.
     pub fn braking_path(&self, from: &Pose) -> Vec<(f64, f64)> {
-        let fallback = self.fallbacks.iter().find(|f| self.can_brake(from, self.time(1), f)).copied().unwrap_or(crate::vehicle::Velocity::ZERO);
+        let fallback = self
+            .fallbacks
+            .iter()
+            .find(|f| self.can_brake(from, self.time(1), f))
+            .copied()
+            .unwrap_or(crate::vehicle::Velocity::ZERO);
         braking_positions(self.response, from, &fallback)
     }
 
@@ -563,7 +614,8 @@ impl RolloutSetup<'_> {
         // How far a moving obstacle can come while the vehicle brakes and then waits out the
         // refuge, at most.
         let refuge = if self.traffic.movers.is_empty() { 0.0 } else { self.refuge };
-        let closing = self.traffic_speed * (crate::vehicle::braking_time_bound(&self.response.vehicle, self.response.dt) + refuge);
+        let closing = self.traffic_speed
+            * (crate::vehicle::braking_time_bound(&self.response.vehicle, self.response.dt) + refuge);
         for step in 0..max_steps {
             if here - radius <= 0.0 {
                 return false;
@@ -575,12 +627,22 @@ impl RolloutSetup<'_> {
             // check from any later point of this path says "yes" again and the induction holds.
             let spare = 2.0 * field.slack() + CLEARANCE_TOL;
             let braking = braking_distance_bound(&self.response.vehicle, v, self.response.dt)
-                + if turn_reach > 0.0 { turn_reach * turn_bound(&self.response.vehicle, v.omega, self.response.dt) } else { 0.0 };
-            let traffic_clear = || self.traffic.is_empty() || self.traffic.distance(pose.state.x, pose.state.y, t) - radius > braking + closing + spare;
+                + if turn_reach > 0.0 {
+                    turn_reach * turn_bound(&self.response.vehicle, v.omega, self.response.dt)
+                } else {
+                    0.0
+                };
+            let traffic_clear = || {
+                self.traffic.is_empty()
+                    || self.traffic.distance(pose.state.x, pose.state.y, t) - radius > braking + closing + spare
+            };
             // Another vehicle's announced path is its way to rest, fixed: where this one comes to
             // rest must stay off all of it that is still to come, or that vehicle, braking along
             // it, would drive into this one (the fleet's induction needs both at rest, apart).
-            let off_paths = |reach: f64| self.traffic.announced.is_empty() || self.traffic.rest_clearance(pose.state.x, pose.state.y, t) - radius > reach;
+            let off_paths = |reach: f64| {
+                self.traffic.announced.is_empty()
+                    || self.traffic.rest_clearance(pose.state.x, pose.state.y, t) - radius > reach
+            };
             // An outline must stop turning too: turning on at rest would sweep it round.
             if v.vx == 0.0 && v.vy == 0.0 && (turn_reach == 0.0 || v.omega == 0.0) {
                 // At rest: a moving obstacle that then runs into the vehicle is beyond braking, but
@@ -607,11 +669,17 @@ impl RolloutSetup<'_> {
 mod tests {
     use super::*;
     use crate::envelope::EnvelopeReading;
-    use crate::vehicle::{Velocity, Vehicle};
+    use crate::vehicle::{Vehicle, Velocity};
     use crate::world::{Obstacle, ObstacleShape, World};
 
     /// A 5 s horizon at 0.2 s with an escape model and the one fallback of stopping.
-    fn setup_for<'a>(response: &'a Response, field: &'a ClearanceField, goal: &'a Goal, traffic: &'a Traffic, straighten: Option<Straighten>) -> RolloutSetup<'a> {
+    fn setup_for<'a>(
+        response: &'a Response,
+        field: &'a ClearanceField,
+        goal: &'a Goal,
+        traffic: &'a Traffic,
+        straighten: Option<Straighten>,
+    ) -> RolloutSetup<'a> {
         RolloutSetup {
             response,
             field,
@@ -651,7 +719,11 @@ mod tests {
         // to the side of a 1 m post is several metres clear; beside a 200 m wall it is not (counting
         // the bonus alone gave both the term's full reach of 4 m).
         let post = escape_clearance_toward(ObstacleShape::Circle { center: [40.0, 0.0], radius: 1.0 });
-        let wall = escape_clearance_toward(ObstacleShape::Rectangle { center: [41.0, 0.0], size: [2.0, 200.0], rotation: 0.0 });
+        let wall = escape_clearance_toward(ObstacleShape::Rectangle {
+            center: [41.0, 0.0],
+            size: [2.0, 200.0],
+            rotation: 0.0,
+        });
         assert!(post > 3.0, "post: {post}");
         assert!(wall < 0.5, "wall: {wall}");
     }
@@ -674,21 +746,38 @@ mod tests {
         assert_eq!(setup.tail(&Velocity::ZERO), None, "a fallback keeps its command");
         let mut states = Vec::new();
         let held = setup.run_tailed(&start, field.lower_bound(0.0, 0.0), &turn, None, &mut Vec::new(), |_| {});
-        let straight = setup.run_tailed(&start, field.lower_bound(0.0, 0.0), &turn, Some((after, tail)), &mut Vec::new(), |s| states.push(*s));
+        let straight =
+            setup.run_tailed(&start, field.lower_bound(0.0, 0.0), &turn, Some((after, tail)), &mut Vec::new(), |s| {
+                states.push(*s)
+            });
         assert!(straight.straightened && !held.straightened);
         // The same first second, then the turn rate decays to nothing and the heading settles.
         let turned_by_the_hold = states[4].heading;
         let end = &states.last().unwrap();
         assert!(end.velocity.omega.abs() < 1e-3 && end.velocity.vy.abs() < 0.1, "{:?}", end.velocity);
-        assert!(end.heading < 3.0 * turned_by_the_hold && held.end.heading > 2.0 * end.heading, "{} {}", end.heading, held.end.heading);
+        assert!(
+            end.heading < 3.0 * turned_by_the_hold && held.end.heading > 2.0 * end.heading,
+            "{} {}",
+            end.heading,
+            held.end.heading
+        );
         // Straight on past the post, 0.5 m clear within the first second (before an escape could
         // tell), costs proximity; the same with the post far away costs none.
-        let ahead = setup.run_tailed(&start, field.lower_bound(0.0, 0.0), &Velocity::new(10.0, 0.0, 0.0), None, &mut Vec::new(), |_| {});
+        let ahead = setup.run_tailed(
+            &start,
+            field.lower_bound(0.0, 0.0),
+            &Velocity::new(10.0, 0.0, 0.0),
+            None,
+            &mut Vec::new(),
+            |_| {},
+        );
         assert!(ahead.min_clearance > 0.0 && ahead.proximity > 0.1, "{} {}", ahead.min_clearance, ahead.proximity);
-        let distant = World::new(vec![Obstacle::new(ObstacleShape::Circle { center: [8.0, -40.0], radius: 0.5 }).unwrap()], None);
+        let distant =
+            World::new(vec![Obstacle::new(ObstacleShape::Circle { center: [8.0, -40.0], radius: 0.5 }).unwrap()], None);
         let distant = ClearanceField::build(&distant, 20.0, 0.25, 1_000_000);
         let far = RolloutSetup { field: &distant, ..setup };
-        let clear = far.run(&start, distant.lower_bound(0.0, 0.0), &Velocity::new(10.0, 0.0, 0.0), &mut Vec::new(), |_| {});
+        let clear =
+            far.run(&start, distant.lower_bound(0.0, 0.0), &Velocity::new(10.0, 0.0, 0.0), &mut Vec::new(), |_| {});
         assert_eq!(clear.proximity, 0.0, "nothing near, nothing charged");
     }
 
@@ -716,7 +805,8 @@ mod tests {
         assert!(room > 0.0 && room < 0.004, "{room}");
         let fly = |heading: f64| {
             let start = Pose::new(State { x, y: 0.0, heading, velocity: Velocity::ZERO });
-            let r = setup.run(&start, field.lower_bound(x, 0.0), &Velocity::new(1.0, 0.0, 0.0), &mut Vec::new(), |_| {});
+            let r =
+                setup.run(&start, field.lower_bound(x, 0.0), &Velocity::new(1.0, 0.0, 0.0), &mut Vec::new(), |_| {});
             r.first_clear && r.min_clearance > 0.0 && setup.can_stop(&r.first)
         };
         assert!(fly(std::f64::consts::PI - 1.3) && fly(-std::f64::consts::PI + 1.3), "away from the post");

@@ -114,7 +114,14 @@ mod tests {
 
     #[test]
     fn a_small_vehicle_gets_a_finer_grid_but_no_more_candidates() {
-        let v = Vehicle { vx_max: 2.0, vy_max: 1.0, transition_speed: 1.0, omega_max: 1.57, radius: 0.25, ..Vehicle::default() };
+        let v = Vehicle {
+            vx_max: 2.0,
+            vy_max: 1.0,
+            transition_speed: 1.0,
+            omega_max: 1.57,
+            radius: 0.25,
+            ..Vehicle::default()
+        };
         let dv = speed_resolution(&v);
         assert!((dv - 0.2).abs() < 1e-12, "{dv}");
         assert!(v.vx_max / dv <= 30.0 + 1e-9 && 2.0 * v.vy_max / dv <= 10.0 + 1e-9);

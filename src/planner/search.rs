@@ -70,7 +70,8 @@ impl Refinement {
         let size = ((high.0 - low.0 + 1) as usize, (high.1 - low.1 + 1) as usize, (high.2 - low.2 + 1) as usize);
         // The extremes (the hardest turns either way in each (vx, vy) row, the fastest sidesteps at
         // each vx) are in the first pass whatever the stride.
-        let (mut rates, mut laterals) = (vec![(i64::MAX, i64::MIN); size.0 * size.1], vec![(i64::MAX, i64::MIN); size.0]);
+        let (mut rates, mut laterals) =
+            (vec![(i64::MAX, i64::MIN); size.0 * size.1], vec![(i64::MAX, i64::MIN); size.0]);
         let row = |c: &Cell| (c.0 - low.0) as usize * size.1 + (c.1 - low.1) as usize;
         for c in &cells {
             let (r, l) = (&mut rates[row(c)], &mut laterals[(c.0 - low.0) as usize]);
@@ -83,7 +84,8 @@ impl Refinement {
             let Cell(x, y, w) = cells[k];
             k += 1;
             let ((lo, hi), (left, right)) = (rates[row(&Cell(x, y, w))], laterals[(x - low.0) as usize]);
-            let coarse = (w % STRIDE == 0 || w == lo || w == hi) && (y % LATERAL_STRIDE == 0 || y == left || y == right);
+            let coarse =
+                (w % STRIDE == 0 || w == lo || w == hi) && (y % LATERAL_STRIDE == 0 || y == left || y == right);
             let first = c.vy == 0.0 || c.omega == 0.0 || coarse || fallbacks.contains(c);
             if !first {
                 let i = split.index(Cell(x, y, w)).expect("inside the grid");
@@ -97,7 +99,9 @@ impl Refinement {
 
     fn index(&self, Cell(x, y, w): Cell) -> Option<usize> {
         let (x, y, w) = (x - self.low.0, y - self.low.1, w - self.low.2);
-        let inside = (0..self.size.0 as i64).contains(&x) && (0..self.size.1 as i64).contains(&y) && (0..self.size.2 as i64).contains(&w);
+        let inside = (0..self.size.0 as i64).contains(&x)
+            && (0..self.size.1 as i64).contains(&y)
+            && (0..self.size.2 as i64).contains(&w);
         inside.then(|| (x as usize * self.size.1 + y as usize) * self.size.2 + w as usize)
     }
 
@@ -140,7 +144,8 @@ mod tests {
         let mut all = Vec::new();
         window::candidates(Mode::Hybrid, &r, &Velocity::ZERO, res, 5.0, &mut all);
         let mut first = all.clone();
-        let mut refinement = Refinement::split(Search::CoarseToFine, &mut first, res, &window::fallbacks(Mode::Hybrid, &v));
+        let mut refinement =
+            Refinement::split(Search::CoarseToFine, &mut first, res, &window::fallbacks(Mode::Hybrid, &v));
         assert_eq!(first.len() + refinement.remaining(), all.len());
         for c in &all {
             if c.vy == 0.0 || c.omega == 0.0 {
@@ -149,12 +154,19 @@ mod tests {
         }
         // About a fifth of the cycle's candidates, and the hardest turns either way in every row.
         assert!(first.len() * 4 < all.len(), "{} of {}", first.len(), all.len());
-        assert!(first.contains(&Velocity::new(10.0, 3.0, 20f64.to_radians())) && first.contains(&Velocity::new(10.0, 3.0, -20f64.to_radians())));
+        assert!(
+            first.contains(&Velocity::new(10.0, 3.0, 20f64.to_radians()))
+                && first.contains(&Velocity::new(10.0, 3.0, -20f64.to_radians()))
+        );
         // Refining around a first-pass command adds the candidates of its box that the first pass
         // left out, once each.
         let centre = Velocity::new(10.0, 3.0, 10f64.to_radians());
         assert!(first.contains(&centre));
-        let in_box = |c: &Command| c.vx == 10.0 && (c.vy - 3.0).abs() < LATERAL_STRIDE as f64 && (c.omega.to_degrees() - 10.0).abs() < STRIDE as f64 - 0.5;
+        let in_box = |c: &Command| {
+            c.vx == 10.0
+                && (c.vy - 3.0).abs() < LATERAL_STRIDE as f64
+                && (c.omega.to_degrees() - 10.0).abs() < STRIDE as f64 - 0.5
+        };
         let expected: Vec<Command> = all.iter().filter(|c| in_box(c) && !first.contains(c)).copied().collect();
         let mut out = Vec::new();
         refinement.around(&centre, &mut out);

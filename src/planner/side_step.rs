@@ -106,7 +106,8 @@ mod tests {
         // A multirotor's TRC holds it below nothing (transition speed = top speed): not slowing
         // down, it gives up no speed.
         let multirotor = crate::vehicle::Vehicle { vx_max: 15.0, ..vehicle.clone() };
-        let cx = CycleContext { state: &state, goal: &goal, vehicle: &multirotor, horizon: 5.0, distance_to_goal: 100.0 };
+        let cx =
+            CycleContext { state: &state, goal: &goal, vehicle: &multirotor, horizon: 5.0, distance_to_goal: 100.0 };
         defer(&cx, &mut rollouts, &[true; 4], 0);
         assert!(rollouts.iter().all(|(_, s)| !s.deferred));
     }

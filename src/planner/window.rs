@@ -73,10 +73,14 @@ pub fn candidates(
     out.clear();
     let v = &response.vehicle;
     let vc = v.transition_speed;
-    let (vx_lo, vx_hi) = ((current.vx - v.ax_max * window_time).max(v.vx_min), (current.vx + v.ax_max * window_time).min(v.vx_max));
-    let (vy_lo, vy_hi) = ((current.vy - v.ay_max * window_time).max(-v.vy_max), (current.vy + v.ay_max * window_time).min(v.vy_max));
-    let (om_lo, om_hi) =
-        ((current.omega - v.omega_dot_max * window_time).max(-v.omega_max), (current.omega + v.omega_dot_max * window_time).min(v.omega_max));
+    let (vx_lo, vx_hi) =
+        ((current.vx - v.ax_max * window_time).max(v.vx_min), (current.vx + v.ax_max * window_time).min(v.vx_max));
+    let (vy_lo, vy_hi) =
+        ((current.vy - v.ay_max * window_time).max(-v.vy_max), (current.vy + v.ay_max * window_time).min(v.vy_max));
+    let (om_lo, om_hi) = (
+        (current.omega - v.omega_dot_max * window_time).max(-v.omega_max),
+        (current.omega + v.omega_dot_max * window_time).min(v.omega_max),
+    );
     for vx in grid(vx_lo, vx_hi, res.speed) {
         let low_speed = vx <= vc;
         if mode == Mode::Holonomic && !low_speed {
@@ -85,7 +89,13 @@ pub fn candidates(
         let limit = response.turn_limit(vx);
         let lateral = mode == Mode::Holonomic || (mode == Mode::Hybrid && low_speed);
         let turning = mode != Mode::Holonomic;
-        let vys: Vec<f64> = if lateral { grid(vy_lo, vy_hi, res.speed).collect() } else if vy_lo <= 0.0 && vy_hi >= 0.0 { vec![0.0] } else { vec![] };
+        let vys: Vec<f64> = if lateral {
+            grid(vy_lo, vy_hi, res.speed).collect()
+        } else if vy_lo <= 0.0 && vy_hi >= 0.0 {
+            vec![0.0]
+        } else {
+            vec![]
+        };
         for &vy in &vys {
             if turning {
                 for omega in grid(om_lo.max(-limit), om_hi.min(limit), res.turn_rate) {
@@ -114,7 +124,9 @@ pub fn fallbacks(mode: Mode, v: &crate::vehicle::Vehicle) -> Vec<Command> {
         Mode::Holonomic => vec![Velocity::ZERO],
         // An outline turning on the spot sweeps the disc that holds it: it brakes straight.
         Mode::Nonholonomic | Mode::Hybrid if v.footprint.is_some() => vec![Velocity::ZERO],
-        Mode::Nonholonomic | Mode::Hybrid => vec![Velocity::ZERO, Velocity::new(0.0, 0.0, v.omega_max), Velocity::new(0.0, 0.0, -v.omega_max)],
+        Mode::Nonholonomic | Mode::Hybrid => {
+            vec![Velocity::ZERO, Velocity::new(0.0, 0.0, v.omega_max), Velocity::new(0.0, 0.0, -v.omega_max)]
+        }
     }
 }
 
@@ -159,7 +171,9 @@ mod tests {
         assert_eq!(max_candidates(Mode::Holonomic, &r, res, f64::INFINITY), 16 * 11);
         // The turning fallbacks (0, 0, +-omega_max) are on the grid already.
         // Non-holonomic: vx 0..15 with 41 rates, then above 15 m/s floor(limit in deg/s) on each side.
-        let high: usize = (16..=30).map(|vx| 2 * (9.80665 * 20f64.to_radians().tan() / vx as f64).to_degrees().floor() as usize + 1).sum();
+        let high: usize = (16..=30)
+            .map(|vx| 2 * (9.80665 * 20f64.to_radians().tan() / vx as f64).to_degrees().floor() as usize + 1)
+            .sum();
         assert_eq!(max_candidates(Mode::Nonholonomic, &r, res, f64::INFINITY), 16 * 41 + high);
         assert_eq!(max_candidates(Mode::Hybrid, &r, res, f64::INFINITY), 16 * 11 * 41 + high);
     }

@@ -5,13 +5,13 @@ use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::Instant;
 
+use axum::Router;
 use axum::body::{Body, Bytes};
 use axum::extract::{Request, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
-use axum::Router;
 
 use super::Service;
 use super::pool::{Lane, Source};
@@ -85,14 +85,19 @@ fn json_body(headers: &axum::http::HeaderMap) -> Result<(), ApiError> {
 
 /// What every planning route does before the work: a JSON body, a pool place, then the body read
 /// and parsed (in that order, so that a refusal costs nothing).
-async fn admitted<T: serde::de::DeserializeOwned>(svc: &Service, lane: Lane, req: Request) -> Result<(super::pool::Slot, T), ApiError> {
+async fn admitted<T: serde::de::DeserializeOwned>(
+    svc: &Service,
+    lane: Lane,
+    req: Request,
+) -> Result<(super::pool::Slot, T), ApiError> {
     json_body(req.headers())?;
     let slot = svc.admit(lane, Source::Http)?;
     // The place is held while the body arrives: a client trickling it in gives the place back.
     let t = svc.config.read_timeout;
-    let body = tokio::time::timeout(t, read_body(req.into_body(), svc.config.max_body_bytes))
-        .await
-        .map_err(|_| ApiError::new(Code::RequestTimeout, format!("the body did not arrive within {t:?}: send it whole, at once")))??;
+    let body =
+        tokio::time::timeout(t, read_body(req.into_body(), svc.config.max_body_bytes)).await.map_err(|_| {
+            ApiError::new(Code::RequestTimeout, format!("the body did not arrive within {t:?}: send it whole, at once"))
+        })??;
     Ok((slot, parse(&body)?))
 }
 
@@ -162,8 +167,12 @@ async fn static_file(req: Request) -> Response {
     let path = if path.is_empty() { "index.html" } else { path };
     match web::FILES.iter().find(|(p, _)| *p == path) {
         Some((p, bytes)) => ([(header::CONTENT_TYPE, content_type(p))], Body::from(*bytes)).into_response(),
-        None => error_response(&ApiError { code: Code::NotFound, message: format!("no such route or file: /{path}"), field: None })
-            .with_status(StatusCode::NOT_FOUND),
+        None => error_response(&ApiError {
+            code: Code::NotFound,
+            message: format!("no such route or file: /{path}"),
+            field: None,
+        })
+        .with_status(StatusCode::NOT_FOUND),
     }
 }
 
@@ -173,7 +182,8 @@ async fn observe(State(svc): State<Arc<Service>>, req: Request, next: Next) -> R
     let method = req.method().clone();
     let path = req.uri().path().to_string();
     let route = match path.as_str() {
-        "/v1/plan" | "/v1/simulate" | "/v1/fleet" | "/v1/scenarios" | "/v1/objectives" | "/healthz" | "/metrics" | "/openapi.yaml" => path.clone(),
+        "/v1/plan" | "/v1/simulate" | "/v1/fleet" | "/v1/scenarios" | "/v1/objectives" | "/healthz" | "/metrics"
+        | "/openapi.yaml" => path.clone(),
         p if p.starts_with("/v1/") => "/v1/other".into(),
         _ => "static".into(),
     };
@@ -188,9 +198,17 @@ async fn observe(State(svc): State<Arc<Service>>, req: Request, next: Next) -> R
 /// when a token is set.
 async fn authorize(State(svc): State<Arc<Service>>, req: Request, next: Next) -> Response {
     if let Some(token) = &svc.config.token {
-        let given = req.headers().get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|v| v.strip_prefix("Bearer "));
+        let given = req
+            .headers()
+            .get(header::AUTHORIZATION)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.strip_prefix("Bearer "));
         if !given.is_some_and(|g| same_secret(g.as_bytes(), token.as_bytes())) {
-            let e = ApiError { code: Code::Unauthorized, message: "send Authorization: Bearer <token> (hdwa serve --token)".into(), field: None };
+            let e = ApiError {
+                code: Code::Unauthorized,
+                message: "send Authorization: Bearer <token> (hdwa serve --token)".into(),
+                field: None,
+            };
             let mut r = error_response(&e).with_status(StatusCode::UNAUTHORIZED);
             r.headers_mut().insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
             return r;
@@ -235,7 +253,11 @@ pub fn router(svc: Arc<Service>) -> Router {
         let cors = tower_http::cors::CorsLayer::new()
             .allow_methods([axum::http::Method::GET, axum::http::Method::POST])
             .allow_headers([header::CONTENT_TYPE, header::AUTHORIZATION]);
-        let cors = if origin == "*" { cors.allow_origin(tower_http::cors::Any) } else { cors.allow_origin(origin.parse::<HeaderValue>().expect("validated origin")) };
+        let cors = if origin == "*" {
+            cors.allow_origin(tower_http::cors::Any)
+        } else {
+            cors.allow_origin(origin.parse::<HeaderValue>().expect("validated origin"))
+        };
         app = app.layer(cors);
     }
     app.layer(middleware::from_fn_with_state(svc.clone(), observe)).with_state(svc)
@@ -243,7 +265,11 @@ pub fn router(svc: Arc<Service>) -> Router {
 
 /// Serve until `shutdown` resolves, then finish what is in flight. Prints `listening on http://ADDR`
 /// on standard output once the socket is bound.
-pub async fn serve(svc: Arc<Service>, addr: SocketAddr, shutdown: impl std::future::Future<Output = ()> + Send + 'static) -> std::io::Result<()> {
+pub async fn serve(
+    svc: Arc<Service>,
+    addr: SocketAddr,
+    shutdown: impl std::future::Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
     let listener = tokio::net::TcpListener::bind(addr).await?;
     let local = listener.local_addr()?;
     println!("listening on http://{local}");
@@ -257,7 +283,10 @@ pub async fn serve_on(
     listener: tokio::net::TcpListener,
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
-    let limits = super::connections::Limits { max_connections: svc.config.max_connections, head_timeout: svc.config.read_timeout };
+    let limits = super::connections::Limits {
+        max_connections: svc.config.max_connections,
+        head_timeout: svc.config.read_timeout,
+    };
     super::connections::serve(listener, router(svc), limits, shutdown).await
 }
 

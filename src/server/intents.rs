@@ -184,7 +184,9 @@ impl Board {
             .iter()
             .filter(|(id, (i, _))| {
                 let have = i.t_start;
-                id.as_str() != me && wanted(id, have).is_some_and(|want| have < want - 0.5 * dt && have >= want - 2.5 * dt) && close(i)
+                id.as_str() != me
+                    && wanted(id, have).is_some_and(|want| have < want - 0.5 * dt && have >= want - 2.5 * dt)
+                    && close(i)
             })
             .map(|(id, _)| id.clone())
             .collect()
@@ -195,9 +197,11 @@ impl Board {
     /// state if its newest intent is older than the one whose command ran up to that state (late,
     /// or never made).
     pub fn others(&self, me: &str, heard: &[Heard], x: f64, y: f64, reach: f64) -> Vec<Announced> {
-        let announced = self.intents.iter().filter(|(id, _)| *id != me).flat_map(|(id, (i, _))| match heard.iter().find(|h| h.id == *id) {
-            Some(h) if h.outruns(i) => h.fallbacks(),
-            _ => vec![i.clone()],
+        let announced = self.intents.iter().filter(|(id, _)| *id != me).flat_map(|(id, (i, _))| {
+            match heard.iter().find(|h| h.id == *id) {
+                Some(h) if h.outruns(i) => h.fallbacks(),
+                _ => vec![i.clone()],
+            }
         });
         let unannounced = heard.iter().filter(|h| h.id != me && !self.intents.contains_key(&h.id)).map(Heard::intent);
         announced.chain(unannounced).filter(|i| near(i, x, y, reach)).collect()
@@ -253,7 +257,13 @@ mod tests {
         // `a`'s intent of the period before its newest state
         b.file("a", intent(11.8, &[[0.0, 0.0]]), Instant::now());
         let moving = StateSpec { position: [50.0, 0.0], heading: 0.0, velocity: Velocity::new(10.0, 0.0, 0.0) };
-        let heard = |id: &str| Heard { id: id.into(), state: moving, t: 12.0, vehicle: Vehicle::default(), planner: PlannerParams::default() };
+        let heard = |id: &str| Heard {
+            id: id.into(),
+            state: moving,
+            t: 12.0,
+            vehicle: Vehicle::default(),
+            planner: PlannerParams::default(),
+        };
         let others = b.others("me", &[heard("a"), heard("b"), heard("me")], 0.0, 0.0, 100.0);
         assert_eq!(others.len(), 2, "a by its intent, b by its state, not me: {others:?}");
         assert_eq!(b.others("me", &[heard("b")], 0.0, 1000.0, 100.0).len(), 0, "none near");
@@ -302,7 +312,13 @@ mod tests {
     fn a_late_intent_is_waited_for_when_the_state_after_it_was_heard() {
         let (mut b, now, v) = (Board::new(8, Duration::from_secs(60)), Instant::now(), Vehicle::default());
         let at = |stamp: f64| intent(stamp, &[[4.0, 0.0]]);
-        let state = |id: &str, t: f64| Heard { id: id.into(), state: StateSpec { position: [4.0, 0.0], heading: 0.0, velocity: Velocity::ZERO }, t, vehicle: v.clone(), planner: PlannerParams::default() };
+        let state = |id: &str, t: f64| Heard {
+            id: id.into(),
+            state: StateSpec { position: [4.0, 0.0], heading: 0.0, velocity: Velocity::ZERO },
+            t,
+            vehicle: v.clone(),
+            planner: PlannerParams::default(),
+        };
         let cycle = Cycle { me: "m", vehicle: &v, x: 0.0, y: 0.0, t: 10.0, dt: 0.2, speed: 0.0 };
         // Both others' newest intents are two cycles old: the one of 9.8 is on its way.
         b.file("a", at(9.6), now);

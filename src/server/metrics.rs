@@ -34,7 +34,13 @@ fn observe(e: &mut ([u64; BUCKETS.len()], f64, u64), seconds: f64) {
     e.2 += 1;
 }
 
-fn histogram(s: &mut String, name: &str, label: &str, value: &str, (buckets, sum, count): &([u64; BUCKETS.len()], f64, u64)) {
+fn histogram(
+    s: &mut String,
+    name: &str,
+    label: &str,
+    value: &str,
+    (buckets, sum, count): &([u64; BUCKETS.len()], f64, u64),
+) {
     for (b, n) in BUCKETS.iter().zip(buckets) {
         let _ = writeln!(s, "{name}_bucket{{{label}=\"{value}\",le=\"{b}\"}} {n}");
     }
@@ -84,14 +90,31 @@ impl Metrics {
         s.push_str("# HELP hdwa_in_flight Planning jobs running or queued, both lanes.\n# TYPE hdwa_in_flight gauge\n");
         s.push_str("# HELP hdwa_rejected_total Planning jobs refused because a pool was full, both lanes.\n# TYPE hdwa_rejected_total counter\n");
         for (name, src) in [("http", Source::Http), ("zenoh", Source::Zenoh)] {
-            let _ = writeln!(s, "hdwa_in_flight{{source=\"{name}\"}} {}", pools.iter().map(|p| p.in_flight(src)).sum::<usize>());
-            let _ = writeln!(s, "hdwa_rejected_total{{source=\"{name}\"}} {}", pools.iter().map(|p| p.rejected(src)).sum::<usize>());
+            let _ = writeln!(
+                s,
+                "hdwa_in_flight{{source=\"{name}\"}} {}",
+                pools.iter().map(|p| p.in_flight(src)).sum::<usize>()
+            );
+            let _ = writeln!(
+                s,
+                "hdwa_rejected_total{{source=\"{name}\"}} {}",
+                pools.iter().map(|p| p.rejected(src)).sum::<usize>()
+            );
         }
         s.push_str("# HELP hdwa_lane_in_flight Jobs running or queued by lane.\n# TYPE hdwa_lane_in_flight gauge\n");
         for p in pools {
-            let _ = writeln!(s, "hdwa_lane_in_flight{{lane=\"{}\"}} {}", p.lane.name(), p.in_flight(Source::Http) + p.in_flight(Source::Zenoh));
+            let _ = writeln!(
+                s,
+                "hdwa_lane_in_flight{{lane=\"{}\"}} {}",
+                p.lane.name(),
+                p.in_flight(Source::Http) + p.in_flight(Source::Zenoh)
+            );
         }
-        let _ = writeln!(s, "# TYPE hdwa_pool_workers gauge\nhdwa_pool_workers {}", pools.iter().map(|p| p.workers).sum::<usize>());
+        let _ = writeln!(
+            s,
+            "# TYPE hdwa_pool_workers gauge\nhdwa_pool_workers {}",
+            pools.iter().map(|p| p.workers).sum::<usize>()
+        );
         let _ = writeln!(s, "# TYPE hdwa_map_cache_entries gauge\nhdwa_map_cache_entries {}", cache.entries);
         let _ = writeln!(s, "# TYPE hdwa_map_cache_bytes gauge\nhdwa_map_cache_bytes {}", cache.bytes);
         let _ = writeln!(s, "# TYPE hdwa_map_cache_hits_total counter\nhdwa_map_cache_hits_total {}", cache.hits);

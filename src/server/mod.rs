@@ -131,9 +131,14 @@ impl Service {
             .map_err(|_| overloaded())?;
         match tokio::time::timeout(self.config.deadline, rx).await {
             Ok(Ok(Ok(r))) => r,
-            Ok(Ok(Err(panic))) => Err(ApiError::new(Code::Internal, format!("the planner failed on this request: {panic}"))),
+            Ok(Ok(Err(panic))) => {
+                Err(ApiError::new(Code::Internal, format!("the planner failed on this request: {panic}")))
+            }
             Ok(Err(_)) => Err(ApiError::new(Code::Internal, "the planning worker went away")),
-            Err(_) => Err(ApiError::new(Code::Timeout, format!("the request took longer than the deadline of {:?}", self.config.deadline))),
+            Err(_) => Err(ApiError::new(
+                Code::Timeout,
+                format!("the request took longer than the deadline of {:?}", self.config.deadline),
+            )),
         }
     }
 }
@@ -143,13 +148,21 @@ impl Service {
 pub fn plan_job(
     config: &Config,
     req: crate::api::PlanRequest,
-) -> Result<impl FnOnce(&Engine, &std::sync::atomic::AtomicBool, Duration) -> Result<crate::api::PlanReply, ApiError> + Send + 'static, ApiError> {
+) -> Result<
+    impl FnOnce(&Engine, &std::sync::atomic::AtomicBool, Duration) -> Result<crate::api::PlanReply, ApiError>
+    + Send
+    + 'static,
+    ApiError,
+> {
     let deadline = Engine::check_timing(&req, config.deadline.as_secs_f64())?;
     Ok(move |engine: &Engine, _: &std::sync::atomic::AtomicBool, waited: Duration| {
         if waited.as_secs_f64() > deadline {
             return Err(ApiError {
                 code: Code::Timeout,
-                message: format!("waited {:.3} s for a planning thread, past the plan's deadline of {deadline} s: plan a newer state", waited.as_secs_f64()),
+                message: format!(
+                    "waited {:.3} s for a planning thread, past the plan's deadline of {deadline} s: plan a newer state",
+                    waited.as_secs_f64()
+                ),
                 field: Some("deadline".into()),
             });
         }

@@ -126,7 +126,12 @@ pub fn too_old(stamp: Option<f64>, now: f64, max_age: Duration) -> Option<ApiErr
         return None;
     }
     let when = if age > 0.0 { format!("{age:.3} s ago") } else { format!("{:.3} s in the future", -age) };
-    Some(ApiError::invalid("stamp", format!("the state was stamped {when}, past the maximum age of {max} s: send fresh states, from a synchronised clock")))
+    Some(ApiError::invalid(
+        "stamp",
+        format!(
+            "the state was stamped {when}, past the maximum age of {max} s: send fresh states, from a synchronised clock"
+        ),
+    ))
 }
 
 impl Store {
@@ -180,7 +185,10 @@ impl Store {
                 self.expire(now);
             }
             if self.map.len() >= self.bounds.max_vehicles {
-                let text = format!("this instance already tracks {} vehicles: retry when one goes quiet", self.bounds.max_vehicles);
+                let text = format!(
+                    "this instance already tracks {} vehicles: retry when one goes quiet",
+                    self.bounds.max_vehicles
+                );
                 return Filed::Refused(ApiError::new(Code::Overloaded, text));
             }
             self.map.insert(id.to_string(), Entry::new(now));
@@ -201,7 +209,8 @@ impl Store {
             None => msg,
             Some(sensed) => {
                 let Some(base) = msg.world.clone().or_else(|| e.world.as_deref().cloned()) else {
-                    let text = format!("no world known for vehicle `{id}` to update with `sensed`: send world and goal first");
+                    let text =
+                        format!("no world known for vehicle `{id}` to update with `sensed`: send world and goal first");
                     return Filed::Refused(ApiError::invalid("world", text));
                 };
                 let obstacles = base.obstacles.into_iter().filter(|o| !o.shape.is_sensed()).chain(sensed).collect();
@@ -252,8 +261,12 @@ impl Store {
         if !owns {
             return Filed::Kept;
         }
-        if let Some(field) = [("world", e.world.is_none()), ("goal", e.goal.is_none())].iter().find(|f| f.1).map(|f| f.0) {
-            let text = format!("no {field} known for vehicle `{id}`: send world and goal with its first state (and again after an error naming them)");
+        if let Some(field) =
+            [("world", e.world.is_none()), ("goal", e.goal.is_none())].iter().find(|f| f.1).map(|f| f.0)
+        {
+            let text = format!(
+                "no {field} known for vehicle `{id}`: send world and goal with its first state (and again after an error naming them)"
+            );
             return Filed::Refused(ApiError::invalid(field, text));
         }
         if !sets_context
@@ -261,7 +274,9 @@ impl Store {
             && e.version != Some(assumed)
         {
             let held = e.version.map_or("none".to_string(), |c| c.to_string());
-            let text = format!("the state assumes context {assumed} but this instance holds {held} for vehicle `{id}`: resend world and goal with context {assumed}");
+            let text = format!(
+                "the state assumes context {assumed} but this instance holds {held} for vehicle `{id}`: resend world and goal with context {assumed}"
+            );
             return Filed::Refused(ApiError::invalid("context", text));
         }
         let job = Job { state: msg.state, seq: msg.seq, stamp: msg.stamp, t };
@@ -291,9 +306,16 @@ impl Store {
             .iter()
             .filter_map(|(id, e)| {
                 let (state, t) = e.latest?;
-                let stops_within = braking_distance_bound(&e.vehicle, &state.velocity, e.planner.dt) + e.vehicle.reach();
+                let stops_within =
+                    braking_distance_bound(&e.vehicle, &state.velocity, e.planner.dt) + e.vehicle.reach();
                 let far = (state.position[0] - x).hypot(state.position[1] - y) > reach + stops_within;
-                (!far).then(|| Heard { id: id.clone(), state, t, vehicle: e.vehicle.clone(), planner: e.planner.clone() })
+                (!far).then(|| Heard {
+                    id: id.clone(),
+                    state,
+                    t,
+                    vehicle: e.vehicle.clone(),
+                    planner: e.planner.clone(),
+                })
             })
             .collect()
     }
@@ -331,15 +353,34 @@ mod tests {
     const NOW: f64 = 1.8e9;
 
     fn bounds() -> Bounds {
-        Bounds { max_vehicles: 2, ttl: Duration::from_secs(60), max_age: Duration::from_secs(1), context_bytes: 1 << 20 }
+        Bounds {
+            max_vehicles: 2,
+            ttl: Duration::from_secs(60),
+            max_age: Duration::from_secs(1),
+            context_bytes: 1 << 20,
+        }
     }
 
     fn state(seq: u64) -> StateMessage {
-        StateMessage { state: StateSpec { position: [0.0, 0.0], heading: 0.0, velocity: crate::vehicle::Velocity::ZERO }, seq: Some(seq), stamp: None, context: None, goal: None, world: None, sensed: None, vehicle: None, planner: None }
+        StateMessage {
+            state: StateSpec { position: [0.0, 0.0], heading: 0.0, velocity: crate::vehicle::Velocity::ZERO },
+            seq: Some(seq),
+            stamp: None,
+            context: None,
+            goal: None,
+            world: None,
+            sensed: None,
+            vehicle: None,
+            planner: None,
+        }
     }
 
     fn first(seq: u64) -> StateMessage {
-        StateMessage { goal: Some(Goal { position: [100.0, 0.0], radius: 5.0 }), world: Some(WorldSpec::default()), ..state(seq) }
+        StateMessage {
+            goal: Some(Goal { position: [100.0, 0.0], radius: 5.0 }),
+            world: Some(WorldSpec::default()),
+            ..state(seq)
+        }
     }
 
     fn field(f: &Filed) -> Option<&str> {
@@ -369,8 +410,14 @@ mod tests {
         assert!(matches!(s.file("b", state(5), true, t, NOW), Filed::Plan(_)));
         s.finish("b");
         assert_eq!(field(&s.file("b", state(5), true, t, NOW)), Some("seq"));
-        assert_eq!(field(&s.file("b", StateMessage { stamp: Some(NOW - 2.0), ..state(6) }, true, t, NOW)), Some("stamp"));
-        assert!(matches!(s.file("b", StateMessage { stamp: Some(NOW - 0.5), ..state(6) }, true, t, NOW), Filed::Plan(_)));
+        assert_eq!(
+            field(&s.file("b", StateMessage { stamp: Some(NOW - 2.0), ..state(6) }, true, t, NOW)),
+            Some("stamp")
+        );
+        assert!(matches!(
+            s.file("b", StateMessage { stamp: Some(NOW - 0.5), ..state(6) }, true, t, NOW),
+            Filed::Plan(_)
+        ));
         s.finish("b");
         // A restart starts the count over.
         assert!(matches!(s.file("b", first(0), true, t, NOW), Filed::Plan(_)));
@@ -383,7 +430,10 @@ mod tests {
         assert_eq!(s.context("a").version, Some(1));
         s.finish("a");
         assert_eq!(field(&s.file("a", StateMessage { context: Some(2), ..state(1) }, true, t, NOW)), Some("context"));
-        let big = WorldSpec { obstacles: vec![crate::world::ObstacleShape::Circle { center: [0.0, 0.0], radius: 1.0 }.into(); 100], bounds: None };
+        let big = WorldSpec {
+            obstacles: vec![crate::world::ObstacleShape::Circle { center: [0.0, 0.0], radius: 1.0 }.into(); 100],
+            bounds: None,
+        };
         assert_eq!(field(&s.file("a", StateMessage { world: Some(big), ..state(2) }, true, t, NOW)), Some("world"));
         assert!(s.bytes() < 2000);
         s.expire(t + Duration::from_secs(61));

@@ -38,10 +38,19 @@ pub fn braking_time_bound(vehicle: &Vehicle, dt: f64) -> f64 {
     // for the forward speed to snap before it can snap (nothing lateral is asked for until then).
     let lateral = match vehicle.model {
         ResponseModel::Lags => channel(vehicle.vy_max, ay, tau_y),
-        ResponseModel::StateSpace => channel(vehicle.vx_max.max(-vehicle.vx_min), vehicle.ax_max, vehicle.tau_x) + COUPLED_ATTITUDE_TIME + channel(vehicle.vy_max.max(1.0), ay, tau_y),
+        ResponseModel::StateSpace => {
+            channel(vehicle.vx_max.max(-vehicle.vx_min), vehicle.ax_max, vehicle.tau_x)
+                + COUPLED_ATTITUDE_TIME
+                + channel(vehicle.vy_max.max(1.0), ay, tau_y)
+        }
     };
     // A vehicle with an outline must stop turning as well (the braking check waits for it).
-    let turn = if vehicle.footprint.is_some() { vehicle.omega_max / vehicle.omega_dot_max + vehicle.tau_omega * (vehicle.omega_max.max(SNAP_RATE) / SNAP_RATE).ln() } else { 0.0 };
+    let turn = if vehicle.footprint.is_some() {
+        vehicle.omega_max / vehicle.omega_dot_max
+            + vehicle.tau_omega * (vehicle.omega_max.max(SNAP_RATE) / SNAP_RATE).ln()
+    } else {
+        0.0
+    };
     channel(vehicle.vx_max.max(-vehicle.vx_min), vehicle.ax_max, vehicle.tau_x).max(lateral).max(turn) + dt
 }
 
@@ -115,7 +124,11 @@ mod tests {
                 for omega in [-0.3f64, 0.0, 0.1] {
                     let omega = omega.clamp(-r.turn_limit(vx), r.turn_limit(vx));
                     for (bank, roll_rate) in [(0.0, 0.0), (0.34, 0.0), (-0.34, 0.5), (0.2, -0.5)] {
-                        for fallback in [Velocity::ZERO, Velocity::new(0.0, 0.0, v.omega_max), Velocity::new(0.0, 0.0, -v.omega_max)] {
+                        for fallback in [
+                            Velocity::ZERO,
+                            Velocity::new(0.0, 0.0, v.omega_max),
+                            Velocity::new(0.0, 0.0, -v.omega_max),
+                        ] {
                             // Exact translational rest comes only with level flight (the snap
                             // zeroes all three together; a wire state at rest trims level).
                             if vx == 0.0 && vy == 0.0 && (bank, roll_rate) != (0.0, 0.0) {
@@ -142,6 +155,8 @@ mod tests {
         }
         assert!(worst_ratio <= 1.0, "a braking path {worst_ratio} times its bound");
         assert!(worst_time <= time_bound, "braking took {worst_time} s, bound {time_bound} s");
-        eprintln!("state-space braking: path at most {worst_ratio:.3} of its bound, {worst_time:.1} s of {time_bound:.1} s");
+        eprintln!(
+            "state-space braking: path at most {worst_ratio:.3} of its bound, {worst_time:.1} s of {time_bound:.1} s"
+        );
     }
 }

@@ -52,14 +52,21 @@ mod tests {
         let engine = Engine::default();
         let mut req = crate::scenarios::by_name("narrow-passage").expect("built-in").request;
         req.vehicle.model = ResponseModel::StateSpace;
-        let map = engine.map(&req.world, req.planner.clearance_horizon(&req.vehicle) + req.vehicle.reach(), crate::scaling::field_spacing(&req.vehicle)).unwrap();
+        let map = engine
+            .map(
+                &req.world,
+                req.planner.clearance_horizon(&req.vehicle) + req.vehicle.reach(),
+                crate::scaling::field_spacing(&req.vehicle),
+            )
+            .unwrap();
         let start = State::from(&req.start);
         let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
         let mut pose = planner.response.pose(&start);
         let mut banked = false;
         let mut flown = Vec::new();
         for k in 0..60 {
-            let plan = planner.plan_from(&pose, &req.goal, &map.field, &Traffic::default(), k as f64 * req.planner.dt, false);
+            let plan =
+                planner.plan_from(&pose, &req.goal, &map.field, &Traffic::default(), k as f64 * req.planner.dt, false);
             let next = planner.response.step(&pose, &plan.command);
             assert_eq!(plan.predicted[0].1, next.state, "cycle {k}");
             banked |= next.attitude.bank.abs() > 0.01;
@@ -68,7 +75,17 @@ mod tests {
         }
         assert!(banked, "the flight banks somewhere, so the attitude carried matters");
         let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
-        let flight = sim::simulate(&mut planner, &map.world, &map.field, &Traffic::default(), &start, &req.goal, Budget::new(12.0), None, sim::no_clock);
+        let flight = sim::simulate(
+            &mut planner,
+            &map.world,
+            &map.field,
+            &Traffic::default(),
+            &start,
+            &req.goal,
+            Budget::new(12.0),
+            None,
+            sim::no_clock,
+        );
         for (k, s) in flight.steps.iter().skip(1).take(flown.len()).enumerate() {
             assert_eq!(s.state, flown[k], "step {}", k + 1);
         }
@@ -93,8 +110,16 @@ mod trim {
                 p = r.step(&p, &velocity);
             }
             let (a, b) = (p.state.velocity, velocity);
-            assert!((a.vx - b.vx).abs() < 1e-9 && (a.vy - b.vy).abs() < 0.01 && (a.omega - b.omega).abs() < 1e-3, "{a:?} from {b:?}");
-            assert!((p.attitude.bank - start.attitude.bank).abs() < 0.005, "{:?} from {:?}", p.attitude, start.attitude);
+            assert!(
+                (a.vx - b.vx).abs() < 1e-9 && (a.vy - b.vy).abs() < 0.01 && (a.omega - b.omega).abs() < 1e-3,
+                "{a:?} from {b:?}"
+            );
+            assert!(
+                (p.attitude.bank - start.attitude.bank).abs() < 0.005,
+                "{:?} from {:?}",
+                p.attitude,
+                start.attitude
+            );
         }
     }
 }

@@ -93,7 +93,13 @@ pub struct Gains {
 
 impl Gains {
     pub fn for_vehicle(v: &Vehicle) -> Self {
-        Gains { roll_frequency: 4.0, roll_damping: 0.8, speed: 1.0 / v.tau_y, yaw: 1.0 / v.tau_omega, slip: 0.5 / v.tau_omega }
+        Gains {
+            roll_frequency: 4.0,
+            roll_damping: 0.8,
+            speed: 1.0 / v.tau_y,
+            yaw: 1.0 / v.tau_omega,
+            slip: 0.5 / v.tau_omega,
+        }
     }
 }
 
@@ -200,7 +206,8 @@ impl StateSpace {
         };
         // Forward flight is flown above the transition speed only; below 1 m/s, where g / vx blows
         // up, its nodes repeat the hover loop (read only with a transition speed under 1 m/s).
-        let forward = (0..count).map(|i| node(speed(i), if speed(i) >= 1.0 { Regime::Forward } else { Regime::Hover })).collect();
+        let forward =
+            (0..count).map(|i| node(speed(i), if speed(i) >= 1.0 { Regime::Forward } else { Regime::Hover })).collect();
         StateSpace {
             derivatives: d,
             gains,
@@ -250,7 +257,11 @@ impl StateSpace {
         };
         let mut next = node.phi * x + node.gamma * SVector::<f64, 2>::new(phi_ref, r_ref);
         let quiet = vy_cmd == 0.0 && vx * r_cmd == 0.0;
-        if quiet && next[0].abs() <= super::response::SNAP_SPEED && next[1].abs() <= SNAP_ROLL_RATE && next[2].abs() <= SNAP_BANK {
+        if quiet
+            && next[0].abs() <= super::response::SNAP_SPEED
+            && next[1].abs() <= SNAP_ROLL_RATE
+            && next[2].abs() <= SNAP_BANK
+        {
             next[0] = 0.0;
             next[1] = 0.0;
             next[2] = 0.0;
@@ -297,7 +308,13 @@ mod tests {
         let gains = Gains::for_vehicle(&v);
         let x = Lateral::new(1.5, -0.2, 0.1, 0.05);
         let u = SVector::<f64, 2>::new(-0.15, 0.2);
-        for (vx, regime) in [(0.0, Regime::Hover), (8.0, Regime::Hover), (15.0, Regime::Hover), (16.0, Regime::Forward), (30.0, Regime::Forward)] {
+        for (vx, regime) in [
+            (0.0, Regime::Hover),
+            (8.0, Regime::Hover),
+            (15.0, Regime::Hover),
+            (16.0, Regime::Forward),
+            (30.0, Regime::Forward),
+        ] {
             for (a, b) in [open_loop(&R_MAX_HOVER, vx), closed_loop(&R_MAX_HOVER, &gains, vx, regime)] {
                 let (phi, gamma) = zero_order_hold(&a, &b, 0.2);
                 let exact = phi * x + gamma * u;

@@ -114,12 +114,23 @@ pub struct Cells {
 impl Cells {
     /// The cells at or above `threshold`, and the unknown ones if `unknown` says they are obstacles.
     /// `data` must hold `width * height` values (checked at the edge).
-    pub fn new(origin: [f64; 2], resolution: f64, width: usize, height: usize, data: &[i8], threshold: i8, unknown: Unknown) -> Self {
-        let occupied: Vec<bool> = data.iter().map(|&v| if v < 0 { unknown == Unknown::Obstacle } else { v >= threshold }).collect();
+    pub fn new(
+        origin: [f64; 2],
+        resolution: f64,
+        width: usize,
+        height: usize,
+        data: &[i8],
+        threshold: i8,
+        unknown: Unknown,
+    ) -> Self {
+        let occupied: Vec<bool> =
+            data.iter().map(|&v| if v < 0 { unknown == Unknown::Obstacle } else { v >= threshold }).collect();
         let mut b: Option<(usize, usize, usize, usize)> = None;
         for j in 0..height {
             let row = &occupied[j * width..(j + 1) * width];
-            let (Some(first), Some(last)) = (row.iter().position(|&o| o), row.iter().rposition(|&o| o)) else { continue };
+            let (Some(first), Some(last)) = (row.iter().position(|&o| o), row.iter().rposition(|&o| o)) else {
+                continue;
+            };
             b = Some(match b {
                 None => (first, j, last, j),
                 Some((i0, j0, i1, _)) => (i0.min(first), j0, i1.max(last), j),
@@ -160,7 +171,9 @@ impl Cells {
         let hi = |v: f64, o: f64, last: usize| (((v - o) / r).floor().min(last as f64)).max(-1.0) as i64;
         let (ia, ja) = (lo(b.min[0], self.origin[0], i0), lo(b.min[1], self.origin[1], j0));
         let (ib, jb) = (hi(b.max[0], self.origin[0], i1), hi(b.max[1], self.origin[1], j1));
-        (ja as i64..=jb).flat_map(move |j| (ia as i64..=ib).map(move |i| (i as usize, j as usize))).filter(|&(i, j)| self.is_occupied(i, j))
+        (ja as i64..=jb)
+            .flat_map(move |j| (ia as i64..=ib).map(move |i| (i as usize, j as usize)))
+            .filter(|&(i, j)| self.is_occupied(i, j))
     }
 
     /// Distance from `(x, y)` to the square of cell (i, j), 0 inside it.
@@ -190,7 +203,14 @@ impl Cells {
     /// Distance to the nearest cell whose occupancy is `occupied` within the index box `within`
     /// (no nearer than `best`, which is returned if nothing nearer is found). Rings of cells around
     /// the query's cell: every cell of ring k is at least (k - 1) r away, so the search stops there.
-    fn nearest(&self, x: f64, y: f64, occupied: bool, (i0, j0, i1, j1): (usize, usize, usize, usize), mut best: f64) -> f64 {
+    fn nearest(
+        &self,
+        x: f64,
+        y: f64,
+        occupied: bool,
+        (i0, j0, i1, j1): (usize, usize, usize, usize),
+        mut best: f64,
+    ) -> f64 {
         let r = self.resolution;
         let clamp = |g: f64, hi: usize| (g.floor().max(0.0) as usize).min(hi);
         let ci = clamp((x - self.origin[0]) / r, self.width - 1) as i64;
@@ -198,7 +218,8 @@ impl Cells {
         // Rings that cannot reach the box are skipped whole.
         let gap = |c: i64, lo: usize, hi: usize| (lo as i64 - c).max(c - hi as i64).max(0);
         let first = gap(ci, i0, i1).max(gap(cj, j0, j1));
-        let last = (ci - i0 as i64).abs().max((ci - i1 as i64).abs()).max((cj - j0 as i64).abs()).max((cj - j1 as i64).abs());
+        let last =
+            (ci - i0 as i64).abs().max((ci - i1 as i64).abs()).max((cj - j0 as i64).abs()).max((cj - j1 as i64).abs());
         let inside = |i: i64, j: i64| i >= i0 as i64 && i <= i1 as i64 && j >= j0 as i64 && j <= j1 as i64;
         for k in first..=last {
             if (k - 1) as f64 * r >= best {
@@ -242,7 +263,17 @@ mod tests {
     #[test]
     fn ring_search_equals_brute_force_inside_outside_and_far_away() {
         let (w, h) = (23, 17);
-        let data: Vec<i8> = (0..w * h).map(|k| if (k * 31) % 11 < 3 || (40..60).contains(&k) { 100 } else if k % 13 == 0 { -1 } else { 0 }).collect();
+        let data: Vec<i8> = (0..w * h)
+            .map(|k| {
+                if (k * 31) % 11 < 3 || (40..60).contains(&k) {
+                    100
+                } else if k % 13 == 0 {
+                    -1
+                } else {
+                    0
+                }
+            })
+            .collect();
         for unknown in [Unknown::Free, Unknown::Obstacle] {
             let c = Cells::new([-3.0, 2.0], 0.25, w, h, &data, 65, unknown);
             for k in 0..3000 {

@@ -43,7 +43,8 @@ pub fn distance_transform(seed: &[bool], nx: usize, ny: usize) -> Vec<f32> {
 fn envelope(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
     let n = f.len();
     // Where the parabola of q overtakes that of p.
-    let cross = |q: usize, p: usize| ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
+    let cross =
+        |q: usize, p: usize| ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
     let mut k = 0;
     v[0] = 0;
     z[0] = f64::NEG_INFINITY;
@@ -81,7 +82,10 @@ mod tests {
         let d = distance_transform(&seed, nx, ny);
         for i in 0..nx {
             for j in 0..ny {
-                let brute = seeds.iter().map(|&(a, b)| ((i as f64 - a as f64).powi(2) + (j as f64 - b as f64).powi(2)).sqrt()).fold(f64::INFINITY, f64::min);
+                let brute = seeds
+                    .iter()
+                    .map(|&(a, b)| ((i as f64 - a as f64).powi(2) + (j as f64 - b as f64).powi(2)).sqrt())
+                    .fold(f64::INFINITY, f64::min);
                 assert!((d[i * ny + j] as f64 - brute).abs() < 1e-4, "({i}, {j}): {} vs {brute}", d[i * ny + j]);
             }
         }

@@ -122,21 +122,22 @@ impl ClearanceField {
         let nodes = ((domain.max[0] - domain.min[0]) / h + 1.0) * ((domain.max[1] - domain.min[1]) / h + 1.0);
         // Two transforms over every node and an exact look-up near the sensed obstacles.
         let sensed = if world.obstacles.iter().any(|o| o.sensed().is_some()) { 4.0 * nodes } else { 0.0 };
-        sensed + world
-            .obstacles
-            .iter()
-            .filter(|o| o.sensed().is_none())
-            .map(|o| {
-                let a = o.aabb().expanded(cap + h);
-                let dx = (a.max[0].min(domain.max[0]) - a.min[0].max(domain.min[0])).max(0.0);
-                let dy = (a.max[1].min(domain.max[1]) - a.min[1].max(domain.min[1])).max(0.0);
-                let edges = match &o.shape {
-                    super::ObstacleShape::Polygon { vertices } => vertices.len() as f64,
-                    _ => 1.0,
-                };
-                (dx / h + 1.0) * (dy / h + 1.0) * edges
-            })
-            .sum::<f64>()
+        sensed
+            + world
+                .obstacles
+                .iter()
+                .filter(|o| o.sensed().is_none())
+                .map(|o| {
+                    let a = o.aabb().expanded(cap + h);
+                    let dx = (a.max[0].min(domain.max[0]) - a.min[0].max(domain.min[0])).max(0.0);
+                    let dy = (a.max[1].min(domain.max[1]) - a.min[1].max(domain.min[1])).max(0.0);
+                    let edges = match &o.shape {
+                        super::ObstacleShape::Polygon { vertices } => vertices.len() as f64,
+                        _ => 1.0,
+                    };
+                    (dx / h + 1.0) * (dy / h + 1.0) * edges
+                })
+                .sum::<f64>()
     }
 
     /// Memory held by the grid, bytes.
@@ -190,7 +191,12 @@ impl ClearanceField {
 /// to a node is a node too (the node clamped into the square), so a distance transform of the
 /// nodes in occupied squares gives exact distances, with no search. None if no grid is there or the
 /// finer lattice would pass `max_nodes`.
-fn aligned<'a>(world: &'a World, domain: &Bounds, h: f64, max_nodes: usize) -> Option<(&'a super::cells::Cells, Bounds, f64)> {
+fn aligned<'a>(
+    world: &'a World,
+    domain: &Bounds,
+    h: f64,
+    max_nodes: usize,
+) -> Option<(&'a super::cells::Cells, Bounds, f64)> {
     let cells = world
         .obstacles
         .iter()
@@ -202,7 +208,8 @@ fn aligned<'a>(world: &'a World, domain: &Bounds, h: f64, max_nodes: usize) -> O
     let r = cells.resolution;
     let h = r / (r / h - 1e-9).ceil();
     let snap = |lo: f64, o: f64| o + ((lo - o) / h).floor() * h;
-    let d = Bounds { min: [snap(domain.min[0], cells.origin[0]), snap(domain.min[1], cells.origin[1])], max: domain.max };
+    let d =
+        Bounds { min: [snap(domain.min[0], cells.origin[0]), snap(domain.min[1], cells.origin[1])], max: domain.max };
     let nodes = ((d.max[0] - d.min[0]) / h).ceil() * ((d.max[1] - d.min[1]) / h).ceil();
     (nodes <= max_nodes as f64).then_some((cells, d, h))
 }
@@ -211,7 +218,14 @@ fn aligned<'a>(world: &'a World, domain: &Bounds, h: f64, max_nodes: usize) -> O
 /// two transforms. A node on a square (closed) of an occupied cell is at 0 or inside; one on no
 /// square of a free cell (nor beyond the grid, where all is free) is inside, at minus its distance
 /// to the nearest node that is.
-fn aligned_layer(values: &mut [f32], cells: &super::cells::Cells, domain: &Bounds, h: f64, (nx, ny): (usize, usize), cap: f64) {
+fn aligned_layer(
+    values: &mut [f32],
+    cells: &super::cells::Cells,
+    domain: &Bounds,
+    h: f64,
+    (nx, ny): (usize, usize),
+    cap: f64,
+) {
     let r = cells.resolution;
     // The cells whose closed squares hold a coordinate g (in cells): one, or two on a cell edge.
     let around = |g: f64| {
@@ -255,7 +269,15 @@ fn aligned_layer(values: &mut [f32], cells: &super::cells::Cells, domain: &Bound
 /// node at transform distance d is at least d - h/sqrt(2) clear. Nodes inside grid cells take minus
 /// their distance to the nearest node outside every cell (a free point, so no nearer than the
 /// depth). Within `EXACT_BAND` nodes, either way, the exact distance replaces the bound.
-fn sensed_layer(values: &mut [f32], world: &World, lattice: Option<&super::cells::Cells>, domain: &Bounds, h: f64, (nx, ny): (usize, usize), cap: f64) {
+fn sensed_layer(
+    values: &mut [f32],
+    world: &World,
+    lattice: Option<&super::cells::Cells>,
+    domain: &Bounds,
+    h: f64,
+    (nx, ny): (usize, usize),
+    cap: f64,
+) {
     // The grid the field lies on takes the exact transform; the rest the bound and the band.
     if let Some(cells) = lattice {
         aligned_layer(values, cells, domain, h, (nx, ny), cap);
@@ -294,12 +316,19 @@ fn sensed_layer(values: &mut [f32], world: &World, lattice: Option<&super::cells
                 let r = cells.resolution;
                 for (ci, cj) in cells.occupied() {
                     let [x0, y0] = cells.corner(ci, cj);
-                    let ((a0, Some(a1)), (b0, Some(b1))) = (span(x0 - h / 2.0, x0 + r + h / 2.0, domain.min[0], nx), span(y0 - h / 2.0, y0 + r + h / 2.0, domain.min[1], ny)) else { continue };
-                    let ((i0, i1), (j0, j1)) = (span(x0, x0 + r, domain.min[0], nx), span(y0, y0 + r, domain.min[1], ny));
+                    let ((a0, Some(a1)), (b0, Some(b1))) = (
+                        span(x0 - h / 2.0, x0 + r + h / 2.0, domain.min[0], nx),
+                        span(y0 - h / 2.0, y0 + r + h / 2.0, domain.min[1], ny),
+                    ) else {
+                        continue;
+                    };
+                    let ((i0, i1), (j0, j1)) =
+                        (span(x0, x0 + r, domain.min[0], nx), span(y0, y0 + r, domain.min[1], ny));
                     for a in a0..=a1 {
                         for b in b0..=b1 {
                             seed[a * ny + b] = true;
-                            inside[a * ny + b] |= a >= i0 && i1.is_some_and(|i1| a <= i1) && b >= j0 && j1.is_some_and(|j1| b <= j1);
+                            inside[a * ny + b] |=
+                                a >= i0 && i1.is_some_and(|i1| a <= i1) && b >= j0 && j1.is_some_and(|j1| b <= j1);
                         }
                     }
                 }
@@ -307,7 +336,8 @@ fn sensed_layer(values: &mut [f32], world: &World, lattice: Option<&super::cells
         }
     }
     let to_obstacle = distance_transform(&seed, nx, ny);
-    let to_free = inside.iter().any(|&i| i).then(|| distance_transform(&inside.iter().map(|i| !i).collect::<Vec<_>>(), nx, ny));
+    let to_free =
+        inside.iter().any(|&i| i).then(|| distance_transform(&inside.iter().map(|i| !i).collect::<Vec<_>>(), nx, ny));
     let exact = |k: usize| {
         let (x, y) = (domain.min[0] + (k / ny) as f64 * h, domain.min[1] + (k % ny) as f64 * h);
         super::nearest(sensed.iter().copied(), x, y, f64::INFINITY)
@@ -338,8 +368,10 @@ mod tests {
         let obstacles = vec![
             Obstacle::new(ObstacleShape::Circle { center: [10.0, 5.0], radius: 3.0 }).unwrap(),
             Obstacle::new(ObstacleShape::Rectangle { center: [-8.0, 0.0], size: [6.0, 2.0], rotation: 0.7 }).unwrap(),
-            Obstacle::new(ObstacleShape::Polygon { vertices: vec![[0.0, -20.0], [6.0, -20.0], [6.0, -10.0], [3.0, -14.0], [0.0, -10.0]] })
-                .unwrap(),
+            Obstacle::new(ObstacleShape::Polygon {
+                vertices: vec![[0.0, -20.0], [6.0, -20.0], [6.0, -10.0], [3.0, -14.0], [0.0, -10.0]],
+            })
+            .unwrap(),
         ];
         let world = World::new(obstacles, Some(Bounds { min: [-30.0, -30.0], max: [30.0, 30.0] }));
         let field = ClearanceField::build(&world, 10.0, 0.25, 1_000_000);
@@ -363,17 +395,42 @@ mod tests {
     fn a_sensed_field_is_a_lower_bound_and_exact_near_the_obstacles() {
         use crate::world::GridData;
         let (w, hgt) = (40, 30);
-        let data: Vec<i8> = (0..w * hgt).map(|k| if (k * 37) % 23 < 2 || (300..330).contains(&k) { 100 } else { 0 }).collect();
+        let data: Vec<i8> =
+            (0..w * hgt).map(|k| if (k * 37) % 23 < 2 || (300..330).contains(&k) { 100 } else { 0 }).collect();
         let obstacles = vec![
-            Obstacle::new(ObstacleShape::OccupancyGrid { origin: [-10.0, -5.0], resolution: 0.3, width: w, height: hgt, data: GridData(data), occupied_threshold: 65, unknown: Default::default() }).unwrap(),
-            Obstacle::new(ObstacleShape::Points { points: (0..200).map(|k| [8.0 + (k as f64 * 0.1).sin() * 5.0, 10.0 + k as f64 * 0.05]).collect() }).unwrap(),
+            Obstacle::new(ObstacleShape::OccupancyGrid {
+                origin: [-10.0, -5.0],
+                resolution: 0.3,
+                width: w,
+                height: hgt,
+                data: GridData(data),
+                occupied_threshold: 65,
+                unknown: Default::default(),
+            })
+            .unwrap(),
+            Obstacle::new(ObstacleShape::Points {
+                points: (0..200).map(|k| [8.0 + (k as f64 * 0.1).sin() * 5.0, 10.0 + k as f64 * 0.05]).collect(),
+            })
+            .unwrap(),
             Obstacle::new(ObstacleShape::Circle { center: [12.0, -8.0], radius: 2.0 }).unwrap(),
             // A second grid, off the first one's lattice: through the bound and the band.
-            Obstacle::new(ObstacleShape::OccupancyGrid { origin: [-17.03, 10.01], resolution: 0.23, width: 12, height: 9, data: GridData((0..108).map(|k| if k % 5 < 2 { 100 } else { 0 }).collect()), occupied_threshold: 65, unknown: Default::default() }).unwrap(),
+            Obstacle::new(ObstacleShape::OccupancyGrid {
+                origin: [-17.03, 10.01],
+                resolution: 0.23,
+                width: 12,
+                height: 9,
+                data: GridData((0..108).map(|k| if k % 5 < 2 { 100 } else { 0 }).collect()),
+                occupied_threshold: 65,
+                unknown: Default::default(),
+            })
+            .unwrap(),
         ];
         let world = World::new(obstacles, Some(Bounds { min: [-20.0, -20.0], max: [20.0, 25.0] }));
         let (domain, spacing, lattice) = ClearanceField::grid(&world, 10.0, 0.1, 1_000_000);
-        assert!(lattice.is_some_and(|c| c.resolution == 0.3) && (spacing - 0.1).abs() < 1e-12, "the field lies on the larger grid");
+        assert!(
+            lattice.is_some_and(|c| c.resolution == 0.3) && (spacing - 0.1).abs() < 1e-12,
+            "the field lies on the larger grid"
+        );
         assert!(((domain.min[0] + 10.0) / 0.1 - ((domain.min[0] + 10.0) / 0.1).round()).abs() < 1e-6);
         let h = 0.1;
         let field = ClearanceField::build(&world, 10.0, h, 1_000_000);

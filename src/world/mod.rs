@@ -167,10 +167,18 @@ mod tests {
         let w = World::new(
             vec![
                 circle(10.0, 0.0, 2.0),
-                Obstacle::new(ObstacleShape::Rectangle { center: [0.0, 20.0], size: [4.0, 2.0], rotation: 0.0 }).unwrap(),
+                Obstacle::new(ObstacleShape::Rectangle { center: [0.0, 20.0], size: [4.0, 2.0], rotation: 0.0 })
+                    .unwrap(),
                 // An L-shaped (concave) building.
                 Obstacle::new(ObstacleShape::Polygon {
-                    vertices: vec![[-20.0, 0.0], [-10.0, 0.0], [-10.0, 2.0], [-18.0, 2.0], [-18.0, 10.0], [-20.0, 10.0]],
+                    vertices: vec![
+                        [-20.0, 0.0],
+                        [-10.0, 0.0],
+                        [-10.0, 2.0],
+                        [-18.0, 2.0],
+                        [-18.0, 10.0],
+                        [-20.0, 10.0],
+                    ],
                 })
                 .unwrap(),
             ],

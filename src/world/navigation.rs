@@ -72,7 +72,14 @@ fn steps(k: usize, (nx, ny): (usize, usize), open: impl Fn(usize) -> bool) -> im
 
 /// Dijkstra from the nodes in `open` over the 8-connected `passable` nodes of an `nx` x `ny` grid of
 /// spacing `h`; a step between nodes k and n costs its length times `weight(k, n)`.
-fn spread(values: &mut [f32], mut open: BinaryHeap<Open>, passable: &[bool], (nx, ny): (usize, usize), h: f64, weight: impl Fn(usize, usize) -> f32) {
+fn spread(
+    values: &mut [f32],
+    mut open: BinaryHeap<Open>,
+    passable: &[bool],
+    (nx, ny): (usize, usize),
+    h: f64,
+    weight: impl Fn(usize, usize) -> f32,
+) {
     let diagonal = (h * std::f64::consts::SQRT_2) as f32;
     while let Some(Open(d, k)) = open.pop() {
         if d > values[k] {
@@ -98,15 +105,33 @@ fn spread(values: &mut [f32], mut open: BinaryHeap<Open>, passable: &[bool], (nx
 /// touching (room -`clear`), the spread admits the stranded nodes with at least that much room, seeded
 /// only from nodes whose own way out is at least that wide. A node narrower than the level that borders
 /// what the level reached takes its way out from there (its own squeeze is where it already is).
-fn ways_out_of_pockets(back: &mut [f32], values: &[f32], room: &[f32], clear: f32, step: f32, (nx, ny): (usize, usize), h: f64) {
+fn ways_out_of_pockets(
+    back: &mut [f32],
+    values: &[f32],
+    room: &[f32],
+    clear: f32,
+    step: f32,
+    (nx, ny): (usize, usize),
+    h: f64,
+) {
     let outside = |k: usize| room[k] + clear > 0.0;
     // The narrowest room on each node's way out: free space is as wide as can be, the widening
     // way back is as wide as where it starts, the rest is not known yet.
     let mut width: Vec<f32> = (0..nx * ny)
-        .map(|k| if values[k].is_finite() { f32::INFINITY } else if back[k].is_finite() { room[k] } else { f32::NEG_INFINITY })
+        .map(|k| {
+            if values[k].is_finite() {
+                f32::INFINITY
+            } else if back[k].is_finite() {
+                room[k]
+            } else {
+                f32::NEG_INFINITY
+            }
+        })
         .collect();
     // A diagonal step must not cut the corner between two nodes inside obstacles.
-    let neighbours = |k: usize| steps(k, (nx, ny), outside).map(move |(n, slanted)| (n, if slanted { std::f64::consts::SQRT_2 } else { 1.0 }));
+    let neighbours = |k: usize| {
+        steps(k, (nx, ny), outside).map(move |(n, slanted)| (n, if slanted { std::f64::consts::SQRT_2 } else { 1.0 }))
+    };
     let mut stranded: Vec<usize> = (0..nx * ny).filter(|&k| outside(k) && width[k] == f32::NEG_INFINITY).collect();
     let mut passable = vec![false; nx * ny];
     let mut level = 0.0_f32;
@@ -158,15 +183,25 @@ impl CostToGo {
     /// (quadratically in how far inside the margin it is), so that the shortest path keeps clear of
     /// walls and corners where the map leaves room, as a pilot would: the path hugging every corner
     /// is the one a vehicle that cannot pivot cannot follow.
-    pub fn build(field: &ClearanceField, domain: &Bounds, goal: [f64; 2], clear: f64, margin: f64, h: f64, max_nodes: usize) -> Self {
+    pub fn build(
+        field: &ClearanceField,
+        domain: &Bounds,
+        goal: [f64; 2],
+        clear: f64,
+        margin: f64,
+        h: f64,
+        max_nodes: usize,
+    ) -> Self {
         let (w, hgt) = (domain.max[0] - domain.min[0], domain.max[1] - domain.min[1]);
         let h = super::grid_spacing(w, hgt, h, max_nodes);
         let (nx, ny) = ((w / h).ceil() as usize + 1, (hgt / h).ceil() as usize + 1);
         let node = |k: usize| (domain.min[0] + (k / ny) as f64 * h, domain.min[1] + (k % ny) as f64 * h);
-        let room: Vec<f32> = (0..nx * ny).map(|k| {
-            let (x, y) = node(k);
-            (field.lower_bound(x, y) - clear) as f32
-        }).collect();
+        let room: Vec<f32> = (0..nx * ny)
+            .map(|k| {
+                let (x, y) = node(k);
+                (field.lower_bound(x, y) - clear) as f32
+            })
+            .collect();
         let free: Vec<bool> = room.iter().map(|&c| c > 0.0).collect();
         // At a node the field is exact (its slack covers what lies between nodes).
         let exact_room: Vec<f32> = room.iter().map(|&c| c + field.slack() as f32).collect();
@@ -193,7 +228,10 @@ impl CostToGo {
         // Every way back starts at a reached free node next to a near one.
         for k in 0..nx * ny {
             let (i, j) = (k / ny, k % ny);
-            let borders = || (i.saturating_sub(1)..(i + 2).min(nx)).any(|a| (j.saturating_sub(1)..(j + 2).min(ny)).any(|b| near[a * ny + b]));
+            let borders = || {
+                (i.saturating_sub(1)..(i + 2).min(nx))
+                    .any(|a| (j.saturating_sub(1)..(j + 2).min(ny)).any(|b| near[a * ny + b]))
+            };
             if free[k] && values[k].is_finite() && borders() {
                 back[k] = values[k];
                 open.push(Open(back[k], k));
@@ -205,7 +243,9 @@ impl CostToGo {
         // way then widens at every step. Without that it could lead on through a squeeze narrower
         // than where the vehicle stands (a holonomic vehicle wedged between two trees was pointed
         // deeper in and stalled, seed 11 forest map 7).
-        spread(&mut back, open, &near, (nx, ny), h, |k, n| if room[n] > room[k] + WIDENING_TOL { f32::INFINITY } else { WAY_BACK });
+        spread(&mut back, open, &near, (nx, ny), h, |k, n| {
+            if room[n] > room[k] + WIDENING_TOL { f32::INFINITY } else { WAY_BACK }
+        });
         // What that leaves out, outside every obstacle: pockets whose only mouths the grid rounds
         // shut (free nodes no free path reaches) and the squeezes beyond a mouth's narrowest point.
         // A vehicle can still drift in (the medium vehicle on seed 21's S-passage map 3 slid in
@@ -237,7 +277,12 @@ impl CostToGo {
     /// Bilinear over the corners of `(x, y)`'s cell where `values` is finite.
     fn blend(&self, values: &[f32], x: f64, y: f64) -> Option<f64> {
         let (k, fx, fy) = self.cell(x, y)?;
-        let corners = [(k, (1.0 - fx) * (1.0 - fy)), (k + 1, (1.0 - fx) * fy), (k + self.ny, fx * (1.0 - fy)), (k + self.ny + 1, fx * fy)];
+        let corners = [
+            (k, (1.0 - fx) * (1.0 - fy)),
+            (k + 1, (1.0 - fx) * fy),
+            (k + self.ny, fx * (1.0 - fy)),
+            (k + self.ny + 1, fx * fy),
+        ];
         let (mut sum, mut weight) = (0.0, 0.0);
         for (n, w) in corners {
             if values[n].is_finite() {
@@ -269,14 +314,22 @@ impl CostToGo {
     /// corner on a path to the goal.
     pub fn room_ahead(&self, x: f64, y: f64, length: f64) -> Option<f64> {
         let (k, _, _) = self.cell(x, y)?;
-        let mut at = [k, k + 1, k + self.ny, k + self.ny + 1].into_iter().filter(|&n| self.values[n].is_finite()).min_by(|&a, &b| self.values[a].total_cmp(&self.values[b]))?;
+        let mut at = [k, k + 1, k + self.ny, k + self.ny + 1]
+            .into_iter()
+            .filter(|&n| self.values[n].is_finite())
+            .min_by(|&a, &b| self.values[a].total_cmp(&self.values[b]))?;
         let (mut room, mut flown) = (self.room[at] as f64, 0.0);
         while flown < length {
             let (i, j) = ((at / self.ny) as i64, (at % self.ny) as i64);
             let step = NEIGHBOURS
                 .into_iter()
                 .filter(|&(di, dj)| (0..self.nx as i64).contains(&(i + di)) && (0..self.ny as i64).contains(&(j + dj)))
-                .map(|(di, dj)| ((i + di) as usize * self.ny + (j + dj) as usize, if di != 0 && dj != 0 { std::f64::consts::SQRT_2 } else { 1.0 }))
+                .map(|(di, dj)| {
+                    (
+                        (i + di) as usize * self.ny + (j + dj) as usize,
+                        if di != 0 && dj != 0 { std::f64::consts::SQRT_2 } else { 1.0 },
+                    )
+                })
                 .filter(|&(n, _)| self.values[n] < self.values[at])
                 .min_by(|a, b| self.values[a.0].total_cmp(&self.values[b.0]));
             let Some((next, stride)) = step else { break };
@@ -303,8 +356,20 @@ impl CostToGo {
         let e = self.h;
         let (xp, xm, yp, ym) = (self.at(x + e, y), self.at(x - e, y), self.at(x, y + e), self.at(x, y - e));
         let c = self.at(x, y);
-        let dx = if xp.is_finite() && xm.is_finite() { (xp - xm) / 2.0 } else if xp.is_finite() { xp - c } else { c - xm };
-        let dy = if yp.is_finite() && ym.is_finite() { (yp - ym) / 2.0 } else if yp.is_finite() { yp - c } else { c - ym };
+        let dx = if xp.is_finite() && xm.is_finite() {
+            (xp - xm) / 2.0
+        } else if xp.is_finite() {
+            xp - c
+        } else {
+            c - xm
+        };
+        let dy = if yp.is_finite() && ym.is_finite() {
+            (yp - ym) / 2.0
+        } else if yp.is_finite() {
+            yp - c
+        } else {
+            c - ym
+        };
         (c, (dx.is_finite() && dy.is_finite() && (dx != 0.0 || dy != 0.0)).then(|| (-dy).atan2(-dx)))
     }
 }
@@ -319,7 +384,20 @@ mod tests {
         let bounds = Bounds { min: [0.0, -50.0], max: [100.0, 50.0] };
         // A wall across x = 50 from y = -30 to 30, and a sealed box around (20, 40).
         let wall = ObstacleShape::Rectangle { center: [50.0, 0.0], size: [2.0, 60.0], rotation: 0.0 };
-        let room = ObstacleShape::Polygon { vertices: vec![[10.0, 30.0], [30.0, 30.0], [30.0, 48.0], [10.0, 48.0], [10.0, 46.0], [28.0, 46.0], [28.0, 32.0], [12.0, 32.0], [12.0, 46.0], [10.0, 46.0]] };
+        let room = ObstacleShape::Polygon {
+            vertices: vec![
+                [10.0, 30.0],
+                [30.0, 30.0],
+                [30.0, 48.0],
+                [10.0, 48.0],
+                [10.0, 46.0],
+                [28.0, 46.0],
+                [28.0, 32.0],
+                [12.0, 32.0],
+                [12.0, 46.0],
+                [10.0, 46.0],
+            ],
+        };
         let world = World::new(vec![Obstacle::new(wall).unwrap(), Obstacle::new(room).unwrap()], Some(bounds));
         let field = ClearanceField::build(&world, 10.0, 0.25, 1_000_000);
         let nav = CostToGo::build(&field, &bounds, [90.0, 0.0], 1.5, 0.0, 1.0, 1_000_000);
@@ -341,13 +419,27 @@ mod tests {
         let bounds = Bounds { min: [0.0, -50.0], max: [100.0, 50.0] };
         let bar = |a: [f64; 2], b: [f64; 2]| {
             let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-            ObstacleShape::Rectangle { center: [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0], size: [dx.hypot(dy), 1.0], rotation: dy.atan2(dx) }
+            ObstacleShape::Rectangle {
+                center: [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0],
+                size: [dx.hypot(dy), 1.0],
+                rotation: dy.atan2(dx),
+            }
         };
-        let world = World::new(vec![Obstacle::new(bar([40.0, -6.0], [60.5, 0.0])).unwrap(), Obstacle::new(bar([40.0, 6.0], [60.5, 0.0])).unwrap()], Some(bounds));
+        let world = World::new(
+            vec![
+                Obstacle::new(bar([40.0, -6.0], [60.5, 0.0])).unwrap(),
+                Obstacle::new(bar([40.0, 6.0], [60.5, 0.0])).unwrap(),
+            ],
+            Some(bounds),
+        );
         let field = ClearanceField::build(&world, 10.0, 0.25, 1_000_000);
         let nav = CostToGo::build(&field, &bounds, [90.0, 0.0], 2.0, 4.0, 1.0, 1_000_000);
         let (x, y) = (52.0, 0.0);
-        assert!(world.distance(x, y) > 1.0 && world.distance(x, y) < 2.0, "the point is in the pocket: {}", world.distance(x, y));
+        assert!(
+            world.distance(x, y) > 1.0 && world.distance(x, y) < 2.0,
+            "the point is in the pocket: {}",
+            world.distance(x, y)
+        );
         let (c, way) = nav.at_and_descent(x, y);
         assert!(c.is_finite(), "a point the footprint cannot fit at still has a cost-to-go");
         // Deeper in is dearer, and the way leads out of the V (toward -x), not on toward the goal.
@@ -362,7 +454,9 @@ mod tests {
         // either: the way back from there leads out the way the vehicle came, where the room grows,
         // not on through the slot, where it shrinks, however much nearer the goal that is.
         let bounds = Bounds { min: [-40.0, -40.0], max: [40.0, 40.0] };
-        let wall = |y: f64| Obstacle::new(ObstacleShape::Rectangle { center: [0.0, y], size: [2.0, 29.0], rotation: 0.0 }).unwrap();
+        let wall = |y: f64| {
+            Obstacle::new(ObstacleShape::Rectangle { center: [0.0, y], size: [2.0, 29.0], rotation: 0.0 }).unwrap()
+        };
         let world = World::new(vec![wall(15.5), wall(-15.5)], Some(bounds));
         let field = ClearanceField::build(&world, 10.0, 0.25, 1_000_000);
         let nav = CostToGo::build(&field, &bounds, [20.0, 0.0], 1.5, 0.0, 0.25, 1_000_000);
@@ -384,7 +478,14 @@ mod tests {
         // the grid cannot see (its nodes' lower bounds show it shut), so no free path reaches the
         // room's free inside; the slot it does not pass at all.
         let bounds = Bounds { min: [0.0, -30.0], max: [100.0, 30.0] };
-        let rect = |x: [f64; 2], y: [f64; 2]| Obstacle::new(ObstacleShape::Rectangle { center: [(x[0] + x[1]) / 2.0, (y[0] + y[1]) / 2.0], size: [x[1] - x[0], y[1] - y[0]], rotation: 0.0 }).unwrap();
+        let rect = |x: [f64; 2], y: [f64; 2]| {
+            Obstacle::new(ObstacleShape::Rectangle {
+                center: [(x[0] + x[1]) / 2.0, (y[0] + y[1]) / 2.0],
+                size: [x[1] - x[0], y[1] - y[0]],
+                rotation: 0.0,
+            })
+            .unwrap()
+        };
         let world = World::new(
             vec![
                 rect([39.0, 40.0], [-6.0, -1.05]),

@@ -8,8 +8,8 @@
 //! is reduced to those two tests (a circle to its centre, a grid to its occupied squares, points to
 //! themselves), so the answer is exact, not sampled.
 
-use super::{Bounds, World};
 use super::shape::Obstacle;
+use super::{Bounds, World};
 
 /// A polygon in the body frame and the radius of the disc about the body origin that holds it. On
 /// the wire it is the list of vertices, `[[x, y], ...]`.
@@ -98,7 +98,11 @@ impl World {
 
     /// [`outline_distance`](Self::outline_distance) for a polygon already in the world frame.
     pub fn polygon_distance(&self, poly: &[[f64; 2]], cap: f64) -> f64 {
-        let aabb = poly.iter().map(|p| Bounds { min: *p, max: *p }).reduce(|a, b| a.union(&b)).expect("an outline has vertices");
+        let aabb = poly
+            .iter()
+            .map(|p| Bounds { min: *p, max: *p })
+            .reduce(|a, b| a.union(&b))
+            .expect("an outline has vertices");
         let mut best = cap;
         if let Some(b) = &self.bounds {
             // The bounds' inside is convex: the polygon leaves it first at a vertex.
@@ -148,7 +152,8 @@ fn obstacle_distance(o: &Obstacle, poly: &[[f64; 2]], aabb: &Bounds, best: f64) 
             }
             best
         }
-        None => best.min(polygons_distance(poly, &o.outline().expect("a drawn obstacle that is not a circle has an outline"))),
+        None => best
+            .min(polygons_distance(poly, &o.outline().expect("a drawn obstacle that is not a circle has an outline"))),
     }
 }
 
@@ -251,7 +256,12 @@ mod tests {
     fn placing_turns_clockwise_like_heading() {
         let mut out = Vec::new();
         // Facing east, the nose (x forward) points east and the starboard side south.
-        Outline::new(vec![[1.0, 0.0], [0.0, 0.5], [0.0, -0.5]]).place(10.0, 20.0, std::f64::consts::FRAC_PI_2, &mut out);
+        Outline::new(vec![[1.0, 0.0], [0.0, 0.5], [0.0, -0.5]]).place(
+            10.0,
+            20.0,
+            std::f64::consts::FRAC_PI_2,
+            &mut out,
+        );
         for (got, want) in out.iter().zip([[10.0, 21.0], [9.5, 20.0], [10.5, 20.0]]) {
             assert!((got[0] - want[0]).abs() < 1e-12 && (got[1] - want[1]).abs() < 1e-12, "{out:?}");
         }
@@ -263,8 +273,12 @@ mod tests {
         let world = World::new(
             vec![
                 Obstacle::new(ObstacleShape::Circle { center: [2.0, 0.0], radius: 0.5 }).unwrap(),
-                Obstacle::new(ObstacleShape::Rectangle { center: [-2.0, 1.0], size: [1.0, 0.4], rotation: 0.6 }).unwrap(),
-                Obstacle::new(ObstacleShape::Polygon { vertices: vec![[0.0, 3.0], [1.0, 3.0], [1.0, 4.0], [0.5, 3.3], [0.0, 4.0]] }).unwrap(),
+                Obstacle::new(ObstacleShape::Rectangle { center: [-2.0, 1.0], size: [1.0, 0.4], rotation: 0.6 })
+                    .unwrap(),
+                Obstacle::new(ObstacleShape::Polygon {
+                    vertices: vec![[0.0, 3.0], [1.0, 3.0], [1.0, 4.0], [0.5, 3.3], [0.0, 4.0]],
+                })
+                .unwrap(),
                 Obstacle::new(ObstacleShape::Points { points: vec![[-1.0, -2.0], [0.3, -1.7]] }).unwrap(),
                 Obstacle::new(ObstacleShape::OccupancyGrid {
                     origin: [3.0, 3.0],
@@ -281,7 +295,9 @@ mod tests {
         );
         let robot = rect_robot();
         let mut placed = Vec::new();
-        for (x, y) in [(0.0, 0.0), (1.2, 0.1), (-1.4, 0.8), (0.5, 2.6), (-0.6, -1.5), (2.9, 3.2), (5.0, 5.0), (-5.6, 0.0)] {
+        for (x, y) in
+            [(0.0, 0.0), (1.2, 0.1), (-1.4, 0.8), (0.5, 2.6), (-0.6, -1.5), (2.9, 3.2), (5.0, 5.0), (-5.6, 0.0)]
+        {
             for k in 0..16 {
                 let h = k as f64 * 0.4;
                 robot.place(x, y, h, &mut placed);
@@ -298,13 +314,19 @@ mod tests {
     #[test]
     fn a_gap_a_few_centimetres_wider_than_the_robot_is_open_its_circle_is_not() {
         // Two walls 0.47 m apart along x: the 0.43 m wide robot fits lengthwise, its 0.333 m disc does not.
-        let wall = |y: f64| Obstacle::new(ObstacleShape::Rectangle { center: [0.0, y], size: [4.0, 1.0], rotation: 0.0 }).unwrap();
+        let wall = |y: f64| {
+            Obstacle::new(ObstacleShape::Rectangle { center: [0.0, y], size: [4.0, 1.0], rotation: 0.0 }).unwrap()
+        };
         let world = World::new(vec![wall(0.735), wall(-0.735)], None);
         let robot = rect_robot();
         let along = world.outline_distance(&robot, 0.0, 0.0, 0.0, 1.0);
         assert!((along - 0.02).abs() < 1e-9, "{along}");
         assert!(world.distance(0.0, 0.0) < robot.reach(), "the circumscribed disc touches");
-        assert_eq!(world.outline_distance(&robot, 0.0, 0.0, std::f64::consts::FRAC_PI_2, 1.0), 0.0, "across, it does not fit");
+        assert_eq!(
+            world.outline_distance(&robot, 0.0, 0.0, std::f64::consts::FRAC_PI_2, 1.0),
+            0.0,
+            "across, it does not fit"
+        );
     }
 
     #[test]

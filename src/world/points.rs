@@ -27,7 +27,8 @@ impl Points {
         };
         let (w, h) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
         // Square buckets holding about PER_BUCKET points each, no thinner than the box allows.
-        let side = (w * h * PER_BUCKET / points.len() as f64).sqrt().max(w.max(h) / (points.len() as f64 + 1.0)).max(1e-6);
+        let side =
+            (w * h * PER_BUCKET / points.len() as f64).sqrt().max(w.max(h) / (points.len() as f64 + 1.0)).max(1e-6);
         let nbx = ((w / side) as usize + 1).min(points.len() + 1);
         let nby = ((h / side) as usize + 1).min(points.len() + 1);
         let side = side.max(w / nbx as f64).max(h / nby as f64) * (1.0 + 1e-9);
@@ -64,8 +65,14 @@ impl Points {
     /// The points inside box `b` (and a few near it: whole buckets are walked).
     pub fn within(&self, b: &Bounds) -> impl Iterator<Item = &[f64; 2]> + '_ {
         let clamp = |g: f64, n: usize| (g.floor().max(0.0) as usize).min(n.max(1) - 1);
-        let (bx0, by0) = (clamp((b.min[0] - self.origin[0]) / self.side, self.nbx), clamp((b.min[1] - self.origin[1]) / self.side, self.nby));
-        let (bx1, by1) = (clamp((b.max[0] - self.origin[0]) / self.side, self.nbx), clamp((b.max[1] - self.origin[1]) / self.side, self.nby));
+        let (bx0, by0) = (
+            clamp((b.min[0] - self.origin[0]) / self.side, self.nbx),
+            clamp((b.min[1] - self.origin[1]) / self.side, self.nby),
+        );
+        let (bx1, by1) = (
+            clamp((b.max[0] - self.origin[0]) / self.side, self.nbx),
+            clamp((b.max[1] - self.origin[1]) / self.side, self.nby),
+        );
         let empty = self.points.is_empty();
         (by0..=by1)
             .flat_map(move |by| (bx0..=bx1).map(move |bx| by * self.nbx + bx))
@@ -114,7 +121,15 @@ impl Points {
 /// The returns of a range scan as world points: ray k points at `heading + angle_min + k *
 /// angle_increment` (clockwise from north, like heading) from `origin`; a range counts when it lies
 /// in [range_min, range_max) (sensor_msgs/LaserScan's rule), `None` is no return.
-pub fn scan_returns(origin: [f64; 2], heading: f64, angle_min: f64, angle_increment: f64, ranges: &[Option<f64>], range_min: f64, range_max: f64) -> Vec<[f64; 2]> {
+pub fn scan_returns(
+    origin: [f64; 2],
+    heading: f64,
+    angle_min: f64,
+    angle_increment: f64,
+    ranges: &[Option<f64>],
+    range_min: f64,
+    range_max: f64,
+) -> Vec<[f64; 2]> {
     ranges
         .iter()
         .enumerate()
@@ -135,7 +150,8 @@ mod tests {
     #[test]
     fn bucket_search_equals_brute_force() {
         for n in [1, 2, 7, 500] {
-            let pts: Vec<[f64; 2]> = (0..n).map(|k| [((k * 37) % 101) as f64 * 0.3 - 10.0, ((k * 53) % 89) as f64 * 0.07]).collect();
+            let pts: Vec<[f64; 2]> =
+                (0..n).map(|k| [((k * 37) % 101) as f64 * 0.3 - 10.0, ((k * 53) % 89) as f64 * 0.07]).collect();
             let set = Points::new(pts.clone());
             for k in 0..500 {
                 let x = -20.0 + 40.0 * ((k as f64 * 0.618_033_988_75) % 1.0);

@@ -38,7 +38,8 @@ mod tests {
         let world = World::new(
             vec![
                 Obstacle::new(ObstacleShape::Circle { center: [10.0, 0.0], radius: 2.0 }).unwrap(),
-                Obstacle::new(ObstacleShape::Rectangle { center: [0.0, 20.0], size: [4.0, 2.0], rotation: 0.0 }).unwrap(),
+                Obstacle::new(ObstacleShape::Rectangle { center: [0.0, 20.0], size: [4.0, 2.0], rotation: 0.0 })
+                    .unwrap(),
             ],
             None,
         );

@@ -14,11 +14,21 @@ use super::points::{Points, scan_returns};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ObstacleShape {
-    Circle { center: [f64; 2], radius: f64 },
+    Circle {
+        center: [f64; 2],
+        radius: f64,
+    },
     /// `size` is `[length along x, width along y]` before `rotation` (rad, clockwise like heading).
-    Rectangle { center: [f64; 2], size: [f64; 2], #[serde(default)] rotation: f64 },
+    Rectangle {
+        center: [f64; 2],
+        size: [f64; 2],
+        #[serde(default)]
+        rotation: f64,
+    },
     /// A simple polygon (not self-intersecting), convex or concave, vertices in either order.
-    Polygon { vertices: Vec<[f64; 2]> },
+    Polygon {
+        vertices: Vec<[f64; 2]>,
+    },
     /// nav_msgs/OccupancyGrid in our frame (see `cells`): every cell at or above
     /// `occupied_threshold` (0-100) is a square obstacle; unknown cells (-1) are free unless
     /// `unknown` is `obstacle`.
@@ -48,7 +58,9 @@ pub enum ObstacleShape {
         range_max: f64,
     },
     /// Zero-size obstacles: the footprint keeps the clearance.
-    Points { points: Vec<[f64; 2]> },
+    Points {
+        points: Vec<[f64; 2]>,
+    },
 }
 
 impl ObstacleShape {
@@ -164,7 +176,15 @@ impl Obstacle {
                 (Geometry::Cells(cells), b)
             }
             ObstacleShape::Scan { origin, heading, angle_min, angle_increment, ranges, range_min, range_max } => {
-                let points = Points::new(scan_returns(*origin, *heading, *angle_min, *angle_increment, ranges, *range_min, *range_max));
+                let points = Points::new(scan_returns(
+                    *origin,
+                    *heading,
+                    *angle_min,
+                    *angle_increment,
+                    ranges,
+                    *range_min,
+                    *range_max,
+                ));
                 let b = points.aabb().unwrap_or(Bounds { min: *origin, max: *origin });
                 (Geometry::Points(points), b)
             }
@@ -206,7 +226,12 @@ impl Obstacle {
             (ObstacleShape::Rectangle { center, size, rotation }, _) => {
                 let (s, c) = rotation.sin_cos();
                 let (hx, hy) = (size[0] / 2.0, size[1] / 2.0);
-                Some([[hx, hy], [hx, -hy], [-hx, -hy], [-hx, hy]].iter().map(|[bx, by]| [center[0] + bx * c - by * s, center[1] + bx * s + by * c]).collect())
+                Some(
+                    [[hx, hy], [hx, -hy], [-hx, -hy], [-hx, hy]]
+                        .iter()
+                        .map(|[bx, by]| [center[0] + bx * c - by * s, center[1] + bx * s + by * c])
+                        .collect(),
+                )
             }
             (_, Geometry::Polygon { vertices, .. }) => Some(vertices.iter().map(|p| [p.x, p.y]).collect()),
             _ => None,
@@ -249,7 +274,15 @@ mod tests {
         let shapes = |o: f64| {
             vec![
                 ObstacleShape::Rectangle { center: [o + 3.0, o - 2.0], size: [4.0, 1.5], rotation: 0.7 },
-                ObstacleShape::Polygon { vertices: vec![[o, o + 5.0], [o + 6.0, o + 5.0], [o + 6.0, o + 9.0], [o + 3.0, o + 6.5], [o, o + 9.0]] },
+                ObstacleShape::Polygon {
+                    vertices: vec![
+                        [o, o + 5.0],
+                        [o + 6.0, o + 5.0],
+                        [o + 6.0, o + 9.0],
+                        [o + 3.0, o + 6.5],
+                        [o, o + 9.0],
+                    ],
+                },
                 ObstacleShape::Circle { center: [o - 4.0, o + 1.0], radius: 2.0 },
             ]
         };

@@ -154,7 +154,9 @@ impl Announced {
 
     /// Speed (m/s) at time `t`: along the piece that holds it, 0 before the start and at rest.
     pub fn speed_at(&self, t: f64) -> f64 {
-        self.piece(t).map_or(0.0, |k| (self.points[k + 1].0 - self.points[k].0).hypot(self.points[k + 1].1 - self.points[k].1) / self.dt)
+        self.piece(t).map_or(0.0, |k| {
+            (self.points[k + 1].0 - self.points[k].0).hypot(self.points[k + 1].1 - self.points[k].1) / self.dt
+        })
     }
 
     /// Fastest speed along the path, m/s.
@@ -209,7 +211,11 @@ impl Traffic {
     /// at `tb` (see [`Mover::segment_clearance`]); infinite if there is none.
     pub fn segment_clearance(&self, a: (f64, f64), ta: f64, b: (f64, f64), tb: f64, enough: f64, tol: f64) -> f64 {
         let paths = self.announced.iter().map(|p| p.segment_clearance(a, ta, b, tb));
-        self.movers.iter().map(|m| m.segment_clearance(a, ta, b, tb, enough, tol)).chain(paths).fold(f64::INFINITY, f64::min)
+        self.movers
+            .iter()
+            .map(|m| m.segment_clearance(a, ta, b, tb, enough, tol))
+            .chain(paths)
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Smallest distance (m) from `(x, y)` to the rest of every announced path from time `t` on
@@ -250,7 +256,12 @@ mod tests {
         let traffic = Traffic::new(vec![
             mover(ObstacleShape::Circle { center: [50.0, -30.0], radius: 2.0 }, [0.0, 10.0]),
             mover(ObstacleShape::Rectangle { center: [80.0, 40.0], size: [6.0, 3.0], rotation: 0.4 }, [-8.0, -6.0]),
-            mover(ObstacleShape::Polygon { vertices: vec![[20.0, 20.0], [26.0, 20.0], [26.0, 30.0], [23.0, 24.0], [20.0, 30.0]] }, [3.0, -4.0]),
+            mover(
+                ObstacleShape::Polygon {
+                    vertices: vec![[20.0, 20.0], [26.0, 20.0], [26.0, 30.0], [23.0, 24.0], [20.0, 30.0]],
+                },
+                [3.0, -4.0],
+            ),
         ]);
         // Straight segments flown at various times; the exact answer by sampling the segment finely
         // with the obstacles placed at each sample's time.
@@ -320,7 +331,8 @@ mod tests {
 
     #[test]
     fn a_crossing_obstacle_is_where_its_velocity_puts_it() {
-        let traffic = Traffic::new(vec![mover(ObstacleShape::Circle { center: [0.0, 20.0], radius: 1.0 }, [0.0, -10.0])]);
+        let traffic =
+            Traffic::new(vec![mover(ObstacleShape::Circle { center: [0.0, 20.0], radius: 1.0 }, [0.0, -10.0])]);
         assert!((traffic.distance(0.0, 0.0, 0.0) - 19.0).abs() < 1e-12);
         assert!((traffic.distance(0.0, 0.0, 2.0) + 1.0).abs() < 1e-12, "at t = 2 s it covers the origin");
         // Flying north through the origin 1 s too late to meet it, and just in time.

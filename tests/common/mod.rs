@@ -53,7 +53,11 @@ pub fn spawn_hdwa(args: &[&str]) -> (std::process::Child, String) {
         .args(args)
         .stdout(std::process::Stdio::piped())
         // HDWA_TEST_LOG=1 shows the child's log (set RUST_LOG too) when a test needs a look inside.
-        .stderr(if std::env::var_os("HDWA_TEST_LOG").is_some() { std::process::Stdio::inherit() } else { std::process::Stdio::null() })
+        .stderr(if std::env::var_os("HDWA_TEST_LOG").is_some() {
+            std::process::Stdio::inherit()
+        } else {
+            std::process::Stdio::null()
+        })
         .spawn()
         .expect("start hdwa");
     let mut line = String::new();

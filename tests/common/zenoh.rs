@@ -31,7 +31,8 @@ pub fn zconfig(listen: &[u16], connect: &[u16]) -> zenoh::Config {
 }
 
 pub async fn instance(prefix: &str, id: &str, listen: u16, connect: &[u16]) -> (Arc<Service>, Transport) {
-    instance_with(Settings { prefix: prefix.into(), instance: Some(id.into()), ..Settings::default() }, listen, connect).await
+    instance_with(Settings { prefix: prefix.into(), instance: Some(id.into()), ..Settings::default() }, listen, connect)
+        .await
 }
 
 /// An in-process instance with the given transport settings.
@@ -75,7 +76,8 @@ pub async fn querier(s: &Session, key: &str) -> zenoh::query::Querier<'static> {
 /// One query: `Ok(reply payload)` or `Err(reply-error payload)`.
 pub async fn ask(q: &zenoh::query::Querier<'_>, payload: impl Into<Vec<u8>>) -> Result<String, String> {
     let replies = q.get().payload(payload.into()).await.unwrap();
-    let reply = tokio::time::timeout(WAIT, replies.recv_async()).await.expect("a reply in time").expect("one reply, not none");
+    let reply =
+        tokio::time::timeout(WAIT, replies.recv_async()).await.expect("a reply in time").expect("one reply, not none");
     match reply.result() {
         Ok(s) => Ok(s.payload().try_to_string().unwrap().into_owned()),
         Err(e) => Err(e.payload().try_to_string().unwrap().into_owned()),
@@ -124,7 +126,6 @@ pub fn as_received<T: serde::Serialize>(v: &T) -> Value {
 pub fn payload(s: &zenoh::sample::Sample) -> Value {
     serde_json::from_slice(&s.payload().to_bytes()).unwrap()
 }
-
 
 /// A child process killed (and reaped) when dropped.
 pub struct Killed(pub std::process::Child);

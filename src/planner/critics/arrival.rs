@@ -71,7 +71,8 @@ impl Arrival {
             // While lateral speed dies out the vehicle stays in TRC, at or below v_c.
             let settling = self.response.lateral_settling_time(v.vy);
             let held = capped_then_free(remaining, along, car.ax_max, vc, settling, car.vx_max);
-            let along_path = turning + held.max(least_time_ending(remaining, along, car.ax_max, car.vx_max, self.arrival_speed(goal)));
+            let along_path = turning
+                + held.max(least_time_ending(remaining, along, car.ax_max, car.vx_max, self.arrival_speed(goal)));
             // The circle is drawn over open ground: only where the path runs straight to the target.
             let in_sight = length <= 1.05 * goal.distance(s.x, s.y) + goal.radius;
             if in_sight { along_path.max(self.through_turn_circle(s, goal)) } else { along_path }
@@ -81,13 +82,25 @@ impl Arrival {
             let limits = |way: f64| {
                 let off = wrap_angle(way - s.heading);
                 let (c, l) = (off.cos(), off.sin().abs());
-                let forward_top = if c > 0.0 { vc / c } else if c < 0.0 { -car.vx_min / -c } else { f64::INFINITY };
+                let forward_top = if c > 0.0 {
+                    vc / c
+                } else if c < 0.0 {
+                    -car.vx_min / -c
+                } else {
+                    f64::INFINITY
+                };
                 let lateral_top = if l > 0.0 { car.vy_max / l } else { f64::INFINITY };
                 let accel = (car.ax_max / c.abs().max(1e-9)).min(car.ay_max / l.max(1e-9));
                 (forward_top.min(lateral_top), accel)
             };
             let Some((top, accel)) = self.walk(s, way, remaining, limits) else { return f64::INFINITY };
-            let time = least_time(remaining, along.min(top), accel, top).max(least_time_ending(remaining, along.min(top), accel, top, self.arrival_speed(goal)));
+            let time = least_time(remaining, along.min(top), accel, top).max(least_time_ending(
+                remaining,
+                along.min(top),
+                accel,
+                top,
+                self.arrival_speed(goal),
+            ));
             // Beyond that, the path bends in ways the next cycles will see: the rest at the speed
             // straight ahead.
             let beyond = (remaining - top * self.horizon).max(0.0);
@@ -260,7 +273,9 @@ impl Arrival {
         let all = [u, 0.5 * u, 0.25 * u, 0.125 * u, vc];
         // The transition speed is a candidate only above it.
         let speeds = if u > vc { &all[..] } else { &all[..4] };
-        let on_the_spot = u / car.ax_max + side.atan2(ahead).abs() / car.omega_max + least_time((distance - goal.radius).max(0.0), 0.0, car.ax_max, car.vx_max);
+        let on_the_spot = u / car.ax_max
+            + side.atan2(ahead).abs() / car.omega_max
+            + least_time((distance - goal.radius).max(0.0), 0.0, car.ax_max, car.vx_max);
         speeds.iter().fold(on_the_spot, |best, &speed| {
             let (arc, line) = arc_then_line(ahead, side, speed / self.response.turn_limit(speed), goal.radius);
             best.min((u - speed) / car.ax_max + arc / speed + least_time(line, speed, car.ax_max, car.vx_max))
@@ -316,8 +331,11 @@ pub fn capped_then_free(length: f64, u: f64, a: f64, cap: f64, capped: f64, top:
     }
     let u = u.min(cap);
     let ramp = (cap - u) / a;
-    let (covered, speed) =
-        if capped >= ramp { ((cap * cap - u * u) / (2.0 * a) + cap * (capped - ramp), cap) } else { (u * capped + 0.5 * a * capped * capped, u + a * capped) };
+    let (covered, speed) = if capped >= ramp {
+        ((cap * cap - u * u) / (2.0 * a) + cap * (capped - ramp), cap)
+    } else {
+        (u * capped + 0.5 * a * capped * capped, u + a * capped)
+    };
     if covered >= length { least_time(length, u, a, cap) } else { capped + least_time(length - covered, speed, a, top) }
 }
 
@@ -337,7 +355,9 @@ impl Critic for Arrival {
         let (elapsed, to_go) = match r.arrival {
             // Entering the disc faster than the target's room allows is not arriving: the excess
             // speed must be shed past it and the way back flown (twice the time to shed it).
-            Some(t) => (t, 2.0 * (r.end.velocity.vx - self.arrival_speed(cx.goal)).max(0.0) / self.response.vehicle.ax_max),
+            Some(t) => {
+                (t, 2.0 * (r.end.velocity.vx - self.arrival_speed(cx.goal)).max(0.0) / self.response.vehicle.ax_max)
+            }
             None if self.past_return(r, cx.goal) => return f64::NEG_INFINITY,
             None => (r.duration, self.time_to_go(&r.end, cx.goal)),
         };
@@ -372,7 +392,12 @@ impl Critic for Arrival {
     /// the target at its full rate (forest maps, non-holonomic).
     fn normalise(&self, values: &mut [f64], eligible: &[bool]) {
         let best_of = |only_eligible: bool| {
-            values.iter().zip(eligible).filter(|(_, e)| **e || !only_eligible).map(|(v, _)| *v).fold(f64::NEG_INFINITY, f64::max)
+            values
+                .iter()
+                .zip(eligible)
+                .filter(|(_, e)| **e || !only_eligible)
+                .map(|(v, _)| *v)
+                .fold(f64::NEG_INFINITY, f64::max)
         };
         let best = Some(best_of(true)).filter(|b| b.is_finite()).unwrap_or_else(|| best_of(false));
         for v in values {
@@ -419,7 +444,15 @@ mod tests {
         use crate::world::{Bounds, ClearanceField, World};
         // A robot whose lateral speed equals its forward one makes 2.1 m/s on a diagonal and
         // 1.5 m/s straight ahead; its target lies 200 m away on a diagonal, over open ground.
-        let v = Vehicle { vx_max: 3.0, vy_max: 1.5, ax_max: 1.5, ay_max: 1.5, transition_speed: 1.5, radius: 0.3, ..Vehicle::default() };
+        let v = Vehicle {
+            vx_max: 3.0,
+            vy_max: 1.5,
+            ax_max: 1.5,
+            ay_max: 1.5,
+            transition_speed: 1.5,
+            radius: 0.3,
+            ..Vehicle::default()
+        };
         let bounds = Bounds { min: [-10.0, -10.0], max: [160.0, 160.0] };
         let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
         let target = [141.42, 141.42];
@@ -431,7 +464,11 @@ mod tests {
         let remaining = 200.0 - 1.0;
         // Within the grid's error: the first 5 s of path at the diagonal's speed, the rest straight.
         let expected = 5.0 + (remaining - 5.0 * diagonal) / straight;
-        assert!(t > 0.95 * expected && t < 1.1 * expected, "{t} s against about {expected} s (all diagonal: {} s)", remaining / diagonal);
+        assert!(
+            t > 0.95 * expected && t < 1.1 * expected,
+            "{t} s against about {expected} s (all diagonal: {} s)",
+            remaining / diagonal
+        );
     }
 
     #[test]
@@ -442,7 +479,15 @@ mod tests {
         // A large vehicle with little lateral speed (4 m/s against 15 m/s straight ahead) whose
         // target lies 200 m away, 60 degrees off its heading, over open ground: 4.6 m/s along
         // that direction.
-        let v = Vehicle { vx_max: 35.0, vy_max: 4.0, ax_max: 3.0, ay_max: 2.0, transition_speed: 15.0, radius: 4.0, ..Vehicle::default() };
+        let v = Vehicle {
+            vx_max: 35.0,
+            vy_max: 4.0,
+            ax_max: 3.0,
+            ay_max: 2.0,
+            transition_speed: 15.0,
+            radius: 4.0,
+            ..Vehicle::default()
+        };
         let bounds = Bounds { min: [-20.0, -20.0], max: [200.0, 200.0] };
         let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.5, 1_000_000);
         let (sin, cos) = 60f64.to_radians().sin_cos();
@@ -455,7 +500,11 @@ mod tests {
         // Within the grid's error: one horizon's flight of the path at its present direction's
         // speed, the rest at the speed straight ahead.
         let expected = least_time(remaining, 0.0, accel, top) + (remaining - 5.0 * top) * (1.0 / 15.0 - 1.0 / top);
-        assert!(t > 0.9 * expected && t < 1.1 * expected, "{t} s against about {expected} s (all at {top:.2} m/s: {} s)", remaining / top);
+        assert!(
+            t > 0.9 * expected && t < 1.1 * expected,
+            "{t} s against about {expected} s (all at {top:.2} m/s: {} s)",
+            remaining / top
+        );
     }
 
     #[test]
@@ -466,9 +515,20 @@ mod tests {
         // A tiny heading-held vehicle (3 m/s sideways, 1.5 m/s straight ahead) pointing at the end
         // face of a wall across its way (x = 10..12, y below 0); its target lies beyond the wall.
         // Its path runs 2.5 m sideways round the wall's end, then straight ahead.
-        let v = Vehicle { vx_max: 3.0, vy_max: 3.0, ax_max: 3.0, ay_max: 3.0, omega_max: 3.0, omega_dot_max: 6.0, transition_speed: 1.5, radius: 0.12, ..Vehicle::default() };
+        let v = Vehicle {
+            vx_max: 3.0,
+            vy_max: 3.0,
+            ax_max: 3.0,
+            ay_max: 3.0,
+            omega_max: 3.0,
+            omega_dot_max: 6.0,
+            transition_speed: 1.5,
+            radius: 0.12,
+            ..Vehicle::default()
+        };
         let bounds = Bounds { min: [-5.0, -45.0], max: [60.0, 20.0] };
-        let wall = Obstacle::new(ObstacleShape::Rectangle { center: [11.0, -20.0], size: [2.0, 40.0], rotation: 0.0 }).unwrap();
+        let wall = Obstacle::new(ObstacleShape::Rectangle { center: [11.0, -20.0], size: [2.0, 40.0], rotation: 0.0 })
+            .unwrap();
         let field = ClearanceField::build(&World::new(vec![wall], Some(bounds)), 5.0, 0.05, 10_000_000);
         let target = [50.0, -2.0];
         let nav = CostToGo::build(&field, &bounds, target, v.reach(), 0.0, 0.08, 10_000_000);
@@ -492,9 +552,19 @@ mod tests {
         // 58 m ahead. Charged the first
         // stretch's acceleration for the whole path, the long way round looked sooner and the
         // vehicle alternated sides at the wall's face for good (random vehicle 7703, wall maps).
-        let v = Vehicle { vx_max: 33.8, vx_min: -5.3, vy_max: 13.0, ax_max: 1.38, ay_max: 2.84, transition_speed: 17.7, radius: 1.41, ..Vehicle::default() };
+        let v = Vehicle {
+            vx_max: 33.8,
+            vx_min: -5.3,
+            vy_max: 13.0,
+            ax_max: 1.38,
+            ay_max: 2.84,
+            transition_speed: 17.7,
+            radius: 1.41,
+            ..Vehicle::default()
+        };
         let bounds = Bounds { min: [-10.0, -60.0], max: [80.0, 60.0] };
-        let wall = Obstacle::new(ObstacleShape::Rectangle { center: [20.0, -3.35], size: [3.0, 19.3], rotation: 0.0 }).unwrap();
+        let wall = Obstacle::new(ObstacleShape::Rectangle { center: [20.0, -3.35], size: [3.0, 19.3], rotation: 0.0 })
+            .unwrap();
         let field = ClearanceField::build(&World::new(vec![wall], Some(bounds)), 10.0, 0.25, 10_000_000);
         let target = [60.0, 9.3];
         let nav = CostToGo::build(&field, &bounds, target, v.reach(), 0.0, 0.5, 10_000_000);
@@ -519,7 +589,8 @@ mod tests {
         let bounds = Bounds { min: [-20.0, -20.0], max: [120.0, 20.0] };
         let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
         let nav = CostToGo::build(&field, &bounds, goal.position, vehicle.reach(), 0.0, 1.0, 1_000_000);
-        let mut arrival = Arrival::new(Arc::new(nav), Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated), true, 5.0);
+        let mut arrival =
+            Arrival::new(Arc::new(nav), Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated), true, 5.0);
         let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 100.0 };
         arrival.prepare(&cx);
         let full = rollout_ending_at(0.0, 0.0, 0.0);
@@ -596,7 +667,9 @@ mod tests {
         let nav = CostToGo::build(&field, &bounds, [100.0, 0.0], v.reach(), 0.0, 1.0, 1_000_000);
         let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), true, 5.0);
         let goal = Goal { position: [100.0, 0.0], radius: 1.0 };
-        let at = |vx: f64| arrival.time_to_go(&State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(vx, 0.0, 0.0) }, &goal);
+        let at = |vx: f64| {
+            arrival.time_to_go(&State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(vx, 0.0, 0.0) }, &goal)
+        };
         // Backing off at 2 m/s costs at least the 0.5 s it takes to stop (at 4 m/s^2).
         assert!(at(-2.0) >= at(0.0) + 2.0 / v.ax_max - 1e-9, "{} s backing off, {} s at rest", at(-2.0), at(0.0));
     }
@@ -614,7 +687,8 @@ mod tests {
         let bounds = Bounds { min: [-80.0, -20.0], max: [20.0, 20.0] };
         let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
         let nav = CostToGo::build(&field, &bounds, goal.position, vehicle.reach(), 0.0, 1.0, 1_000_000);
-        let mut arrival = Arrival::new(Arc::new(nav), Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated), false, 5.0);
+        let mut arrival =
+            Arrival::new(Arc::new(nav), Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated), false, 5.0);
         assert!(arrival.time_to_go(&state, &goal).is_infinite());
         let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 60.0 };
         arrival.prepare(&cx);

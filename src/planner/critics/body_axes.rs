@@ -35,7 +35,11 @@ impl Axis {
         let change = to - self.speed;
         let ramp = change.abs() / self.acceleration;
         let a = change.signum() * self.acceleration;
-        if t <= ramp { self.speed * t + 0.5 * a * t * t } else { self.speed * ramp + 0.5 * a * ramp * ramp + to * (t - ramp) }
+        if t <= ramp {
+            self.speed * t + 0.5 * a * t * t
+        } else {
+            self.speed * ramp + 0.5 * a * ramp * ramp + to * (t - ramp)
+        }
     }
 
     /// Can the axis be within its tolerance of the offset at time `t`? Its reachable positions
@@ -43,7 +47,8 @@ impl Axis {
     /// either speed limit.
     fn reaches_at(&self, t: f64) -> bool {
         let t = t + self.head_start;
-        self.driven(self.lowest, t) <= self.offset + self.tolerance && self.driven(self.highest, t) >= self.offset - self.tolerance
+        self.driven(self.lowest, t) <= self.offset + self.tolerance
+            && self.driven(self.highest, t) >= self.offset - self.tolerance
     }
 }
 
@@ -53,7 +58,8 @@ const SAMPLES: f64 = 32.0;
 impl Axis {
     /// When driving to either speed limit has ended (s): past it each reach changes linearly.
     fn settled(&self) -> f64 {
-        ((self.speed - self.lowest).abs().max((self.speed - self.highest).abs()) / self.acceleration - self.head_start).max(0.0)
+        ((self.speed - self.lowest).abs().max((self.speed - self.highest).abs()) / self.acceleration - self.head_start)
+            .max(0.0)
     }
 
     /// The earliest time from `t0` (at or past `settled`) at which the axis reaches its offset: past
@@ -63,8 +69,20 @@ impl Axis {
         let t0 = t0 + self.head_start;
         let (near, far) = (self.driven(self.lowest, t0), self.driven(self.highest, t0));
         let (lo, hi) = (self.offset - self.tolerance, self.offset + self.tolerance);
-        let far_enough = if far >= lo { t0 } else if self.highest > 0.0 { t0 + (lo - far) / self.highest } else { f64::INFINITY };
-        let near_enough = if near <= hi { t0 } else if self.lowest < 0.0 { t0 + (near - hi) / -self.lowest } else { f64::INFINITY };
+        let far_enough = if far >= lo {
+            t0
+        } else if self.highest > 0.0 {
+            t0 + (lo - far) / self.highest
+        } else {
+            f64::INFINITY
+        };
+        let near_enough = if near <= hi {
+            t0
+        } else if self.lowest < 0.0 {
+            t0 + (near - hi) / -self.lowest
+        } else {
+            f64::INFINITY
+        };
         far_enough.max(near_enough) - self.head_start
     }
 }

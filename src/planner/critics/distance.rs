@@ -111,7 +111,8 @@ mod tests {
         let mut term = EscapeClearance::new(4.0, Some(nav));
         term.prepare(&cx);
         move |clearance| {
-            let cx = CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 40.0 };
+            let cx =
+                CycleContext { state: &state, goal: &goal, vehicle: &vehicle, horizon: 5.0, distance_to_goal: 40.0 };
             let mut r = rollout_ending_at(0.0, 0.0, 0.0);
             r.escape_clearance = clearance;
             term.score(&cx, &r)

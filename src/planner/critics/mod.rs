@@ -68,6 +68,19 @@ pub(crate) mod tests {
 
     pub fn rollout_ending_at(x: f64, y: f64, heading: f64) -> Rollout {
         let end = State { x, y, heading, velocity: Velocity::ZERO };
-        Rollout { command: Velocity::ZERO, end, duration: 5.0, first: Pose::new(end), first_clear: true, min_clearance: 10.0, escape_clearance: 10.0, arrival: None, proximity: 0.0, straightened: false, cut: false, halfway: None }
+        Rollout {
+            command: Velocity::ZERO,
+            end,
+            duration: 5.0,
+            first: Pose::new(end),
+            first_clear: true,
+            min_clearance: 10.0,
+            escape_clearance: 10.0,
+            arrival: None,
+            proximity: 0.0,
+            straightened: false,
+            cut: false,
+            halfway: None,
+        }
     }
 }

@@ -17,13 +17,17 @@ pub fn arc_then_line(ahead: f64, side: f64, radius: f64, tolerance: f64) -> (f64
         let (dx, dy) = (ahead, side - centre);
         let dc = dx.hypot(dy);
         // Angle of the vehicle as seen from the centre, and the direction of travel round it.
-        let (start, turn) = if centre > 0.0 { (-std::f64::consts::FRAC_PI_2, 1.0) } else { (std::f64::consts::FRAC_PI_2, -1.0) };
+        let (start, turn) =
+            if centre > 0.0 { (-std::f64::consts::FRAC_PI_2, 1.0) } else { (std::f64::consts::FRAC_PI_2, -1.0) };
         let toward = dy.atan2(dx);
         let (angle, line) = if dc >= radius {
             // Leave the circle on the tangent that runs through the point.
             let spread = (radius / dc).clamp(-1.0, 1.0).acos();
             let exit = toward - turn * spread;
-            ((turn * (exit - start)).rem_euclid(std::f64::consts::TAU), ((dc * dc - radius * radius).max(0.0).sqrt() - tolerance).max(0.0))
+            (
+                (turn * (exit - start)).rem_euclid(std::f64::consts::TAU),
+                ((dc * dc - radius * radius).max(0.0).sqrt() - tolerance).max(0.0),
+            )
         } else if radius - dc <= tolerance {
             // The circle itself passes within the tolerance: fly round to its nearest point.
             ((turn * (toward - start)).rem_euclid(std::f64::consts::TAU), 0.0)
@@ -65,9 +69,15 @@ mod tests {
 
     #[test]
     fn every_path_ends_at_the_point() {
-        for &(a, s) in &[(-100.0, 0.0), (-100.0, 3.0), (5.0, 40.0), (-20.0, -7.0), (60.0, 60.0), (1.0, 19.0), (0.0, 10.0)] {
+        for &(a, s) in
+            &[(-100.0, 0.0), (-100.0, 3.0), (5.0, 40.0), (-20.0, -7.0), (60.0, 60.0), (1.0, 19.0), (0.0, 10.0)]
+        {
             for &(r, tol) in &[(10.0, 0.0), (10.0, 2.0), (3.0, 0.5)] {
-                assert!(lands(a, s, r, tol), "({a}, {s}) radius {r} tolerance {tol}: {:?}", arc_then_line(a, s, r, tol));
+                assert!(
+                    lands(a, s, r, tol),
+                    "({a}, {s}) radius {r} tolerance {tol}: {:?}",
+                    arc_then_line(a, s, r, tol)
+                );
             }
         }
     }

@@ -6,8 +6,8 @@ use crate::api::{ApiError, PlanReply, StateSpec, WorldSpec};
 use crate::planner::PlannerParams;
 use crate::rollout::Goal;
 use crate::server::intents;
-use crate::world::Announced;
 use crate::vehicle::Vehicle;
+use crate::world::Announced;
 
 /// The payload of `<prefix>/vehicle/<id>/state`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -44,7 +44,11 @@ pub struct StateMessage {
 impl StateMessage {
     /// Whether the message sets any part of the vehicle's context.
     pub fn sets_context(&self) -> bool {
-        self.goal.is_some() || self.world.is_some() || self.sensed.is_some() || self.vehicle.is_some() || self.planner.is_some()
+        self.goal.is_some()
+            || self.world.is_some()
+            || self.sensed.is_some()
+            || self.vehicle.is_some()
+            || self.planner.is_some()
     }
 }
 
@@ -114,6 +118,13 @@ pub fn world_bytes(w: &WorldSpec) -> usize {
             _ => 0,
         })
         .sum();
-    let cells: usize = w.obstacles.iter().map(|o| if let ObstacleShape::OccupancyGrid { data, .. } = &o.shape { data.0.len() } else { 0 }).sum();
-    std::mem::size_of::<WorldSpec>() + w.obstacles.len() * std::mem::size_of::<crate::api::ObstacleSpec>() + vertices * std::mem::size_of::<[f64; 2]>() + cells
+    let cells: usize = w
+        .obstacles
+        .iter()
+        .map(|o| if let ObstacleShape::OccupancyGrid { data, .. } = &o.shape { data.0.len() } else { 0 })
+        .sum();
+    std::mem::size_of::<WorldSpec>()
+        + w.obstacles.len() * std::mem::size_of::<crate::api::ObstacleSpec>()
+        + vertices * std::mem::size_of::<[f64; 2]>()
+        + cells
 }

@@ -24,8 +24,8 @@ use zenoh::sample::SampleKind;
 
 use super::Service;
 use crate::api::{ApiError, Code};
-pub use shard::Membership;
 pub use messages::{CommandMessage, IntentMessage, StateMessage};
+pub use shard::Membership;
 pub use stream::StreamStats;
 
 /// What the transport needs besides zenoh's own configuration.
@@ -75,12 +75,16 @@ pub fn config(file: Option<&Path>, listen: &[String], connect: &[String]) -> Res
             .map_err(|e| ApiError::invalid("--zenoh-config", format!("cannot load {}: {e}", f.display())))?,
         None => closed(),
     };
-    for (key, flag, eps) in [("listen/endpoints", "--zenoh-listen", listen), ("connect/endpoints", "--zenoh-connect", connect)] {
+    for (key, flag, eps) in
+        [("listen/endpoints", "--zenoh-listen", listen), ("connect/endpoints", "--zenoh-connect", connect)]
+    {
         if eps.is_empty() {
             continue;
         }
         let json = serde_json::to_string(eps).expect("strings serialise");
-        config.insert_json5(key, &json).map_err(|e| ApiError::invalid(flag, format!("bad endpoint in {eps:?}: {e}")))?;
+        config
+            .insert_json5(key, &json)
+            .map_err(|e| ApiError::invalid(flag, format!("bad endpoint in {eps:?}: {e}")))?;
     }
     Ok(config)
 }
@@ -88,7 +92,9 @@ pub fn config(file: Option<&Path>, listen: &[String], connect: &[String]) -> Res
 /// Peer mode on loopback, no multicast scouting: reachable from this machine only.
 fn closed() -> zenoh::Config {
     let mut c = zenoh::Config::default();
-    for (key, value) in [("mode", r#""peer""#), ("listen/endpoints", r#"["tcp/127.0.0.1:0"]"#), ("scouting/multicast/enabled", "false")] {
+    for (key, value) in
+        [("mode", r#""peer""#), ("listen/endpoints", r#"["tcp/127.0.0.1:0"]"#), ("scouting/multicast/enabled", "false")]
+    {
         c.insert_json5(key, value).expect("a fixed, valid setting");
     }
     c
@@ -103,7 +109,10 @@ mod tests {
         let c = config(None, &[], &[]).unwrap();
         assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
         let listen = c.get_json("listen/endpoints").unwrap();
-        assert!(listen.contains("tcp/127.0.0.1:0") && !listen.contains("0.0.0.0") && !listen.contains("[::]"), "{listen}");
+        assert!(
+            listen.contains("tcp/127.0.0.1:0") && !listen.contains("0.0.0.0") && !listen.contains("[::]"),
+            "{listen}"
+        );
         // An endpoint given on the command line is the operator opening up, and wins.
         let c = config(None, &["tcp/0.0.0.0:7447".into()], &[]).unwrap();
         assert!(c.get_json("listen/endpoints").unwrap().contains("0.0.0.0:7447"));
@@ -125,7 +134,10 @@ fn check_key_part(what: &str, s: &str, allow_slash: bool) -> Result<(), ApiError
         || s.chars().any(|c| matches!(c, '*' | '$' | '#' | '?') || (c == '/' && !allow_slash));
     if bad {
         let shape = if allow_slash { "non-empty chunks separated by /" } else { "one non-empty chunk" };
-        return Err(ApiError::invalid(what, format!("`{s}` is not a usable key-expression part: {shape}, without * $ # ?")));
+        return Err(ApiError::invalid(
+            what,
+            format!("`{s}` is not a usable key-expression part: {shape}, without * $ # ?"),
+        ));
     }
     Ok(())
 }
@@ -201,8 +213,10 @@ pub async fn start_on(svc: Arc<Service>, session: Session, settings: Settings) -
         }));
     }
 
-    tasks.extend(queryables::declare(&session, &svc, &prefix, &instance).await.map_err(zerr("declare the queryables"))?);
-    let (streams, stream_tasks) = stream::start(&session, &svc, &settings, members.clone()).await.map_err(zerr("subscribe to vehicle states"))?;
+    tasks
+        .extend(queryables::declare(&session, &svc, &prefix, &instance).await.map_err(zerr("declare the queryables"))?);
+    let (streams, stream_tasks) =
+        stream::start(&session, &svc, &settings, members.clone()).await.map_err(zerr("subscribe to vehicle states"))?;
     tasks.extend(stream_tasks);
 
     tracing::info!(%prefix, %instance, zid = %session.zid(), "zenoh transport up");

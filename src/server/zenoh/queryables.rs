@@ -39,7 +39,12 @@ impl Route {
 
 /// Declare the six queryables; each gets a task that hands every query to a task of its own, so a
 /// long simulation never holds up a plan.
-pub async fn declare(session: &Session, svc: &Arc<Service>, prefix: &str, instance: &str) -> zenoh::Result<Vec<JoinHandle<()>>> {
+pub async fn declare(
+    session: &Session,
+    svc: &Arc<Service>,
+    prefix: &str,
+    instance: &str,
+) -> zenoh::Result<Vec<JoinHandle<()>>> {
     let mut tasks = Vec::new();
     let keys = [
         (format!("{prefix}/plan"), Route::Plan),
@@ -69,7 +74,8 @@ async fn answer(svc: Arc<Service>, route: Route, key: KeyExpr<'static>, query: Q
     // The size is checked before the payload is copied out of zenoh's buffers (a fragmented
     // payload is gathered into one allocation by `to_bytes`).
     let too_large = query.payload().is_some_and(|p| p.len() > svc.config.max_body_bytes);
-    let body = if too_large { Vec::new() } else { query.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default() };
+    let body =
+        if too_large { Vec::new() } else { query.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default() };
     let result = if too_large {
         Err(ApiError::too_large("body", "the request body is over the size cap"))
     } else {
@@ -96,12 +102,18 @@ async fn plan(svc: &Arc<Service>, body: &[u8]) -> Result<String, ApiError> {
     let req: PlanRequest = parse(body)?;
     let job = crate::server::plan_job(&svc.config, req)?;
     // Serialised on the worker too: a reply can be large (`evaluation`, long trajectories).
-    svc.run(Lane::Plan, Source::Zenoh, "zenoh/plan", move |engine, cancel, waited| job(engine, cancel, waited).map(|r| to_json(&r))).await
+    svc.run(Lane::Plan, Source::Zenoh, "zenoh/plan", move |engine, cancel, waited| {
+        job(engine, cancel, waited).map(|r| to_json(&r))
+    })
+    .await
 }
 
 async fn simulate(svc: &Arc<Service>, body: &[u8]) -> Result<String, ApiError> {
     let req: SimulateRequest = parse(body)?;
-    svc.run(Lane::Flight, Source::Zenoh, "zenoh/simulate", move |engine, cancel, _| engine.simulate(&req, Some(cancel)).map(|r| to_json(&r))).await
+    svc.run(Lane::Flight, Source::Zenoh, "zenoh/simulate", move |engine, cancel, _| {
+        engine.simulate(&req, Some(cancel)).map(|r| to_json(&r))
+    })
+    .await
 }
 
 fn to_json<T: serde::Serialize>(v: &T) -> String {
@@ -110,5 +122,8 @@ fn to_json<T: serde::Serialize>(v: &T) -> String {
 
 async fn fleet(svc: &Arc<Service>, body: &[u8]) -> Result<String, ApiError> {
     let req: FleetRequest = parse(body)?;
-    svc.run(Lane::Flight, Source::Zenoh, "zenoh/fleet", move |engine, cancel, _| engine.fleet(&req, Some(cancel)).map(|r| to_json(&r))).await
+    svc.run(Lane::Flight, Source::Zenoh, "zenoh/fleet", move |engine, cancel, _| {
+        engine.fleet(&req, Some(cancel)).map(|r| to_json(&r))
+    })
+    .await
 }

@@ -20,7 +20,12 @@ pub struct Membership {
 
 impl Membership {
     pub fn new(me: &str) -> Self {
-        Membership { me: me.to_string(), live: RwLock::new(BTreeSet::from([me.to_string()])), changed: Mutex::new(None), epoch: AtomicU64::new(0) }
+        Membership {
+            me: me.to_string(),
+            live: RwLock::new(BTreeSet::from([me.to_string()])),
+            changed: Mutex::new(None),
+            epoch: AtomicU64::new(0),
+        }
     }
 
     pub fn me(&self) -> &str {
@@ -79,7 +84,11 @@ impl Membership {
 /// Highest-random-weight choice; ties (astronomically unlikely) go to the smaller id so that every
 /// instance agrees.
 pub fn owner<'a>(instances: impl IntoIterator<Item = &'a str>, vehicle: &str) -> Option<&'a str> {
-    instances.into_iter().map(|i| (weight(i, vehicle), i)).max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(a.1))).map(|(_, i)| i)
+    instances
+        .into_iter()
+        .map(|i| (weight(i, vehicle), i))
+        .max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(a.1)))
+        .map(|(_, i)| i)
 }
 
 /// A hash that is the same in every build and on every machine (std's hashers promise neither):

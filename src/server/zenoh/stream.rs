@@ -26,9 +26,9 @@ use super::{Membership, Settings};
 use crate::api::{ApiError, PlanReply, PlanRequest, StateSpec, parse};
 use crate::server::Service;
 use crate::server::intents::{self, Board};
-use crate::world::Announced;
 use crate::server::pool::{Lane, Source};
 use crate::server::vehicles::{self, Bounds, Filed, Job, Store};
+use crate::world::Announced;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct StreamStats {
@@ -105,9 +105,19 @@ struct Answered {
 
 /// Subscribe to every vehicle's states and commands, start the intake thread that files them and
 /// the sweeper that forgets quiet vehicles.
-pub async fn start(session: &Session, svc: &Arc<Service>, settings: &Settings, members: Arc<Membership>) -> zenoh::Result<(Arc<Streams>, Vec<JoinHandle<()>>)> {
+pub async fn start(
+    session: &Session,
+    svc: &Arc<Service>,
+    settings: &Settings,
+    members: Arc<Membership>,
+) -> zenoh::Result<(Arc<Streams>, Vec<JoinHandle<()>>)> {
     let prefix = settings.prefix.clone();
-    let bounds = Bounds { max_vehicles: settings.max_vehicles, ttl: settings.vehicle_ttl, max_age: settings.max_age, context_bytes: settings.context_bytes };
+    let bounds = Bounds {
+        max_vehicles: settings.max_vehicles,
+        ttl: settings.vehicle_ttl,
+        max_age: settings.max_age,
+        context_bytes: settings.context_bytes,
+    };
     let streams = Arc::new(Streams {
         svc: svc.clone(),
         session: session.clone(),
@@ -259,7 +269,13 @@ impl Streams {
             }
             if let Some(sensed) = &msg.sensed {
                 if let Some(i) = sensed.iter().position(|o| !o.shape.is_sensed()) {
-                    return refuse(ApiError::invalid(format!("sensed.{i}"), "takes occupancy grids, scans and point sets only: drawn shapes go in `world`"), seq);
+                    return refuse(
+                        ApiError::invalid(
+                            format!("sensed.{i}"),
+                            "takes occupancy grids, scans and point sets only: drawn shapes go in `world`",
+                        ),
+                        seq,
+                    );
                 }
                 let update = crate::api::WorldSpec { obstacles: sensed.clone(), bounds: None };
                 if let Err(e) = self.svc.engine.check_context(&vehicle, &planner, Some(&update)) {
@@ -301,7 +317,9 @@ impl Streams {
         if sample.payload().len() > self.svc.config.max_body_bytes {
             return;
         }
-        let Ok(Answered { seq: Some(seq), instance }) = serde_json::from_slice(&sample.payload().to_bytes()) else { return };
+        let Ok(Answered { seq: Some(seq), instance }) = serde_json::from_slice(&sample.payload().to_bytes()) else {
+            return;
+        };
         if instance != self.members.me() {
             self.store().heard_answer(id, seq);
         }
@@ -381,7 +399,16 @@ impl Streams {
                         .run(Lane::Plan, Source::Zenoh, "zenoh/stream", move |engine, _, waited| {
                             // The world is copied here, on the worker, not on the runtime.
                             let near = others.iter().map(|i| i.on_clock(t)).collect();
-                            let req = PlanRequest { vehicle: cx.vehicle, planner: cx.planner, world: (*cx.world).clone(), state, goal: cx.goal, evaluation: false, stamp, deadline: None };
+                            let req = PlanRequest {
+                                vehicle: cx.vehicle,
+                                planner: cx.planner,
+                                world: (*cx.world).clone(),
+                                state,
+                                goal: cx.goal,
+                                evaluation: false,
+                                stamp,
+                                deadline: None,
+                            };
                             let (mut reply, path) = engine.plan_among(&req, near)?;
                             reply.computed_at = crate::server::unix_now();
                             reply.queued = Some(waited.as_secs_f64());
@@ -425,7 +452,8 @@ impl Streams {
     }
 
     async fn publish_command(&self, id: &str, reply: &PlanReply, seq: Option<u64>, context: Option<u64>) {
-        let body = serde_json::to_string(&CommandMessage { reply, seq, context, instance: self.members.me() }).expect("command serialises");
+        let body = serde_json::to_string(&CommandMessage { reply, seq, context, instance: self.members.me() })
+            .expect("command serialises");
         self.svc.metrics.request("zenoh/stream", 200);
         self.planned.fetch_add(1, Ordering::Relaxed);
         let key = format!("{}/vehicle/{id}/command", self.prefix);
@@ -436,9 +464,21 @@ impl Streams {
 
     async fn publish_intent(&self, id: &str, intent: Announced, seq: Option<u64>) {
         let path = intent.points.iter().map(|&(x, y)| [x, y]).collect();
-        let msg = IntentMessage { stamp: intent.t_start, dt: intent.dt, radius: intent.radius, path, seq, instance: Some(self.members.me().to_string()) };
+        let msg = IntentMessage {
+            stamp: intent.t_start,
+            dt: intent.dt,
+            radius: intent.radius,
+            path,
+            seq,
+            instance: Some(self.members.me().to_string()),
+        };
         let key = format!("{}/vehicle/{id}/intent", self.prefix);
-        if let Err(e) = self.session.put(&key, serde_json::to_string(&msg).expect("intent serialises")).encoding(Encoding::APPLICATION_JSON).await {
+        if let Err(e) = self
+            .session
+            .put(&key, serde_json::to_string(&msg).expect("intent serialises"))
+            .encoding(Encoding::APPLICATION_JSON)
+            .await
+        {
             tracing::warn!(%key, "zenoh: cannot publish: {e}");
         }
     }
@@ -448,7 +488,8 @@ impl Streams {
         self.svc.metrics.request("zenoh/stream", e.status());
         self.errors.fetch_add(1, Ordering::Relaxed);
         tracing::info!(vehicle = id, ?seq, "state refused: {e}");
-        let body = serde_json::to_string(&ErrorMessage { error: e, seq, instance: self.members.me() }).expect("error serialises");
+        let body = serde_json::to_string(&ErrorMessage { error: e, seq, instance: self.members.me() })
+            .expect("error serialises");
         let key = format!("{}/vehicle/{id}/error", self.prefix);
         let session = self.session.clone();
         tokio::spawn(async move {
