@@ -78,10 +78,10 @@ fn mutate(mut v: Value, picks: &[(prop::sample::Index, Value, bool)]) -> Value {
                     m.remove(last);
                 }
                 Some(Value::Array(a)) => {
-                    if let Ok(i) = last.parse::<usize>() {
-                        if i < a.len() {
-                            a.remove(i);
-                        }
+                    if let Ok(i) = last.parse::<usize>()
+                        && i < a.len()
+                    {
+                        a.remove(i);
                     }
                 }
                 _ => {}

@@ -1,5 +1,5 @@
 //! Soak: the real `hdwa serve` under mixed HTTP and zenoh load for `HDWA_SOAK_SECS` seconds (60 by
-//! default; `.ci/run` runs 600), every loop closed (each client waits for its answer before the
+//! default; `.ci/run` runs 180), every loop closed (each client waits for its answer before the
 //! next request). Asserted: every answer is the expected one, and neither the server's resident
 //! memory nor the p99 latency of /v1/plan grows from the early part of the run to the late part.
 //!
@@ -83,7 +83,7 @@ async fn hours_in_minutes_memory_and_latency_stay_flat() {
             let bad = json!({"planner": {"dt": -1}, "state": {"position": [0, 0]}});
             let mut i = 0u64;
             while !stop.load(Ordering::Relaxed) {
-                let (body, want) = if i % 2 == 0 { (&sim, 200) } else { (&bad, 400) };
+                let (body, want) = if i.is_multiple_of(2) { (&sim, 200) } else { (&bad, 400) };
                 let r = http.post(format!("{base}/v1/simulate")).json(body).send().await;
                 if !matches!(&r, Ok(r) if r.status() == want) {
                     fail.fetch_add(1, Ordering::Relaxed);

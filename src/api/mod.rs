@@ -195,10 +195,10 @@ impl Engine {
     /// What of a plan request the service checks before it queues the plan: its `stamp` and its
     /// `deadline` (a number of seconds, at most the service's own deadline `cap`).
     pub fn check_timing(req: &PlanRequest, cap: f64) -> Result<f64, ApiError> {
-        if let Some(stamp) = req.stamp {
-            if !stamp.is_finite() || stamp < 0.0 {
-                return Err(ApiError::invalid("stamp", "must be seconds since the Unix epoch, 0 or more"));
-            }
+        if let Some(stamp) = req.stamp
+            && (!stamp.is_finite() || stamp < 0.0)
+        {
+            return Err(ApiError::invalid("stamp", "must be seconds since the Unix epoch, 0 or more"));
         }
         if let Some(d) = req.deadline {
             // Under the shortest control period the service plans for, a deadline would refuse

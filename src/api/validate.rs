@@ -310,16 +310,16 @@ pub fn world(w: &WorldSpec, limits: &Limits) -> Check {
                         format!("the grid reaches {far:?}, beyond {MAX_MAGNITUDE:e} m"),
                     )
                 })?;
-                if let Some(b) = &w.bounds {
-                    if origin[0] < b.min[0] || origin[1] < b.min[1] || far[0] > b.max[0] || far[1] > b.max[1] {
-                        return Err(ApiError::invalid(
-                            f,
-                            format!(
-                                "the grid covers {origin:?} to {far:?}, which overflows world.bounds ({:?} to {:?}): crop the grid or widen the bounds",
-                                b.min, b.max
-                            ),
-                        ));
-                    }
+                if let Some(b) = &w.bounds
+                    && (origin[0] < b.min[0] || origin[1] < b.min[1] || far[0] > b.max[0] || far[1] > b.max[1])
+                {
+                    return Err(ApiError::invalid(
+                        f,
+                        format!(
+                            "the grid covers {origin:?} to {far:?}, which overflows world.bounds ({:?} to {:?}): crop the grid or widen the bounds",
+                            b.min, b.max
+                        ),
+                    ));
                 }
             }
             ObstacleShape::Scan { origin, heading, angle_min, angle_increment, ranges, range_min, range_max } => {

@@ -264,6 +264,7 @@ fn can_stop_at(memo: &mut [Option<bool>], setup: &RolloutSetup, rollouts: &[(Rol
 /// Roll out `commands` and append them to the cycle's rollouts with their eligibility: each held
 /// for the horizon, then (where the objective asks for it) each straightening out after its
 /// hold, each pass in the candidates' order so that the fan's (vx, vy) tables are shared.
+#[allow(clippy::too_many_arguments)]
 fn roll_out(
     setup: &RolloutSetup,
     fan: &mut Fan,

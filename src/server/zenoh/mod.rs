@@ -100,25 +100,6 @@ fn closed() -> zenoh::Config {
     c
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn without_a_file_the_session_is_closed_to_the_network() {
-        let c = config(None, &[], &[]).unwrap();
-        assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
-        let listen = c.get_json("listen/endpoints").unwrap();
-        assert!(
-            listen.contains("tcp/127.0.0.1:0") && !listen.contains("0.0.0.0") && !listen.contains("[::]"),
-            "{listen}"
-        );
-        // An endpoint given on the command line is the operator opening up, and wins.
-        let c = config(None, &["tcp/0.0.0.0:7447".into()], &[]).unwrap();
-        assert!(c.get_json("listen/endpoints").unwrap().contains("0.0.0.0:7447"));
-    }
-}
-
 /// Whether a liveliness token on `key` answers a query now.
 async fn still_live(session: &Session, key: &str) -> bool {
     let Ok(replies) = session.liveliness().get(key).timeout(Duration::from_millis(500)).await else { return false };
@@ -260,5 +241,24 @@ impl Drop for Transport {
         for t in &self.tasks {
             t.abort();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn without_a_file_the_session_is_closed_to_the_network() {
+        let c = config(None, &[], &[]).unwrap();
+        assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
+        let listen = c.get_json("listen/endpoints").unwrap();
+        assert!(
+            listen.contains("tcp/127.0.0.1:0") && !listen.contains("0.0.0.0") && !listen.contains("[::]"),
+            "{listen}"
+        );
+        // An endpoint given on the command line is the operator opening up, and wins.
+        let c = config(None, &["tcp/0.0.0.0:7447".into()], &[]).unwrap();
+        assert!(c.get_json("listen/endpoints").unwrap().contains("0.0.0.0:7447"));
     }
 }
