@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Scale-out through a zenoh router (run by .ci/run; needs zenohd, `cargo install zenohd`):
+# Scale-out through a zenoh router (run by .ci/run; needs zenohd: `cargo build -p zenohd` builds
+# target/debug/zenohd, or `cargo install zenohd`):
 # zenohd on loopback, two `hdwa serve` instances connected to it, three ground stations flying the
 # aligned scenario side by side through it. Each vehicle is planned by the instance its id hashes
 # to, among the others.
