@@ -5,6 +5,7 @@
   python3 docs/regenerate_maps.py bench   # runs `cargo bench --bench maps`, reads criterion's medians
   python3 docs/regenerate_maps.py bench-table   # the same table from criterion's last run
   python3 docs/regenerate_maps.py suite   # runs `hdwa suite --family barn` with the sensor on and off
+                                          # (seeds 1, 2, 3; HDWA_SEEDS=1,7 picks others)
 
 `suite` flies target/debug/hdwa (HDWA_BIN overrides it; outcomes are simulated time, so any build
 of the same source gives the same table)."""
@@ -33,11 +34,12 @@ BENCHES = [
     ("plan_new_grid/robot-posts_new", "the same with a new costmap every cycle"),
 ]
 
-SEEDS = [1, 2, 3]
+SEEDS = [int(s) for s in os.environ.get("HDWA_SEEDS", "1,2,3").split(",")]
 MAPS = 20
 # The BARN robot without its sensor: `hdwa suite --vehicle` replaces the family's vehicle.
 NO_SENSOR = {"vx_max": 2, "vx_min": 0, "vy_max": 1, "ax_max": 1, "ay_max": 1, "omega_max": 1.57, "omega_dot_max": 3,
-             "transition_speed": 1, "radius": 0.333, "tau_x": 0.5, "tau_y": 0.7, "tau_omega": 0.3}
+             "transition_speed": 1, "radius": 0.333, "tau_x": 0.5, "tau_y": 0.7, "tau_omega": 0.3,
+             "footprint": [[0.254, 0.215], [0.254, -0.215], [-0.254, -0.215], [-0.254, 0.215]]}
 
 
 def replace(name, table):

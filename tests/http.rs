@@ -842,3 +842,32 @@ async fn only_computed_plans_are_counted_in_the_plan_histogram() {
     let help = metrics.lines().find(|l| l.starts_with("# HELP hdwa_plan_seconds ")).unwrap();
     assert!(help.contains("computed") && help.contains("refused"), "{help}");
 }
+
+/// Replies give times as the decimals they are (46 steps of 0.2 s is 9.2 s, not 9.200000000000001),
+/// and a goal inside an obstacle is refused naming the obstacle.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn times_carry_no_float_noise_and_a_blocked_goal_names_its_obstacle() {
+    let server = Server::default().await;
+    let client = reqwest::Client::new();
+    let mut body = scenario("narrow-passage");
+    body["max_time"] = json!(10.0);
+    let (status, _, reply) = post(&client, &server.url("/v1/simulate"), &body).await;
+    assert_eq!(status, 200, "{reply}");
+    for p in reply["trajectory"].as_array().unwrap() {
+        let t = p["t"].as_f64().unwrap();
+        assert!(t.to_string().len() <= 5, "t = {t} carries float noise");
+    }
+    let mut body = plan_request("aligned");
+    let obstacles = body["world"]["obstacles"].as_array().unwrap().clone();
+    let (i, centre) = obstacles
+        .iter()
+        .enumerate()
+        .find_map(|(i, o)| (o["type"] == "circle").then(|| (i, o["center"].clone())))
+        .expect("the aligned scenario has a circle");
+    body["goal"]["position"] = centre;
+    let (status, _, reply) = post(&client, &server.url("/v1/plan"), &body).await;
+    assert_eq!(status, 400, "{reply}");
+    assert_eq!(reply["error"]["field"], "goal.position");
+    let message = reply["error"]["message"].as_str().unwrap();
+    assert!(message.contains(&format!("obstacle {i} (circle)")), "{message}");
+}

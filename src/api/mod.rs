@@ -258,7 +258,7 @@ impl Engine {
             }
             let (flight, objective, seen) = sensing::fly(self, req, &map, &traffic, sensor, cancel);
             let mut reply = simulate_reply(&objective, &flight);
-            reply.seen = Some(Seen { points: seen.points, t: seen.t });
+            reply.seen = Some(Seen { points: seen.points, t: seen.t.into_iter().map(seconds).collect() });
             return Ok(reply);
         }
         let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
@@ -351,7 +351,7 @@ impl Engine {
             closest_approach: flown.closest.map(|c| ApproachReply {
                 distance: c.distance.min(MAX_REPORTED_CLEARANCE),
                 between: c.between,
-                t: c.t,
+                t: seconds(c.t),
             }),
         })
     }
@@ -449,7 +449,12 @@ pub fn plan_reply(objective: &Objective, plan: Plan) -> PlanReply {
         predicted: plan
             .predicted
             .iter()
-            .map(|(t, s)| PredictedPoint { t: *t, position: [s.x, s.y], heading: s.heading, velocity: s.velocity })
+            .map(|(t, s)| PredictedPoint {
+                t: seconds(*t),
+                position: [s.x, s.y],
+                heading: s.heading,
+                velocity: s.velocity,
+            })
             .collect(),
         candidates: CandidateCounts { evaluated: plan.evaluated, admissible: plan.admissible },
         evaluation: plan.evaluation.map(|all| {
@@ -469,18 +474,24 @@ pub fn plan_reply(objective: &Objective, plan: Plan) -> PlanReply {
     }
 }
 
+/// A time (s) for a reply: a step count times `dt` carries float noise (46 x 0.2 is
+/// 9.200000000000001); to the nanosecond it reads as the decimal it is.
+fn seconds(t: f64) -> f64 {
+    (t * 1e9).round() / 1e9
+}
+
 pub fn simulate_reply(objective: &Objective, f: &sim::Flight) -> SimulateReply {
     let (median, p99) = f.plan_time_us();
     SimulateReply {
         outcome: f.outcome,
-        time: f.time,
+        time: seconds(f.time),
         path_length: f.path_length,
         min_clearance: f.min_clearance.min(MAX_REPORTED_CLEARANCE),
         trajectory: f
             .steps
             .iter()
             .map(|s| TrajectoryPoint {
-                t: s.t,
+                t: seconds(s.t),
                 position: [s.state.x, s.state.y],
                 heading: s.state.heading,
                 velocity: s.state.velocity,

@@ -498,8 +498,21 @@ pub fn state(field: &str, s: &StateSpec, v: &Vehicle, world: &World, traffic: &T
 pub fn goal(g: &Goal, world: &World) -> Check {
     point("goal.position", &g.position)?;
     positive("goal.radius", g.radius)?;
-    if world.distance(g.position[0], g.position[1]) <= 0.0 {
-        return Err(ApiError::invalid("goal.position", "lies inside an obstacle or outside the bounds"));
+    let [x, y] = g.position;
+    if let Some(b) = &world.bounds
+        && b.inside_distance(x, y) <= 0.0
+    {
+        return Err(ApiError::invalid(
+            "goal.position",
+            format!("[{x}, {y}] lies outside the bounds (min {:?}, max {:?})", b.min, b.max),
+        ));
+    }
+    if let Some(i) = world.obstacles.iter().position(|o| o.signed_distance(x, y) <= 0.0) {
+        let kind = world.obstacles[i].shape.type_name();
+        return Err(ApiError::invalid(
+            "goal.position",
+            format!("[{x}, {y}] lies inside obstacle {i} ({kind}): world.obstacles.{i}"),
+        ));
     }
     Ok(())
 }

@@ -69,6 +69,18 @@ impl ObstacleShape {
     pub fn is_sensed(&self) -> bool {
         matches!(self, ObstacleShape::OccupancyGrid { .. } | ObstacleShape::Scan { .. } | ObstacleShape::Points { .. })
     }
+
+    /// The wire's `type` of this shape.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            ObstacleShape::Circle { .. } => "circle",
+            ObstacleShape::Rectangle { .. } => "rectangle",
+            ObstacleShape::Polygon { .. } => "polygon",
+            ObstacleShape::OccupancyGrid { .. } => "occupancy_grid",
+            ObstacleShape::Scan { .. } => "scan",
+            ObstacleShape::Points { .. } => "points",
+        }
+    }
 }
 
 /// Axis-aligned rectangle in world metres; as map bounds, a fence the footprint must stay inside.
