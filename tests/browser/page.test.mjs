@@ -95,7 +95,17 @@ function fromWebDir(route, url) {
   return route.fulfill({ status: 200, contentType: PAGE_TYPES[path.extname(file)] || 'application/octet-stream', body: fs.readFileSync(file) });
 }
 
-const shot = (name) => page.screenshot({ path: path.join(SHOTS, `${name}.png`) });
+/** Every request of a test's page: the page's files from WEB_DIR when set, nothing off the machine. */
+function pageRoute(route) {
+  const url = new URL(route.request().url());
+  const local = ['127.0.0.1', 'localhost', '[::1]'].includes(url.hostname) || ['data:', 'blob:'].includes(url.protocol);
+  if (local && WEB_DIR && url.origin === base && !url.pathname.startsWith('/v1/')) return fromWebDir(route, url);
+  if (local) return route.continue();
+  external.push(url.href);
+  return route.abort();
+}
+
+const shot = (name, p = page) => p.screenshot({ path: path.join(SHOTS, `${name}.png`) });
 
 /** Client (page) coordinates of a world point [x north, y east] on the map canvas: the page's
  * one test hook, because where the map puts a point is the camera's business (a person sees it). */
@@ -249,6 +259,49 @@ function sensedWorld() {
   return { grid, scan, points, cells, world: { obstacles: [grid, scan, points], bounds: { min: [-20, -60], max: [150, 60] } } };
 }
 
+/** Where a trajectory's steps are on the page: client pixels [x, y], and t. */
+const onScreen = async (trajectory) => {
+  const xy = await page.evaluate((ps) => ps.map((p) => window.hdwa.toClient(p)), trajectory.map((p) => p.position));
+  return trajectory.map((p, k) => ({ t: p.t, xy: xy[k] }));
+};
+
+/** Where a flight is at time t (between two steps, on the line between them; after its end, at its end). */
+function screenAt(steps, t) {
+  if (t >= steps[steps.length - 1].t) return steps[steps.length - 1].xy;
+  let k = 1;
+  while (k < steps.length - 1 && steps[k].t < t) k += 1;
+  const [a, b] = [steps[k - 1], steps[k]];
+  const u = b.t > a.t ? Math.min(1, Math.max(0, (t - a.t) / (b.t - a.t))) : 0;
+  return [0, 1].map((i) => a.xy[i] + u * (b.xy[i] - a.xy[i]));
+}
+
+/** The largest distance, in pixels, between two flights at the same time. */
+function apartAtEqualTimes(a, b) {
+  let most = 0;
+  for (const t of [...a, ...b].map((p) => p.t)) {
+    const [p, q] = [screenAt(a, t), screenAt(b, t)];
+    most = Math.max(most, Math.hypot(p[0] - q[0], p[1] - q[1]));
+  }
+  return most;
+}
+
+/** The largest distance, in pixels, from a step of one drawn line to the other line (either way). */
+function apartAsDrawn(a, b) {
+  const toLine = (p, line) => {
+    let d = Infinity;
+    for (let k = 1; k < line.length; k++) {
+      const [u, v] = [line[k - 1].xy, line[k].xy];
+      const [dx, dy] = [v[0] - u[0], v[1] - u[1]];
+      const L = dx * dx + dy * dy;
+      const s = L ? Math.min(1, Math.max(0, ((p[0] - u[0]) * dx + (p[1] - u[1]) * dy) / L)) : 0;
+      d = Math.min(d, Math.hypot(p[0] - u[0] - s * dx, p[1] - u[1] - s * dy));
+    }
+    return d;
+  };
+  const one = (x, y) => Math.max(...x.map((p) => toLine(p.xy, y)));
+  return Math.max(one(a, b), one(b, a));
+}
+
 const MODE_COLOR = { holonomic: '#1f6fd1', nonholonomic: '#e07b00', hybrid: '#1a9a4b' };
 const SEEN_COLOUR = '#d500f9'; // the page's colour of a lidar's returns (web/js/drawseen.js)
 const outcomeCell = (mode) => `td[data-mode="${mode}"][data-field="outcome"]`;
@@ -274,14 +327,7 @@ describe('web page', { timeout: 600_000 }, () => {
       else consoleErrors.push(text);
     });
     page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
-    await page.route('**/*', (route) => {
-      const url = new URL(route.request().url());
-      const local = ['127.0.0.1', 'localhost', '[::1]'].includes(url.hostname) || ['data:', 'blob:'].includes(url.protocol);
-      if (local && WEB_DIR && url.origin === base && !url.pathname.startsWith('/v1/')) return fromWebDir(route, url);
-      if (local) return route.continue();
-      external.push(url.href);
-      return route.abort();
-    });
+    await page.route('**/*', pageRoute);
   });
 
   after(async () => {
@@ -295,17 +341,64 @@ describe('web page', { timeout: 600_000 }, () => {
     await page.waitForFunction(() => document.querySelector('#scenario-desc').textContent.length > 0, null, { timeout: 30_000 });
     const names = await page.$$eval('#scenario-select option', (os) => os.map((o) => o.textContent));
     assert.ok(names.length >= 1, 'the scenario list is empty');
-    if (names.includes('narrow-passage')) {
-      assert.equal(await page.$eval('#scenario-select', (s) => s.selectedOptions[0].textContent), 'narrow-passage');
+    if (names.includes('s-passage')) {
+      assert.equal(await page.$eval('#scenario-select', (s) => s.selectedOptions[0].textContent), 's-passage');
     }
     assert.ok((await exported()).world.obstacles.length > 0, 'the opening scenario has no obstacles');
     await shot('01-opened');
-    // The short "aligned" map keeps the flights quick.
-    if (names.includes('aligned')) {
-      const desc = await page.textContent('#scenario-desc');
-      await page.selectOption('#scenario-select', { label: 'aligned' });
-      await page.waitForFunction((d) => document.querySelector('#scenario-desc').textContent !== d, desc);
-      assert.equal((await exported()).world.obstacles.length, 3);
+  });
+
+  it('opens on a map where the three modes fly three distinct, visible lines', async () => {
+    try {
+      const world = (await exported()).world;
+      for (const m of ['holonomic', 'nonholonomic', 'hybrid']) await page.check(`#mode-${m}`);
+      const before = {};
+      for (const m of Object.keys(MODE_COLOR)) before[m] = await pixelsOf(MODE_COLOR[m]);
+      const replies = [];
+      const onResponse = (r) => { if (r.url().endsWith('/v1/simulate')) replies.push(r); };
+      page.on('response', onResponse);
+      await page.click('#btn-fly');
+      await flown(3);
+      page.off('response', onResponse);
+      assert.equal(replies.length, 3);
+      const steps = {};
+      for (const r of replies) {
+        assert.equal(r.status(), 200, await r.text());
+        steps[JSON.parse(r.request().postData()).planner.mode] = await onScreen((await r.json()).trajectory);
+      }
+      await pause();
+      await scrub(Math.max(...Object.values(steps).map((s) => s[s.length - 1].t)));
+      // The map's size on the page (its bounds, else the span of the flights), in pixels.
+      const corners = world.bounds ? [await toClient(world.bounds.min), await toClient(world.bounds.max)] : Object.values(steps).flat().map((p) => p.xy);
+      const size = Math.max(...[0, 1].map((i) => Math.max(...corners.map((c) => c[i])) - Math.min(...corners.map((c) => c[i]))));
+      const pairs = [['hybrid', 'nonholonomic'], ['hybrid', 'holonomic'], ['nonholonomic', 'holonomic']];
+      const apart = Object.fromEntries(pairs.map(([a, b]) => [`${a}-${b}`, {
+        equalTimes: Number(apartAtEqualTimes(steps[a], steps[b]).toFixed(1)), drawn: Number(apartAsDrawn(steps[a], steps[b]).toFixed(1)),
+      }]));
+      const shown = {};
+      for (const m of Object.keys(MODE_COLOR)) shown[m] = (await pixelsOf(MODE_COLOR[m])) - before[m];
+      console.log(`opening flights, map ${size.toFixed(0)} px: pixels apart`, apart, 'pixels of each colour drawn', shown);
+      // At the same moment the three are well apart (over 2 % of the map), and their lines too
+      // somewhere (more than a line's width): none is hidden under another.
+      for (const [pair, d] of Object.entries(apart)) {
+        assert.ok(d.equalTimes > 0.02 * size, `${pair}: at most ${d.equalTimes} px apart at equal times on a map of ${size.toFixed(0)} px`);
+        assert.ok(d.drawn > 4, `${pair}: the drawn lines are at most ${d.drawn} px apart`);
+      }
+      // Each line shows in its colour along most of its length (a line hidden under another does not).
+      for (const [m, n] of Object.entries(shown)) {
+        const length = steps[m].reduce((sum, p, k) => (k ? sum + Math.hypot(p.xy[0] - steps[m][k - 1].xy[0], p.xy[1] - steps[m][k - 1].xy[1]) : 0), 0);
+        assert.ok(n > length, `${m}: ${n} pixels of its colour for a line ${length.toFixed(0)} px long`);
+      }
+      await shot('14-opening-flown');
+    } finally {
+      // The short "aligned" map keeps the flights below quick.
+      const names = await page.$$eval('#scenario-select option', (os) => os.map((o) => o.textContent));
+      if (names.includes('aligned')) {
+        const desc = await page.textContent('#scenario-desc');
+        await page.selectOption('#scenario-select', { label: 'aligned' });
+        await page.waitForFunction((d) => document.querySelector('#scenario-desc').textContent !== d, desc);
+        assert.equal((await exported()).world.obstacles.length, 3);
+      }
     }
   });
 
@@ -322,6 +415,53 @@ describe('web page', { timeout: 600_000 }, () => {
     await other.waitForSelector('input[data-field="planner.weights.probe"]');
     assert.equal(await other.inputValue('input[data-field="planner.weights.probe"]'), '0.5');
     await other.close();
+  });
+
+  it('fits the objective list\'s text, long term names too, at 1280 x 800 and at 900 x 800', async () => {
+    const listed = await (await fetch(`${base}/v1/objectives`)).json();
+    const long = [
+      { name: 'clearance_discounted_by_what_the_vehicle_can_still_escape', weight: 0.25 },
+      { name: 'a term whose name is a whole phrase with spaces in it', weight: 0.125 },
+    ];
+    const other = await page.context().newPage();
+    await other.route('**/*', pageRoute);
+    await other.route('**/v1/objectives', (route) => route.fulfill({ json: [...listed, { objective: 'navigation', terms: long }] }));
+    try {
+      await other.setViewportSize({ width: 1280, height: 800 });
+      await other.goto(`${base}/`);
+      await other.waitForSelector(`input[data-field="planner.weights.${long[0].name}"]`);
+      for (const [width, height] of [[1280, 800], [900, 800]]) {
+        await other.setViewportSize({ width, height });
+        await other.evaluate(() => new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done))));
+        const cut = await other.evaluate(() => {
+          const out = [];
+          const name = (e) => `${e.tagName.toLowerCase()}${e.id ? `#${e.id}` : ''}${e.className ? `.${e.className}` : ''} "${(e.textContent || e.value || '').trim().slice(0, 50)}"`;
+          const panel = document.querySelector('#panel');
+          const right = panel.getBoundingClientRect().right;
+          const rows = [...document.querySelectorAll('label.field[data-field^="planner.weights."]')];
+          const boxes = [panel, document.querySelector('#sec-planner'), document.querySelector('#planner-fields')];
+          for (const e of [...boxes, ...rows, ...rows.flatMap((r) => [...r.children])]) {
+            if (e.clientWidth > 0 && e.scrollWidth > e.clientWidth) out.push(`${name(e)} is ${e.scrollWidth} px wide in ${e.clientWidth}`);
+            if (e.getBoundingClientRect().right > right + 0.5) out.push(`${name(e)} ends past the panel's edge`);
+          }
+          // The objective's choice: its text fits inside the select, beside its arrow.
+          const sel = document.querySelector('#objective');
+          const ctx = document.createElement('canvas').getContext('2d');
+          const cs = getComputedStyle(sel);
+          ctx.font = cs.font;
+          const text = ctx.measureText(sel.selectedOptions[0].textContent).width;
+          const room = sel.clientWidth - parseFloat(cs.paddingLeft) - parseFloat(cs.paddingRight) - 20;
+          if (text > room) out.push(`the objective's choice "${sel.selectedOptions[0].textContent}" is ${Math.ceil(text)} px wide in ${Math.floor(room)}`);
+          return { out, shown: rows.map((r) => r.querySelector('.field-name').textContent) };
+        });
+        assert.deepEqual(cut.out, [], `at ${width} x ${height}`);
+        for (const t of [...listed.flatMap((o) => o.terms), ...long]) assert.ok(cut.shown.includes(`Weight: ${t.name}`), `no row for ${t.name}`);
+        await other.$eval(`label[data-field="planner.weights.${long[0].name}"]`, (e) => e.scrollIntoView({ block: 'center' }));
+        await shot(`15-objective-list-${width}`, other);
+      }
+    } finally {
+      await other.close();
+    }
   });
 
   it('draws a circle and a polygon, moves the start', async () => {

@@ -220,13 +220,15 @@ function drawStart(ctx, cam, st, radius, selected, colour, label) {
 }
 
 function drawTrajectories(ctx, cam, state) {
-  for (const f of state.flights) {
-    const tr = f.reply && f.reply.trajectory;
-    if (!tr || tr.length === 0) continue;
+  const drawn = state.flights.filter((f) => f.reply && f.reply.trajectory && f.reply.trajectory.length);
+  drawn.forEach((f, i) => {
+    const tr = f.reply.trajectory;
     ctx.save();
     ctx.globalAlpha = state.stale ? 0.35 : 1;
     ctx.strokeStyle = f.colour;
-    ctx.lineWidth = 2.5;
+    // The modes compared (drawn holonomic, non-holonomic, hybrid): each wider than those drawn
+    // over it, so a mode flying the same line as a later one still shows at its sides.
+    ctx.lineWidth = f.vehicle === undefined ? 2.5 + 3 * (drawn.length - 1 - i) : 2.5;
     ctx.lineJoin = 'round';
     pathOf(ctx, cam, tr.map((p) => p.position), false);
     ctx.stroke();
@@ -240,7 +242,7 @@ function drawTrajectories(ctx, cam, state) {
       }
     }
     ctx.restore();
-  }
+  });
 }
 
 function drawWhy(ctx, cam, state) {
