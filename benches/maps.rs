@@ -9,6 +9,7 @@ use hybrid_dwa::api::{Engine, ObstacleSpec, PlanRequest, StateSpec, WorldSpec};
 use hybrid_dwa::rollout::Goal;
 use hybrid_dwa::scenarios;
 use hybrid_dwa::suite::{Rng, small_vehicle};
+use hybrid_dwa::vehicle::Vehicle;
 use hybrid_dwa::world::{Bounds, GridData, Obstacle, ObstacleShape};
 
 /// A `w` x `h` costmap of `r` m cells from `origin`, with round posts of 0.15 m diameter about
@@ -121,6 +122,10 @@ fn robot_cycle(c: &mut Criterion) {
     group.bench_function("robot-posts/new", |b| {
         b.iter_batched(Engine::default, |e| e.plan(&req), BatchSize::SmallInput)
     });
+    // The same cycle for the BARN robot's 0.508 x 0.430 m rectangle, measured exactly near contact.
+    let rectangle = PlanRequest { vehicle: Vehicle { sensor: None, ..hybrid_dwa::suite::barn_robot() }, ..req.clone() };
+    held.plan(&rectangle).expect("valid");
+    group.bench_function("robot-posts/rectangle-held", |b| b.iter(|| held.plan(std::hint::black_box(&rectangle))));
     group.finish();
 }
 
