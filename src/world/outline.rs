@@ -11,6 +11,9 @@
 use super::shape::Obstacle;
 use super::{Bounds, World};
 
+/// Outlines of up to this many vertices are placed without an allocation.
+const STACK_VERTICES: usize = 64;
+
 /// A polygon in the body frame and the radius of the disc about the body origin that holds it. On
 /// the wire it is the list of vertices, `[[x, y], ...]`.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -66,9 +69,17 @@ impl Outline {
 
     /// The vertices placed at `(x, y)` with `heading` (rad), into `out` (world frame).
     pub fn place(&self, x: f64, y: f64, heading: f64, out: &mut Vec<[f64; 2]>) {
-        let (s, c) = heading.sin_cos();
         out.clear();
-        out.extend(self.body.iter().map(|[bx, by]| [x + bx * c - by * s, y + bx * s + by * c]));
+        out.resize(self.body.len(), [0.0; 2]);
+        self.place_into(x, y, heading, out);
+    }
+
+    /// [`place`](Self::place) into a slice of the outline's length.
+    fn place_into(&self, x: f64, y: f64, heading: f64, out: &mut [[f64; 2]]) {
+        let (s, c) = heading.sin_cos();
+        for (o, [bx, by]) in out.iter_mut().zip(&self.body) {
+            *o = [x + bx * c - by * s, y + bx * s + by * c];
+        }
     }
 }
 
@@ -77,9 +88,18 @@ impl World {
     /// exact, 0 where they touch or overlap; `cap` where that is all it can be (nothing nearer than
     /// `cap` is looked for).
     pub fn outline_distance(&self, outline: &Outline, x: f64, y: f64, heading: f64, cap: f64) -> f64 {
-        let mut placed = Vec::with_capacity(outline.body.len());
-        outline.place(x, y, heading, &mut placed);
-        self.polygon_distance(&placed, cap)
+        // The rollouts ask this at every step near contact: the placed vertices stay on the stack
+        // for any outline the wire accepts (64 vertices at most).
+        let n = outline.body.len();
+        if n <= STACK_VERTICES {
+            let mut placed = [[0.0; 2]; STACK_VERTICES];
+            outline.place_into(x, y, heading, &mut placed[..n]);
+            self.polygon_distance(&placed[..n], cap)
+        } else {
+            let mut placed = Vec::new();
+            outline.place(x, y, heading, &mut placed);
+            self.polygon_distance(&placed, cap)
+        }
     }
 
     /// The outline's clearance (m) at `(x, y, heading)`, 0 in contact: exact while it is under the
