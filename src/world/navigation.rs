@@ -3,9 +3,6 @@
 //! place of the heading-to-target term; the paper names it as the way out of local minima).
 //! Built once per (map, goal, footprint) and shared.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use super::{Bounds, ClearanceField};
 
 /// Values are metres of path, weighted near obstacles (see `build`).
@@ -26,20 +23,6 @@ pub struct CostToGo {
     /// Distance (m) from the goal to the nearest obstacle or bound: the room a vehicle has to come
     /// to rest in once it is there (infinite unless given, see `with_goal_clearance`).
     pub goal_clearance: f64,
-}
-
-#[derive(PartialEq)]
-struct Open(f32, usize);
-impl Eq for Open {}
-impl PartialOrd for Open {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Open {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-    }
 }
 
 /// How many times a metre counts on the way back to free space from a node the footprint does not
@@ -70,18 +53,54 @@ fn steps(k: usize, (nx, ny): (usize, usize), open: impl Fn(usize) -> bool) -> im
     })
 }
 
-/// Dijkstra from the nodes in `open` over the 8-connected `passable` nodes of an `nx` x `ny` grid of
-/// spacing `h`; a step between nodes k and n costs its length times `weight(k, n)`.
+/// Dijkstra from the `seeds` (nodes whose `values` are set) over the 8-connected `passable` nodes
+/// of an `nx` x `ny` grid of spacing `h`; a step between nodes k and n costs its length times
+/// `weight(k, n)`, which lies in `[least, heaviest]` (or is infinite: no step).
+///
+/// The queue is Dial's: buckets of width `least h / 2`, half the cheapest step. A node taken from
+/// the lowest bucket is final, as a heap's minimum would be, since whatever could still improve it
+/// lies a whole step lower, in a bucket already emptied; so the values are Dijkstra's, at a
+/// bucket's cost instead of a heap's. The buckets form a ring that spans the dearest step; the
+/// seeds, sorted, join it as it reaches them. Should a weight leave its range, or rounding put
+/// a node below the bucket being emptied, it goes in the nearest bucket still to come, and the
+/// search corrects labels instead, still exact.
 fn spread(
     values: &mut [f32],
-    mut open: BinaryHeap<Open>,
+    seeds: Vec<usize>,
     passable: &[bool],
     (nx, ny): (usize, usize),
     h: f64,
+    (least, heaviest): (f32, f32),
     weight: impl Fn(usize, usize) -> f32,
 ) {
     let diagonal = (h * std::f64::consts::SQRT_2) as f32;
-    while let Some(Open(d, k)) = open.pop() {
+    let width = 0.5 * least as f64 * h;
+    let bucket = |d: f32| (d as f64 / width) as u64;
+    let span = (std::f64::consts::SQRT_2 * heaviest as f64 / (0.5 * least as f64)).ceil() as u64 + 2;
+    let mut ring: Vec<Vec<(f32, u32)>> = vec![Vec::new(); span as usize];
+    let mut seeds: Vec<(f32, u32)> = seeds.into_iter().map(|k| (values[k], k as u32)).collect();
+    seeds.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (mut next_seed, mut queued) = (0, 0usize);
+    let Some(&(first, _)) = seeds.first() else { return };
+    let mut current = bucket(first);
+    loop {
+        while next_seed < seeds.len() && bucket(seeds[next_seed].0) < current + span {
+            let (d, k) = seeds[next_seed];
+            ring[(bucket(d).max(current) % span) as usize].push((d, k));
+            (next_seed, queued) = (next_seed + 1, queued + 1);
+        }
+        let slot = (current % span) as usize;
+        let Some((d, k)) = ring[slot].pop() else {
+            if queued == 0 {
+                let Some(&(d, _)) = seeds.get(next_seed) else { break };
+                current = bucket(d);
+            } else {
+                current += 1;
+            }
+            continue;
+        };
+        queued -= 1;
+        let k = k as usize;
         if d > values[k] {
             continue;
         }
@@ -92,7 +111,9 @@ fn spread(
             let nd = d + if slanted { diagonal } else { h as f32 } * weight(k, n);
             if nd < values[n] {
                 values[n] = nd;
-                open.push(Open(nd, n));
+                let b = bucket(nd).clamp(current, current + span - 1);
+                ring[(b % span) as usize].push((nd, n as u32));
+                queued += 1;
             }
         }
     }
@@ -139,16 +160,16 @@ fn ways_out_of_pockets(
         for &k in &stranded {
             passable[k] = room[k] >= level;
         }
-        let mut open = BinaryHeap::new();
+        let mut open = Vec::new();
         for &k in stranded.iter().filter(|&&k| passable[k]) {
             for (n, _) in neighbours(k) {
                 if width[n] >= level {
                     back[n] = values[n].min(back[n]);
-                    open.push(Open(back[n], n));
+                    open.push(n);
                 }
             }
         }
-        spread(back, open, &passable, (nx, ny), h, |_, _| WAY_BACK);
+        spread(back, open, &passable, (nx, ny), h, (WAY_BACK, WAY_BACK), |_, _| WAY_BACK);
         for &k in &stranded {
             if passable[k] && back[k].is_finite() {
                 width[k] = level;
@@ -215,8 +236,9 @@ impl CostToGo {
         let g = gi * ny + gj;
         let (gx, gy) = node(g);
         values[g] = ((gx - goal[0]).hypot(gy - goal[1])) as f32;
-        let source = Open(values[g], g);
-        spread(&mut values, BinaryHeap::from([source]), &free, (nx, ny), h, |k, n| 0.5 * (weight(k) + weight(n)));
+        // Steps cost one to two times their length (the goal's own node aside, which may be inside
+        // the margin's far side: `spread` copes).
+        spread(&mut values, vec![g], &free, (nx, ny), h, (1.0, 2.0), |k, n| 0.5 * (weight(k) + weight(n)));
         // The way back, for nodes too close to an obstacle for the footprint yet outside every
         // obstacle: a vehicle can stand there, at the braking check's edge (pressed against a wall,
         // or wedged where a pocket narrows below its width), and from there every term that reads
@@ -224,7 +246,7 @@ impl CostToGo {
         // times, so the way out is the nearest one unless a farther one saves that much.
         let near: Vec<bool> = room.iter().map(|&c| c <= 0.0 && c + clear as f32 > 0.0).collect();
         let mut back = vec![f32::INFINITY; nx * ny];
-        let mut open = BinaryHeap::new();
+        let mut open = Vec::new();
         // Every way back starts at a reached free node next to a near one.
         for k in 0..nx * ny {
             let (i, j) = (k / ny, k % ny);
@@ -234,7 +256,7 @@ impl CostToGo {
             };
             if free[k] && values[k].is_finite() && borders() {
                 back[k] = values[k];
-                open.push(Open(back[k], k));
+                open.push(k);
             }
         }
         // The seeds keep their own values in `back`: `at` reads `back` only in a cell with no
@@ -243,7 +265,7 @@ impl CostToGo {
         // way then widens at every step. Without that it could lead on through a squeeze narrower
         // than where the vehicle stands (a holonomic vehicle wedged between two trees was pointed
         // deeper in and stalled, seed 11 forest map 7).
-        spread(&mut back, open, &near, (nx, ny), h, |k, n| {
+        spread(&mut back, open, &near, (nx, ny), h, (WAY_BACK, WAY_BACK), |k, n| {
             if room[n] > room[k] + WIDENING_TOL { f32::INFINITY } else { WAY_BACK }
         });
         // What that leaves out, outside every obstacle: pockets whose only mouths the grid rounds
@@ -378,6 +400,44 @@ impl CostToGo {
 mod tests {
     use super::*;
     use crate::world::{Obstacle, ObstacleShape, World};
+
+    /// Dial's buckets give what a heap gives: on a scattered grid with weights across their whole
+    /// range, several seeds far apart in value, the values equal a plain heap Dijkstra's.
+    #[test]
+    fn the_buckets_give_the_heaps_values() {
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        let (nx, ny, h) = (60, 45, 0.3);
+        let passable: Vec<bool> = (0..nx * ny).map(|k| (k * 7919) % 13 != 0).collect();
+        let w: Vec<f32> = (0..nx * ny).map(|k| 1.0 + ((k * 104_729) % 1000) as f32 / 1000.0).collect();
+        let weight = |k: usize, n: usize| 0.5 * (w[k] + w[n]);
+        let mut seeded = vec![f32::INFINITY; nx * ny];
+        let seeds = [(5, 0.0), (2000, 7.5), (1234, 31.0)];
+        for (k, d) in seeds {
+            seeded[k] = d;
+        }
+        let mut buckets = seeded.clone();
+        spread(&mut buckets, seeds.iter().map(|s| s.0).collect(), &passable, (nx, ny), h, (1.0, 2.0), weight);
+        let mut heap = seeded;
+        let mut open: BinaryHeap<Reverse<(u32, usize)>> =
+            seeds.iter().map(|&(k, d)| Reverse((d.to_bits(), k))).collect();
+        while let Some(Reverse((bits, k))) = open.pop() {
+            let d = f32::from_bits(bits);
+            if d > heap[k] {
+                continue;
+            }
+            for (n, slanted) in steps(k, (nx, ny), |m| passable[m]) {
+                let step = if slanted { (h * std::f64::consts::SQRT_2) as f32 } else { h as f32 };
+                let nd = d + step * weight(k, n);
+                if passable[n] && nd < heap[n] {
+                    heap[n] = nd;
+                    open.push(Reverse((nd.to_bits(), n)));
+                }
+            }
+        }
+        assert!(heap.iter().filter(|v| v.is_finite()).count() > nx * ny / 2, "most of the grid is reached");
+        assert_eq!(buckets, heap);
+    }
 
     #[test]
     fn the_cost_goes_round_a_wall_and_a_sealed_room_is_unreachable() {
