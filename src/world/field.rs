@@ -20,9 +20,19 @@ use super::{Bounds, Obstacle, World};
 /// footprint radius) that is everywhere the footprint can touch, with two nodes to spare.
 const EXACT_BAND: f64 = 8.0;
 
+/// Where a field's nodes lie: node (i, j) at `min + (i h, j h)`, m, for i < nx, j < ny.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid {
+    pub min: [f64; 2],
+    pub h: f64,
+    pub nx: usize,
+    pub ny: usize,
+}
+
 #[derive(Clone, Debug)]
 pub struct ClearanceField {
     origin: [f64; 2],
+    h: f64,
     inv_h: f64,
     nx: usize,
     ny: usize,
@@ -41,43 +51,61 @@ impl ClearanceField {
     /// when the map has no bounds (beyond that, the distance to the extent is the bound). The grid
     /// spacing is the finest from `h_min` metres up that keeps the node count under `max_nodes`.
     pub fn build(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> Self {
-        let (domain, h, lattice) = Self::grid(world, cap, h_min, max_nodes);
-        let w = domain.max[0] - domain.min[0];
-        let hgt = domain.max[1] - domain.min[1];
-        let nx = (w / h).ceil() as usize + 1;
-        let ny = (hgt / h).ceil() as usize + 1;
-        let mut values = vec![cap as f32; nx * ny];
-        let node = |i: usize, j: usize| (domain.min[0] + i as f64 * h, domain.min[1] + j as f64 * h);
+        let grid = Self::layout(world, cap, h_min, max_nodes);
+        Self::drawn(world, grid, cap).with_sensed(world, h_min, max_nodes).expect("laid out for this world")
+    }
 
+    /// Where [`build`](Self::build) puts the nodes of `world`'s field.
+    pub fn layout(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> Grid {
+        let (domain, h, _) = Self::grid(world, cap, h_min, max_nodes);
+        let nx = ((domain.max[0] - domain.min[0]) / h).ceil() as usize + 1;
+        let ny = ((domain.max[1] - domain.min[1]) / h).ceil() as usize + 1;
+        Grid { min: domain.min, h, nx, ny }
+    }
+
+    /// The field of `world`'s bounds and drawn shapes on `grid`, its sensed obstacles left out: the
+    /// share of a map that a new scan or costmap does not change.
+    pub fn drawn(world: &World, grid: Grid, cap: f64) -> Self {
+        let Grid { min, h, nx, ny } = grid;
+        let mut values = vec![cap as f32; nx * ny];
+        let node = |i: usize, j: usize| (min[0] + i as f64 * h, min[1] + j as f64 * h);
         if let Some(b) = &world.bounds {
-            for i in 0..nx {
-                for j in 0..ny {
-                    let (x, y) = node(i, j);
-                    values[i * ny + j] = b.inside_distance(x, y).min(cap) as f32;
+            for (i, column) in values.chunks_exact_mut(ny).enumerate() {
+                let x = node(i, 0).0;
+                let across = (x - b.min[0]).min(b.max[0] - x);
+                for (j, v) in column.iter_mut().enumerate() {
+                    let y = node(i, j).1;
+                    // Inside the box (every node but the far edge's, which may lie past it) the
+                    // distance is the nearest side's; `inside_distance` handles the rest.
+                    let along = (y - b.min[1]).min(b.max[1] - y);
+                    let d = if across >= 0.0 && along >= 0.0 { across.min(along) } else { b.inside_distance(x, y) };
+                    *v = d.min(cap) as f32;
                 }
             }
         }
-        // Splat each drawn obstacle onto the nodes within `cap` of its box: no node farther away can
-        // change.
+        // Splat each drawn obstacle onto the nodes within `cap` of its box (a distance is never
+        // smaller than the box's, so no node farther away can change), column by column.
+        let reach = cap + h;
+        let index = |v: f64, lo: f64, n: usize| (((v - lo) / h).max(0.0) as usize).min(n - 1);
         for o in world.obstacles.iter().filter(|o| o.sensed().is_none()) {
-            let a = o.aabb().expanded(cap + h);
-            let i0 = (((a.min[0] - domain.min[0]) / h).floor().max(0.0)) as usize;
-            let j0 = (((a.min[1] - domain.min[1]) / h).floor().max(0.0)) as usize;
-            let i1 = (((a.max[0] - domain.min[0]) / h).ceil().max(0.0) as usize).min(nx - 1);
-            let j1 = (((a.max[1] - domain.min[1]) / h).ceil().max(0.0) as usize).min(ny - 1);
+            let b = o.aabb();
+            let i0 = index(b.min[0] - reach - h, min[0], nx);
+            let i1 = index(b.max[0] + reach + h, min[0], nx);
             for i in i0..=i1 {
-                for j in j0..=j1 {
-                    let (x, y) = node(i, j);
-                    let v = &mut values[i * ny + j];
-                    if (*v as f64) > o.aabb().outside_distance(x, y) {
-                        *v = v.min(o.signed_distance(x, y) as f32);
-                    }
+                let x = node(i, 0).0;
+                let across = (b.min[0] - x).max(x - b.max[0]).max(0.0);
+                if across > reach {
+                    continue;
                 }
+                let half = (reach * reach - across * across).sqrt();
+                let j0 = index(b.min[1] - half - h, min[1], ny);
+                let j1 = index(b.max[1] + half + h, min[1], ny);
+                o.lower_column(x, (min[1], j0, h), &mut values[i * ny + j0..=i * ny + j1]);
             }
         }
-        sensed_layer(&mut values, world, lattice, &domain, h, (nx, ny), cap);
         ClearanceField {
-            origin: domain.min,
+            origin: min,
+            h,
             inv_h: 1.0 / h,
             nx,
             ny,
@@ -90,6 +118,25 @@ impl ClearanceField {
             extent: world.extent().copied(),
             world: None,
         }
+    }
+
+    /// This field (of the drawn shapes, see [`drawn`](Self::drawn)) with `world`'s sensed obstacles
+    /// added: the field [`build`](Self::build) gives for `world`, whose bounds and drawn shapes
+    /// must be this field's. Only the nodes within the cap of a sensed obstacle are visited. None if
+    /// `world` lays its nodes elsewhere (a new extent without bounds, another grid's lattice).
+    pub fn with_sensed(mut self, world: &World, h_min: f64, max_nodes: usize) -> Option<Self> {
+        let (domain, h, lattice) = Self::grid(world, self.cap, h_min, max_nodes);
+        if Self::layout(world, self.cap, h_min, max_nodes) != self.nodes() {
+            return None;
+        }
+        sensed_layer(&mut self.values, world, lattice, &domain, h, (self.nx, self.ny), self.cap);
+        self.extent = world.extent().copied();
+        Some(self)
+    }
+
+    /// Where this field's nodes lie.
+    pub fn nodes(&self) -> Grid {
+        Grid { min: self.origin, h: self.h, nx: self.nx, ny: self.ny }
     }
 
     /// The field with the world it was built from kept beside it, for exact queries near contact.
@@ -263,13 +310,46 @@ fn aligned_layer(
     }
 }
 
+/// Adds the sensed obstacles to `values` (see [`sensed_window`]), visiting only the window of
+/// nodes within the cap (and two nodes) of them: beyond it no value can drop.
+fn sensed_layer(
+    values: &mut [f32],
+    world: &World,
+    lattice: Option<&super::cells::Cells>,
+    domain: &Bounds,
+    h: f64,
+    (nx, ny): (usize, usize),
+    cap: f64,
+) {
+    let Some(reach) =
+        world.obstacles.iter().filter(|o| o.sensed().is_some()).map(|o| o.aabb()).reduce(|a, b| a.union(&b))
+    else {
+        return;
+    };
+    let reach = reach.expanded(cap + 2.0 * h);
+    let index = |v: f64, lo: f64, n: usize| (((v - lo) / h).max(0.0) as usize).min(n - 1);
+    let (i0, i1) = (index(reach.min[0], domain.min[0], nx), index(reach.max[0] + h, domain.min[0], nx));
+    let (j0, j1) = (index(reach.min[1], domain.min[1], ny), index(reach.max[1] + h, domain.min[1], ny));
+    if (i0, j0, i1, j1) == (0, 0, nx - 1, ny - 1) {
+        return sensed_window(values, world, lattice, domain, h, (nx, ny), cap);
+    }
+    let (wx, wy) = (i1 - i0 + 1, j1 - j0 + 1);
+    let mut window: Vec<f32> = (i0..=i1).flat_map(|i| values[i * ny + j0..=i * ny + j1].iter().copied()).collect();
+    let min = [domain.min[0] + i0 as f64 * h, domain.min[1] + j0 as f64 * h];
+    let local = Bounds { min, max: [min[0] + (wx - 1) as f64 * h, min[1] + (wy - 1) as f64 * h] };
+    sensed_window(&mut window, world, lattice, &local, h, (wx, wy), cap);
+    for (a, column) in window.chunks_exact(wy).enumerate() {
+        values[(i0 + a) * ny + j0..=(i0 + a) * ny + j1].copy_from_slice(column);
+    }
+}
+
 /// Adds the sensed obstacles to `values`: the grid the field lies on (`lattice`) exactly, by
 /// [`aligned_layer`]; every other one as follows. Every node whose square (of side `h`, centred on it)
 /// meets a sensed obstacle is a seed, so every obstacle point is within h/sqrt(2) of a seed and a
 /// node at transform distance d is at least d - h/sqrt(2) clear. Nodes inside grid cells take minus
 /// their distance to the nearest node outside every cell (a free point, so no nearer than the
 /// depth). Within `EXACT_BAND` nodes, either way, the exact distance replaces the bound.
-fn sensed_layer(
+fn sensed_window(
     values: &mut [f32],
     world: &World,
     lattice: Option<&super::cells::Cells>,
@@ -387,6 +467,43 @@ mod tests {
         }
         // The slack is h/sqrt(2) = 0.177 m; interpolation error adds a little near corners.
         assert!(worst < 0.5, "field too pessimistic: {worst}");
+    }
+
+    /// A scan in one corner of a large fenced map changes the drawn field only near it (within the
+    /// cap and the transform's h/sqrt 2 of give), and the
+    /// result is the whole build's: a lower bound, exact at the nodes near the returns.
+    #[test]
+    fn sensed_obstacles_change_the_drawn_field_only_within_the_cap() {
+        let bounds = Some(Bounds { min: [-100.0, -100.0], max: [100.0, 100.0] });
+        let circle = Obstacle::new(ObstacleShape::Circle { center: [30.0, 30.0], radius: 4.0 }).unwrap();
+        let points = Obstacle::new(ObstacleShape::Points {
+            points: (0..300).map(|k| [-80.0 + (k as f64 * 0.3).cos() * 6.0, -70.0 + k as f64 * 0.04]).collect(),
+        })
+        .unwrap();
+        let drawn_world = World::new(vec![circle.clone()], bounds);
+        let world = World::new(vec![circle, points], bounds);
+        let (cap, h) = (10.0, 0.25);
+        let grid = ClearanceField::layout(&world, cap, h, 1_000_000);
+        let drawn = ClearanceField::drawn(&drawn_world, grid, cap);
+        let field = drawn.clone().with_sensed(&world, h, 1_000_000).expect("the same nodes");
+        assert_eq!(field.values.len(), ClearanceField::build(&world, cap, h, 1_000_000).values.len());
+        let (mut changed, mut far_changed) = (0, 0);
+        for (k, (a, b)) in field.values.iter().zip(&drawn.values).enumerate() {
+            let (x, y) = (grid.min[0] + (k / grid.ny) as f64 * h, grid.min[1] + (k % grid.ny) as f64 * h);
+            if a != b {
+                changed += 1;
+                far_changed += usize::from(world.obstacles[1].signed_distance(x, y) > cap + h);
+            }
+            let exact = world.distance(x, y).min(cap);
+            assert!(*a as f64 <= exact + 1e-4, "node ({x}, {y}) holds {a} > {exact}");
+            if world.obstacles[1].signed_distance(x, y) < 0.5 {
+                assert!((*a as f64 - exact).abs() < 1e-4, "node ({x}, {y}) near the returns: {a} vs {exact}");
+            }
+        }
+        assert!(changed > 1000 && far_changed == 0, "{changed} nodes changed, {far_changed} beyond the cap");
+        // Another fence lays the nodes elsewhere: no layering onto this field.
+        let moved = World::new(world.obstacles.clone(), Some(Bounds { min: [-90.0, -100.0], max: [100.0, 100.0] }));
+        assert!(drawn.with_sensed(&moved, h, 1_000_000).is_none());
     }
 
     /// Sensed obstacles through the distance transform: never above the exact distance anywhere,

@@ -17,7 +17,7 @@ mod shape;
 mod traffic;
 
 pub use cells::{GridData, Unknown};
-pub use field::ClearanceField;
+pub use field::{ClearanceField, Grid};
 pub use navigation::CostToGo;
 pub use outline::Outline;
 pub use shape::{Bounds, Obstacle, ObstacleShape, Sensed};

@@ -272,11 +272,75 @@ impl Obstacle {
             Geometry::Points(p) => p.distance(x, y),
         }
     }
+
+    /// Lowers each `out[k]` to the signed distance (m) at the node `(x, y_min + (j0 + k) h)`, when
+    /// that is smaller: one column of the clearance field's nodes. Circles and rectangles take a loop the
+    /// compiler vectorises (a drawn map is mostly those); other shapes go node by node, skipping
+    /// nodes their box already shows to be no nearer.
+    pub fn lower_column(&self, x: f64, (y_min, j0, h): (f64, usize, f64), out: &mut [f32]) {
+        match &self.geometry {
+            Geometry::Circle { center, radius } => {
+                let dx = x - center[0];
+                let dx2 = dx * dx;
+                for (k, v) in out.iter_mut().enumerate() {
+                    let dy = y_min + (j0 + k) as f64 * h - center[1];
+                    *v = v.min(((dx2 + dy * dy).sqrt() - radius) as f32);
+                }
+            }
+            Geometry::Rectangle { iso, cuboid } => {
+                // In the rectangle's own frame a node is at |local| - half from its sides.
+                let (c, s) = (iso.rotation.cos_angle(), iso.rotation.sin_angle());
+                let (half_x, half_y) = (cuboid.half_extents.x, cuboid.half_extents.y);
+                let (tx, ty) = (iso.translation.x, iso.translation.y);
+                for (k, v) in out.iter_mut().enumerate() {
+                    let (px, py) = (x - tx, y_min + (j0 + k) as f64 * h - ty);
+                    let qx = (c * px + s * py).abs() - half_x;
+                    let qy = (c * py - s * px).abs() - half_y;
+                    let (ox, oy) = (qx.max(0.0), qy.max(0.0));
+                    let d = (ox * ox + oy * oy).sqrt() + qx.max(qy).min(0.0);
+                    *v = v.min(d as f32);
+                }
+            }
+            _ => {
+                for (k, v) in out.iter_mut().enumerate() {
+                    let y = y_min + (j0 + k) as f64 * h;
+                    if (*v as f64) > self.aabb.outside_distance(x, y) {
+                        *v = v.min(self.signed_distance(x, y) as f32);
+                    }
+                }
+            }
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The field's column loop gives each node the distance `signed_distance` gives it, inside and
+    /// out, for the shapes with their own loop (a rotated rectangle included) and the rest.
+    #[test]
+    fn a_column_holds_the_signed_distance_at_each_node() {
+        let shapes = [
+            ObstacleShape::Circle { center: [1.0, -0.5], radius: 1.5 },
+            ObstacleShape::Rectangle { center: [0.5, 0.2], size: [3.0, 1.2], rotation: 0.7 },
+            ObstacleShape::Rectangle { center: [-0.3, 0.0], size: [2.0, 4.0], rotation: -2.9 },
+            ObstacleShape::Polygon { vertices: vec![[-2.0, -2.0], [2.0, -2.0], [0.0, 0.0], [2.0, 2.0], [-2.0, 2.0]] },
+        ];
+        for shape in shapes {
+            let o = Obstacle::new(shape.clone()).unwrap();
+            for i in 0..40 {
+                let x = -5.0 + 0.25 * i as f64;
+                let mut column = vec![f32::INFINITY; 40];
+                o.lower_column(x, (-5.0, 3, 0.25), &mut column);
+                for (k, v) in column.iter().enumerate() {
+                    let y = -5.0 + (3 + k) as f64 * 0.25;
+                    let d = o.signed_distance(x, y);
+                    assert!((*v as f64 - d).abs() < 1e-5, "{shape:?} at ({x}, {y}): {v} vs {d}");
+                }
+            }
+        }
+    }
 
     /// The same shapes and the same relative point at the origin and a million metres out: the
     /// safety slack is 1 mm, so the distances must agree far closer than that everywhere a request
