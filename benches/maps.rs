@@ -81,6 +81,45 @@ fn builds(c: &mut Criterion) {
     group.finish();
 }
 
+/// The narrow passage's drawn map with a lidar's scan (1,000 rays, 30 m) from the vehicle's start,
+/// new at every cycle: the map alone (the drawn shapes' field held, the scan added), and a plan.
+fn scan_on_held(c: &mut Criterion) {
+    let mut group = c.benchmark_group("map_update");
+    group.sample_size(20);
+    let req = scenarios::by_name("narrow-passage").expect("built-in").request.plan_at_start();
+    let engine = Engine::default();
+    engine.plan(&req).expect("valid");
+    let mut cycle = 0u64;
+    let mut with_scan = || {
+        cycle += 1;
+        let mut req = req.clone();
+        let ObstacleShape::Scan { mut ranges, heading, .. } = scan(1000) else { unreachable!() };
+        // A new scan each cycle, as a lidar's: one range differs.
+        ranges[0] = Some(5.0 + (cycle % 1000) as f64 * 1e-3);
+        let origin = req.state.position;
+        let shape = ObstacleShape::Scan {
+            origin,
+            heading,
+            angle_min: 0.0,
+            angle_increment: std::f64::consts::TAU / 1000.0,
+            ranges,
+            range_min: 0.1,
+            range_max: 30.0,
+        };
+        req.world.obstacles.push(ObstacleSpec::from(shape));
+        req
+    };
+    let spacing = hybrid_dwa::scaling::field_spacing(&req.vehicle);
+    let reach = req.planner.clearance_horizon(&req.vehicle) + req.vehicle.keep_out();
+    group.bench_function("scan-1000-rays/narrow-passage-map", |b| {
+        b.iter_batched(&mut with_scan, |r| engine.map(&r.world, reach, spacing).expect("valid"), BatchSize::SmallInput)
+    });
+    group.bench_function("scan-1000-rays/narrow-passage-plan", |b| {
+        b.iter_batched(&mut with_scan, |r| engine.plan(&r).expect("valid"), BatchSize::SmallInput)
+    });
+    group.finish();
+}
+
 /// One /v1/plan through the engine on a map it holds, and on the same map new to it.
 fn new_against_held(c: &mut Criterion) {
     let mut group = c.benchmark_group("plan_map");
@@ -129,5 +168,5 @@ fn robot_cycle(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, builds, new_against_held, robot_cycle);
+criterion_group!(benches, builds, scan_on_held, new_against_held, robot_cycle);
 criterion_main!(benches);

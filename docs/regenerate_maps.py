@@ -26,6 +26,8 @@ BENCHES = [
     ("map_build/grid-2000x2000-0.05m_obstacle", "a 2000 x 2000 costmap of 0.05 m cells: the obstacle (cells and their index)"),
     ("map_build/grid-2000x2000-0.05m_map", "the same, with its clearance field at a 0.25 m robot's spacing (nothing held)"),
     ("map_build/scan-1000-rays_map", "a 1,000-ray scan: obstacle and field (nothing held)"),
+    ("map_update/scan-1000-rays_narrow-passage-map", "the narrow passage's drawn map held, a new 1,000-ray scan added (the map alone)"),
+    ("map_update/scan-1000-rays_narrow-passage-plan", "the same with a plan (its navigation function built on the new map)"),
     ("plan_map/held/narrow-passage", "/v1/plan through the engine, narrow passage, map held"),
     ("plan_map/new/narrow-passage", "the same, map new to the engine (field and navigation built)"),
     ("plan_map/held/s-passage", "/v1/plan, s-passage, map held"),

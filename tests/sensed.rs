@@ -360,3 +360,46 @@ async fn a_margin_is_kept_all_along_a_flight() {
     let (status, _, e) = post(&client(), &s.url("/v1/simulate"), &kept).await;
     assert_eq!((status, e["error"]["field"].as_str()), (400, Some("vehicle.margin")), "{e}");
 }
+
+/// A station that sends its drawn map and fence with a new scan each cycle: the service holds the
+/// drawn share (one map more in its cache, hit on each later cycle) and adds only the scan, and the
+/// plan it answers is the one a service that never saw the map gives, to the bit.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_new_scan_on_a_held_drawn_map_plans_as_a_fresh_map_does() {
+    let (held, fresh) = (Server::default().await, Server::default().await);
+    let (scan, _) = wall_scan();
+    let plan = |scan: &Value| {
+        json!({
+            "world": {
+                "obstacles": [scan, {"type": "circle", "center": [50, 10], "radius": 2},
+                              {"type": "rectangle", "center": [20, -30], "size": [8, 3], "rotation": 0.4}],
+                "bounds": {"min": [-20, -80], "max": [140, 80]}
+            },
+            "state": {"position": [5, 0], "heading": 0.3, "velocity": [6, 0.5, 0]},
+            "goal": {"position": [120, 0], "radius": 3}
+        })
+    };
+    // The wall seen from a little nearer on the next cycle: every range 0.4 m shorter.
+    let mut nearer = scan.clone();
+    for r in nearer["ranges"].as_array_mut().unwrap() {
+        if let Some(v) = r.as_f64() {
+            *r = json!(v - 0.4);
+        }
+    }
+    let metric = |text: &str, name: &str| -> f64 {
+        text.lines().find_map(|l| l.strip_prefix(name)?.trim().parse().ok()).expect(name)
+    };
+    let (status, _, _) = post(&client(), &held.url("/v1/plan"), &plan(&scan)).await;
+    assert_eq!(status, 200);
+    let (status, _, again) = post(&client(), &held.url("/v1/plan"), &plan(&nearer)).await;
+    assert_eq!(status, 200, "{again}");
+    let (status, _, first) = post(&client(), &fresh.url("/v1/plan"), &plan(&nearer)).await;
+    assert_eq!(status, 200, "{first}");
+    for key in ["command", "status", "score", "predicted", "candidates"] {
+        assert_eq!(again[key], first[key], "{key} differs on the held drawn map");
+    }
+    let metrics = client().get(held.url("/metrics")).send().await.unwrap().text().await.unwrap();
+    // Two maps with their scans and the drawn one they share; its one hit is the second cycle's.
+    assert_eq!(metric(&metrics, "hdwa_map_cache_entries"), 3.0, "{metrics}");
+    assert_eq!(metric(&metrics, "hdwa_map_cache_misses_total"), 3.0, "{metrics}");
+}

@@ -143,9 +143,42 @@ impl Engine {
                     format!("the obstacles are too large or intricate for one map ({cost:.1e} distance evaluations, over the cap of {:.1e}): split the map or simplify the shapes", limits.field_work),
                 ));
             }
-            let field = ClearanceField::build(&world, reach, spacing, limits.field_nodes);
+            let field = if spec.obstacles.iter().any(|o| o.shape.is_sensed()) {
+                self.drawn_map(spec, &world, reach, spacing)
+                    .field
+                    .clone()
+                    .with_sensed(&world, spacing, limits.field_nodes)
+                    .expect("the drawn map is laid out for this world")
+            } else {
+                ClearanceField::build(&world, reach, spacing, limits.field_nodes)
+            };
             Ok(Map::new(world, field))
         })
+    }
+
+    /// The map of `world`'s bounds and drawn shapes alone, on the nodes `world`'s own field takes,
+    /// held like any map: a ground station that sends a new scan or costmap each cycle with the same
+    /// drawn shapes and fence pays for those once, and each cycle only for what its sensors add.
+    fn drawn_map(&self, spec: &WorldSpec, world: &World, reach: f64, spacing: f64) -> Arc<Map> {
+        let nodes = ClearanceField::layout(world, reach, spacing, self.limits.field_nodes);
+        let drawn = WorldSpec {
+            obstacles: spec.obstacles.iter().filter(|o| !o.shape.is_sensed()).cloned().collect(),
+            bounds: spec.bounds,
+        };
+        let mut key = b"drawn ".to_vec();
+        key.extend_from_slice(&serde_json::to_vec(&drawn).expect("world serialises"));
+        for v in [reach, nodes.min[0], nodes.min[1], nodes.h] {
+            key.extend_from_slice(&v.to_le_bytes());
+        }
+        key.extend_from_slice(&(nodes.nx as u64).to_le_bytes());
+        key.extend_from_slice(&(nodes.ny as u64).to_le_bytes());
+        let map = self.cache.get_or_build(key, || {
+            let obstacles = world.obstacles.iter().filter(|o| o.sensed().is_none()).cloned().collect();
+            let world = World::new(obstacles, world.bounds);
+            let field = ClearanceField::drawn(&world, nodes, reach);
+            Ok(Map::new(world, field))
+        });
+        map.expect("building a drawn map cannot fail")
     }
 
     /// What of a stream context can be checked without building its map: the vehicle, the planner
