@@ -165,6 +165,9 @@ fn robot_cycle(c: &mut Criterion) {
     let rectangle = PlanRequest { vehicle: Vehicle { sensor: None, ..hybrid_dwa::suite::barn_robot() }, ..req.clone() };
     held.plan(&rectangle).expect("valid");
     group.bench_function("robot-posts/rectangle-held", |b| b.iter(|| held.plan(std::hint::black_box(&rectangle))));
+    group.bench_function("robot-posts/rectangle-new", |b| {
+        b.iter_batched(Engine::default, |e| e.plan(&rectangle), BatchSize::SmallInput)
+    });
     group.finish();
 }
 

@@ -35,6 +35,7 @@ BENCHES = [
     ("plan_new_grid/robot-posts_held", "a robot (0.25 m) among posts, 0.05 m costmap of 240 x 90 cells, map held"),
     ("plan_new_grid/robot-posts_new", "the same with a new costmap every cycle"),
     ("plan_new_grid/robot-posts_rectangle-held", "the BARN robot's 0.508 x 0.430 m rectangle (exact near contact), map held"),
+    ("plan_new_grid/robot-posts_rectangle-new", "the same rectangle with a new costmap every cycle"),
 ]
 
 SEEDS = [int(s) for s in os.environ.get("HDWA_SEEDS", "1,2,3").split(",")]

@@ -150,18 +150,41 @@ fn obstacle_distance(o: &Obstacle, poly: &[[f64; 2]], aabb: &Bounds, best: f64) 
     }
     match o.sensed() {
         Some(Sensed::Cells(cells)) => {
-            let mut best = best;
             let h = cells.resolution;
-            for (i, j) in cells.occupied_within(&aabb.expanded(best)) {
-                let [x0, y0] = cells.corner(i, j);
-                let square = [[x0, y0], [x0 + h, y0], [x0 + h, y0 + h], [x0, y0 + h]];
-                let sq_box = Bounds { min: [x0, y0], max: [x0 + h, y0 + h] };
-                if boxes_apart(aabb, &sq_box) < best {
-                    best = best.min(polygons_distance(poly, &square));
-                    if best <= 0.0 {
-                        break;
-                    }
+            // Every point of the polygon lies within `rho` of its box's centre, so a square is no
+            // nearer than its distance from there less `rho`. The squares are measured nearest
+            // first, and the first whose bound passes the best so far ends the search: among a
+            // costmap's cells only the few at the front are measured edge to edge.
+            // A convex polygon (the usual rectangle) bounds it tighter: a point is at least as far
+            // from it as from the farthest of its edges' lines, and a square's points lie within
+            // its half-diagonal of its centre.
+            let c = [(aabb.min[0] + aabb.max[0]) / 2.0, (aabb.min[1] + aabb.max[1]) / 2.0];
+            let rho = poly.iter().map(|p| (p[0] - c[0]).hypot(p[1] - c[1])).fold(0.0, f64::max);
+            let mut lines = [([0.0; 2], [0.0; 2]); STACK_VERTICES];
+            let sides = convex_sides(poly, &mut lines);
+            let half_diagonal = h * std::f64::consts::FRAC_1_SQRT_2;
+            let mut near: Vec<(f64, [f64; 2])> = cells
+                .occupied_within(&aabb.expanded(best))
+                .filter_map(|(i, j)| {
+                    let [x0, y0] = cells.corner(i, j);
+                    let round = Bounds { min: [x0, y0], max: [x0 + h, y0 + h] }.outside_distance(c[0], c[1]) - rho;
+                    let q = [x0 + h / 2.0, y0 + h / 2.0];
+                    let across = lines[..sides]
+                        .iter()
+                        .map(|(a, n)| n[0] * (q[0] - a[0]) + n[1] * (q[1] - a[1]))
+                        .fold(f64::NEG_INFINITY, f64::max);
+                    let bound = round.max(across - half_diagonal);
+                    (bound < best).then_some((bound, [x0, y0]))
+                })
+                .collect();
+            near.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            let mut best = best;
+            for (bound, [x0, y0]) in near {
+                if bound >= best || best <= 0.0 {
+                    break;
                 }
+                let square = [[x0, y0], [x0 + h, y0], [x0 + h, y0 + h], [x0, y0 + h]];
+                best = best.min(polygons_distance(poly, &square));
             }
             best
         }
@@ -177,6 +200,31 @@ fn obstacle_distance(o: &Obstacle, poly: &[[f64; 2]], aabb: &Bounds, best: f64) 
     }
 }
 
+/// For a convex `poly` with at most `STACK_VERTICES` vertices, each edge's start and outward unit
+/// normal written into `lines`, and their count; 0 (no lines, no bound) otherwise.
+fn convex_sides(poly: &[[f64; 2]], lines: &mut [([f64; 2], [f64; 2]); STACK_VERTICES]) -> usize {
+    if poly.len() > STACK_VERTICES {
+        return 0;
+    }
+    let n = poly.len();
+    let turn = |k: usize| orient(poly[k], poly[(k + 1) % n], poly[(k + 2) % n]);
+    let (left, right) = (0..n).fold((false, false), |(l, r), k| (l || turn(k) > 0.0, r || turn(k) < 0.0));
+    if left == right {
+        return 0;
+    }
+    // Turning left at every vertex, the inside is on the left of each edge.
+    let side = if left { 1.0 } else { -1.0 };
+    for (k, (a, b)) in edges(poly).enumerate() {
+        let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
+        let len = (ux * ux + uy * uy).sqrt();
+        if len == 0.0 {
+            return 0;
+        }
+        lines[k] = (a, [side * uy / len, -side * ux / len]);
+    }
+    n
+}
+
 /// Gap (m) between two boxes along the axis where they are farthest apart; 0 if they overlap. A
 /// lower bound of the distance between anything inside them.
 fn boxes_apart(a: &Bounds, b: &Bounds) -> f64 {
@@ -187,7 +235,7 @@ fn boxes_apart(a: &Bounds, b: &Bounds) -> f64 {
 
 /// Signed distance from point `p` to the polygon: negative inside.
 pub fn point_distance(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
-    let d = edges(poly).map(|(a, b)| point_segment(p, a, b)).fold(f64::INFINITY, f64::min);
+    let d = edges(poly).map(|(a, b)| point_segment_squared(p, a, b)).fold(f64::INFINITY, f64::min).sqrt();
     if contains(poly, p) { -d } else { d }
 }
 
@@ -196,13 +244,21 @@ pub fn polygons_distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
     if contains(b, a[0]) || contains(a, b[0]) {
         return 0.0;
     }
+    if edges(a).any(|(p, q)| edges(b).any(|(r, s)| cross(p, q, r, s))) {
+        return 0.0;
+    }
+    // Apart, the nearest pair has a vertex of one polygon at one end: the nearest of the vertices'
+    // distances to the other's edges. Squared until the end, one square root per pair of polygons
+    // (libm's hypot per vertex and edge was most of a rectangle's plan among a costmap's cells).
+    vertices_to_edges_squared(a, b).min(vertices_to_edges_squared(b, a)).sqrt()
+}
+
+/// The smallest squared distance from a vertex of `a` to an edge of `b`.
+fn vertices_to_edges_squared(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
     let mut best = f64::INFINITY;
-    for (p, q) in edges(a) {
+    for &v in a {
         for (r, s) in edges(b) {
-            best = best.min(segments_distance(p, q, r, s));
-            if best <= 0.0 {
-                return 0.0;
-            }
+            best = best.min(point_segment_squared(v, r, s));
         }
     }
     best
@@ -227,11 +283,13 @@ pub fn contains(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
     inside
 }
 
-fn point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+/// Squared distance from `p` to the segment ab.
+fn point_segment_squared(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = ux * ux + uy * uy;
     let t = if len2 > 0.0 { (((p[0] - a[0]) * ux + (p[1] - a[1]) * uy) / len2).clamp(0.0, 1.0) } else { 0.0 };
-    (a[0] + t * ux - p[0]).hypot(a[1] + t * uy - p[1])
+    let (dx, dy) = (a[0] + t * ux - p[0], a[1] + t * uy - p[1]);
+    dx * dx + dy * dy
 }
 
 /// Which side of the line a -> b point c is on (twice the signed area of the triangle).
@@ -239,15 +297,11 @@ fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 }
 
-/// Distance between segments pq and rs: 0 if they cross, else the nearest of the four
-/// endpoint-to-segment distances.
-fn segments_distance(p: [f64; 2], q: [f64; 2], r: [f64; 2], s: [f64; 2]) -> f64 {
+/// Do segments pq and rs cross properly (each one's ends strictly on either side of the other)?
+fn cross(p: [f64; 2], q: [f64; 2], r: [f64; 2], s: [f64; 2]) -> bool {
     let (d1, d2) = (orient(p, q, r), orient(p, q, s));
     let (d3, d4) = (orient(r, s, p), orient(r, s, q));
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
-        return 0.0;
-    }
-    point_segment(p, r, s).min(point_segment(q, r, s)).min(point_segment(r, p, q)).min(point_segment(s, p, q))
+    ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
 }
 
 #[cfg(test)]
@@ -347,6 +401,47 @@ mod tests {
             0.0,
             "across, it does not fit"
         );
+    }
+
+    /// The distance between two polygons, against the smallest distance between their edges
+    /// sampled densely: apart at many offsets and turns (concave included), and 0 for a thin bar
+    /// laid across a square with no vertex of either inside the other.
+    #[test]
+    fn polygons_apart_or_crossing_agree_with_their_sampled_edges() {
+        let square = [[0.0, 0.0], [0.05, 0.0], [0.05, 0.05], [0.0, 0.05]];
+        assert_eq!(polygons_distance(&[[-1.0, 0.02], [1.0, 0.02], [1.0, 0.03], [-1.0, 0.03]], &square), 0.0);
+        let notch = [[0.0, 0.0], [0.6, 0.0], [0.6, 0.5], [0.3, 0.15], [0.0, 0.5]];
+        let sample = |poly: &[[f64; 2]]| -> Vec<[f64; 2]> {
+            edges(poly)
+                .flat_map(|(a, b)| {
+                    (0..200).map(move |k| {
+                        let t = k as f64 / 200.0;
+                        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+                    })
+                })
+                .collect()
+        };
+        let mut apart = 0;
+        for k in 0..60 {
+            let (angle, dx, dy) = (k as f64 * 0.37, 0.2 + 0.013 * k as f64, -0.3 + 0.011 * k as f64);
+            let (c, s) = (angle.cos(), angle.sin());
+            let moved: Vec<[f64; 2]> = square
+                .iter()
+                .map(|p| [0.2 + dx + 3.0 * (c * p[0] - s * p[1]), 0.6 + dy + 3.0 * (s * p[0] + c * p[1])])
+                .collect();
+            let d = polygons_distance(&notch, &moved);
+            if d == 0.0 {
+                continue;
+            }
+            let (a, b) = (sample(&notch), sample(&moved));
+            let sampled = a
+                .iter()
+                .flat_map(|p| b.iter().map(move |q| (p[0] - q[0]).hypot(p[1] - q[1])))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= sampled + 1e-12 && sampled - d < 0.01, "offset {k}: {d} against sampled {sampled}");
+            apart += 1;
+        }
+        assert!(apart >= 20, "only {apart} of the 60 placements apart");
     }
 
     #[test]
