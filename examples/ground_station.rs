@@ -115,6 +115,7 @@ async fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
             goal: send_context.then_some(req.goal),
             world: send_context.then(|| req.world.clone()),
             sensed: None,
+            grid_update: None,
             vehicle: send_context.then(|| req.vehicle.clone()),
             planner: send_context.then(|| req.planner.clone()),
         };

@@ -140,6 +140,45 @@ async fn a_state_stamped_too_long_ago_is_not_planned() {
     t.close().await;
 }
 
+/// A stored occupancy grid takes a costmap's block updates (`grid_update`, map_msgs/
+/// OccupancyGridUpdate's layout): a wall written into a free grid changes the command, writing the
+/// block free again gives back the first command exactly, and a block that does not fit is refused
+/// naming its field.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_stored_grid_takes_block_updates() {
+    let port = free_port();
+    let (_svc, t) = instance("r6", "only", port, &[]).await;
+    let a = Station::new(port, "r6", "a").await;
+    let mut with_grid = context();
+    let grid = json!({"type": "occupancy_grid", "origin": [20, -15], "resolution": 1, "width": 4, "height": 30,
+        "data": vec![0; 120]});
+    with_grid["world"]["obstacles"].as_array_mut().unwrap().push(grid);
+    let free = a.send(msg(0, with_grid)).await.expect("the context is stored");
+    // Cells i in [1, 3), j in [5, 25): a wall across the way at x in [21, 23], y in [-10, 10].
+    let wall = |v: i64| json!({"grid_update": {"x": 1, "y": 5, "width": 2, "height": 20, "data": vec![v; 40]}});
+    let walled = a.send(msg(1, wall(100))).await.expect("planned on the update");
+    assert_ne!(walled["command"], free["command"], "the wall written into the grid changed nothing");
+    let again = a.send(msg(2, wall(0))).await.expect("planned on the grid made free again");
+    assert_eq!(again["command"], free["command"]);
+    let bad = [
+        (json!({"grid_update": {"x": 3, "y": 0, "width": 2, "height": 1, "data": [0, 0]}}), "grid_update.width"),
+        (json!({"grid_update": {"x": 0, "y": 29, "width": 1, "height": 2, "data": [0, 0]}}), "grid_update.height"),
+        (json!({"grid_update": {"x": 0, "y": 0, "width": 2, "height": 2, "data": [0, 0]}}), "grid_update.data"),
+        (json!({"grid_update": {"x": 0, "y": 0, "width": 1, "height": 1, "data": [101]}}), "grid_update.data"),
+        (json!({"grid_update": {"grid": 1, "x": 0, "y": 0, "width": 1, "height": 1, "data": [0]}}), "grid_update.grid"),
+    ];
+    for (k, (update, name)) in bad.into_iter().enumerate() {
+        let e = a.send(msg(3 + k as u64, update)).await.unwrap_err();
+        assert_eq!(field(&e), name, "{e}");
+    }
+    // The refused updates left the grid as it was.
+    assert_eq!(a.send(msg(10, json!({}))).await.expect("planned")["command"], free["command"]);
+    let b = Station::new(port, "r6", "b").await;
+    let e = b.send(msg(0, wall(100))).await.unwrap_err();
+    assert_eq!(field(&e), "world", "{e}");
+    t.close().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_state_assuming_another_context_is_refused_naming_context() {
     let port = free_port();

@@ -61,6 +61,7 @@ impl Aircraft {
             goal: first.then_some(self.goal),
             world: first.then(|| world.clone()),
             sensed: None,
+            grid_update: None,
             vehicle: first.then(|| self.vehicle.clone()),
             planner: first.then(|| self.planner.clone()),
         };

@@ -217,6 +217,22 @@ impl Store {
                 StateMessage { world: Some(WorldSpec { obstacles, bounds: base.bounds }), sensed: None, ..msg }
             }
         };
+        // A grid update patches the grid of the world stored (or sent, or just updated).
+        let msg = match msg.grid_update.clone() {
+            None => msg,
+            Some(update) => {
+                let Some(mut world) = msg.world.clone().or_else(|| e.world.as_deref().cloned()) else {
+                    let text = format!(
+                        "no world known for vehicle `{id}` to update with `grid_update`: send world and goal first"
+                    );
+                    return Filed::Refused(ApiError::invalid("world", text));
+                };
+                if let Err(e) = update.apply(&mut world) {
+                    return Filed::Refused(e);
+                }
+                StateMessage { world: Some(world), grid_update: None, ..msg }
+            }
+        };
         let new_bytes = msg.world.as_ref().map(world_bytes);
         if let Some(n) = new_bytes {
             let total = self.bytes - e.world_bytes + n;
@@ -370,6 +386,7 @@ mod tests {
             goal: None,
             world: None,
             sensed: None,
+            grid_update: None,
             vehicle: None,
             planner: None,
         }

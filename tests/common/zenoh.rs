@@ -112,6 +112,7 @@ pub fn state_msg(req: &SimulateRequest, state: StateSpec, seq: u64, first: bool)
         goal: first.then_some(req.goal),
         world: first.then(|| req.world.clone()),
         sensed: None,
+        grid_update: None,
         vehicle: first.then(|| req.vehicle.clone()),
         planner: first.then(|| req.planner.clone()),
     };

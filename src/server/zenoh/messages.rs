@@ -35,6 +35,10 @@ pub struct StateMessage {
     /// costmap each cycle does not resend the world.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensed: Option<Vec<crate::api::ObstacleSpec>>,
+    /// New values for a block of the stored world's occupancy grid, as a costmap publishes its
+    /// changes: applied after `world` and `sensed`, the rest of the grid kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid_update: Option<GridUpdate>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vehicle: Option<Vehicle>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -47,8 +51,67 @@ impl StateMessage {
         self.goal.is_some()
             || self.world.is_some()
             || self.sensed.is_some()
+            || self.grid_update.is_some()
             || self.vehicle.is_some()
             || self.planner.is_some()
+    }
+}
+
+/// A block of new cell values for one occupancy grid of a stored world, in
+/// map_msgs/OccupancyGridUpdate's layout: cells `x..x + width` along i (north) and `y..y + height`
+/// along j (east), `data[row * width + column]` as the grid's own data (0-100, -1 unknown; base64 or
+/// an array). `grid` picks the world's grid by its order among the world's occupancy grids (0,
+/// the first, by default).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridUpdate {
+    #[serde(default)]
+    pub grid: usize,
+    pub x: usize,
+    pub y: usize,
+    pub width: usize,
+    pub height: usize,
+    pub data: crate::world::GridData,
+}
+
+impl GridUpdate {
+    /// Writes the block into `world`'s grid, or names the field at fault and leaves it alone.
+    pub fn apply(&self, world: &mut WorldSpec) -> Result<(), ApiError> {
+        use crate::world::ObstacleShape;
+        let grids = world.obstacles.iter().filter(|o| matches!(o.shape, ObstacleShape::OccupancyGrid { .. })).count();
+        let Some(shape) = world
+            .obstacles
+            .iter_mut()
+            .map(|o| &mut o.shape)
+            .filter(|s| matches!(s, ObstacleShape::OccupancyGrid { .. }))
+            .nth(self.grid)
+        else {
+            let text = format!("the stored world has {grids} occupancy grids; `grid` counts them from 0");
+            return Err(ApiError::invalid("grid_update.grid", text));
+        };
+        let ObstacleShape::OccupancyGrid { width, height, data, .. } = shape else { unreachable!("filtered") };
+        if self.x.checked_add(self.width).is_none_or(|end| end > *width) {
+            let text = format!("x + width is {} but the grid is {width} cells wide", self.x.saturating_add(self.width));
+            return Err(ApiError::invalid("grid_update.width", text));
+        }
+        if self.y.checked_add(self.height).is_none_or(|end| end > *height) {
+            let text =
+                format!("y + height is {} but the grid is {height} cells high", self.y.saturating_add(self.height));
+            return Err(ApiError::invalid("grid_update.height", text));
+        }
+        if self.data.0.len() != self.width * self.height {
+            let text = format!("{} cells for a {} x {} block", self.data.0.len(), self.width, self.height);
+            return Err(ApiError::invalid("grid_update.data", text));
+        }
+        if let Some(k) = self.data.0.iter().position(|&v| !(-1..=100).contains(&v)) {
+            let text = format!("cell {k} is {}: occupancy is 0 to 100, or -1 for unknown", self.data.0[k]);
+            return Err(ApiError::invalid("grid_update.data", text));
+        }
+        for (row, cells) in self.data.0.chunks_exact(self.width.max(1)).enumerate() {
+            let start = (self.y + row) * *width + self.x;
+            data.0[start..start + self.width].copy_from_slice(cells);
+        }
+        Ok(())
     }
 }
 
