@@ -163,17 +163,23 @@ impl Cells {
         self.occupied.iter().enumerate().filter(|(_, o)| **o).map(|(k, _)| (k % self.width, k / self.width))
     }
 
-    /// The occupied cells that overlap box `b`.
-    pub fn occupied_within(&self, b: &Bounds) -> impl Iterator<Item = (usize, usize)> + '_ {
+    /// Calls `f(i, j)` for each occupied cell that overlaps box `b`, row by row.
+    pub fn each_occupied_within(&self, b: &Bounds, mut f: impl FnMut(usize, usize)) {
+        let Some((i0, j0, i1, j1)) = self.occupied_box else { return };
         let r = self.resolution;
-        let (i0, j0, i1, j1) = self.occupied_box.unwrap_or((1, 1, 0, 0));
-        let lo = |v: f64, o: f64, first: usize| (((v - o) / r).floor().max(first as f64)) as usize;
-        let hi = |v: f64, o: f64, last: usize| (((v - o) / r).floor().min(last as f64)).max(-1.0) as i64;
+        let lo = |v: f64, o: f64, first: usize| ((v - o) / r).floor().max(first as f64) as usize;
+        let hi = |v: f64, o: f64, last: usize| ((v - o) / r).floor().min(last as f64);
         let (ia, ja) = (lo(b.min[0], self.origin[0], i0), lo(b.min[1], self.origin[1], j0));
         let (ib, jb) = (hi(b.max[0], self.origin[0], i1), hi(b.max[1], self.origin[1], j1));
-        (ja as i64..=jb)
-            .flat_map(move |j| (ia as i64..=ib).map(move |i| (i as usize, j as usize)))
-            .filter(|&(i, j)| self.is_occupied(i, j))
+        if ib < ia as f64 || jb < ja as f64 {
+            return;
+        }
+        for j in ja..=jb as usize {
+            let row = &self.occupied[j * self.width..(j + 1) * self.width];
+            for (i, _) in row.iter().enumerate().take(ib as usize + 1).skip(ia).filter(|(_, o)| **o) {
+                f(i, j);
+            }
+        }
     }
 
     /// Distance from `(x, y)` to the square of cell (i, j), 0 inside it.

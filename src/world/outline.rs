@@ -163,20 +163,20 @@ fn obstacle_distance(o: &Obstacle, poly: &[[f64; 2]], aabb: &Bounds, best: f64) 
             let mut lines = [([0.0; 2], [0.0; 2]); STACK_VERTICES];
             let sides = convex_sides(poly, &mut lines);
             let half_diagonal = h * std::f64::consts::FRAC_1_SQRT_2;
-            let mut near: Vec<(f64, [f64; 2])> = cells
-                .occupied_within(&aabb.expanded(best))
-                .filter_map(|(i, j)| {
-                    let [x0, y0] = cells.corner(i, j);
-                    let round = Bounds { min: [x0, y0], max: [x0 + h, y0 + h] }.outside_distance(c[0], c[1]) - rho;
-                    let q = [x0 + h / 2.0, y0 + h / 2.0];
-                    let across = lines[..sides]
-                        .iter()
-                        .map(|(a, n)| n[0] * (q[0] - a[0]) + n[1] * (q[1] - a[1]))
-                        .fold(f64::NEG_INFINITY, f64::max);
-                    let bound = round.max(across - half_diagonal);
-                    (bound < best).then_some((bound, [x0, y0]))
-                })
-                .collect();
+            let mut near: Vec<(f64, [f64; 2])> = Vec::new();
+            cells.each_occupied_within(&aabb.expanded(best), |i, j| {
+                let [x0, y0] = cells.corner(i, j);
+                let round = Bounds { min: [x0, y0], max: [x0 + h, y0 + h] }.outside_distance(c[0], c[1]) - rho;
+                let q = [x0 + h / 2.0, y0 + h / 2.0];
+                let mut across = f64::NEG_INFINITY;
+                for (a, n) in &lines[..sides] {
+                    across = across.max(n[0] * (q[0] - a[0]) + n[1] * (q[1] - a[1]));
+                }
+                let bound = round.max(across - half_diagonal);
+                if bound < best {
+                    near.push((bound, [x0, y0]));
+                }
+            });
             near.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
             let mut best = best;
             for (bound, [x0, y0]) in near {
