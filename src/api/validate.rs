@@ -8,6 +8,7 @@ use crate::planner::PlannerParams;
 use crate::rollout::Goal;
 use crate::vehicle::{Response, Vehicle};
 use crate::window::{self, Mode};
+use crate::world::outline::orient;
 use crate::world::{ObstacleShape, Traffic, World};
 
 type Check = Result<(), ApiError>;
@@ -435,10 +436,6 @@ fn simple_polygon(field: &str, vertices: &[[f64; 2]], max: usize) -> Check {
         }
     }
     Ok(())
-}
-
-fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
-    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 }
 
 fn on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> bool {

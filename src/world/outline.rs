@@ -151,13 +151,13 @@ fn obstacle_distance(o: &Obstacle, poly: &[[f64; 2]], aabb: &Bounds, best: f64) 
     match o.sensed() {
         Some(Sensed::Cells(cells)) => {
             let h = cells.resolution;
-            // Every point of the polygon lies within `rho` of its box's centre, so a square is no
-            // nearer than its distance from there less `rho`. The squares are measured nearest
-            // first, and the first whose bound passes the best so far ends the search: among a
-            // costmap's cells only the few at the front are measured edge to edge.
-            // A convex polygon (the usual rectangle) bounds it tighter: a point is at least as far
+            // Each square gets a lower bound: every point of the polygon lies within `rho` of its
+            // box's centre, so a square is no nearer than its distance from there less `rho`; a
+            // convex polygon (the usual rectangle) bounds it tighter, as a point is at least as far
             // from it as from the farthest of its edges' lines, and a square's points lie within
-            // its half-diagonal of its centre.
+            // its half-diagonal of its centre. The squares are then measured nearest first, and
+            // the first whose bound passes the best so far ends the search: among a costmap's
+            // cells only the few at the front are measured edge to edge.
             let c = [(aabb.min[0] + aabb.max[0]) / 2.0, (aabb.min[1] + aabb.max[1]) / 2.0];
             let rho = poly.iter().map(|p| (p[0] - c[0]).hypot(p[1] - c[1])).fold(0.0, f64::max);
             let mut lines = [([0.0; 2], [0.0; 2]); STACK_VERTICES];
@@ -292,8 +292,9 @@ fn point_segment_squared(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     dx * dx + dy * dy
 }
 
-/// Which side of the line a -> b point c is on (twice the signed area of the triangle).
-fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+/// Which side of the line a -> b point c is on (twice the signed area of the triangle): positive
+/// to the left, as x then y are laid out.
+pub fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 }
 
