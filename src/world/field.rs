@@ -29,6 +29,21 @@ pub struct Grid {
     pub ny: usize,
 }
 
+impl Grid {
+    /// The nodes of spacing `h` from `domain`'s corner that cover it.
+    fn over(domain: &Bounds, h: f64) -> Grid {
+        let nx = ((domain.max[0] - domain.min[0]) / h).ceil() as usize + 1;
+        let ny = ((domain.max[1] - domain.min[1]) / h).ceil() as usize + 1;
+        Grid { min: domain.min, h, nx, ny }
+    }
+}
+
+/// Index of the last node at or below coordinate `v` on an axis of `n` nodes from `lo`, spacing
+/// `h`, clamped to the axis.
+fn nearest_node_below(v: f64, lo: f64, h: f64, n: usize) -> usize {
+    (((v - lo) / h).max(0.0) as usize).min(n - 1)
+}
+
 #[derive(Clone, Debug)]
 pub struct ClearanceField {
     origin: [f64; 2],
@@ -58,9 +73,7 @@ impl ClearanceField {
     /// Where [`build`](Self::build) puts the nodes of `world`'s field.
     pub fn layout(world: &World, cap: f64, h_min: f64, max_nodes: usize) -> Grid {
         let (domain, h, _) = Self::grid(world, cap, h_min, max_nodes);
-        let nx = ((domain.max[0] - domain.min[0]) / h).ceil() as usize + 1;
-        let ny = ((domain.max[1] - domain.min[1]) / h).ceil() as usize + 1;
-        Grid { min: domain.min, h, nx, ny }
+        Grid::over(&domain, h)
     }
 
     /// The field of `world`'s bounds and drawn shapes on `grid`, its sensed obstacles left out: the
@@ -86,7 +99,7 @@ impl ClearanceField {
         // Splat each drawn obstacle onto the nodes within `cap` of its box (a distance is never
         // smaller than the box's, so no node farther away can change), column by column.
         let reach = cap + h;
-        let index = |v: f64, lo: f64, n: usize| (((v - lo) / h).max(0.0) as usize).min(n - 1);
+        let index = |v: f64, lo: f64, n: usize| nearest_node_below(v, lo, h, n);
         for o in world.obstacles.iter().filter(|o| o.sensed().is_none()) {
             let b = o.aabb();
             let i0 = index(b.min[0] - reach - h, min[0], nx);
@@ -126,7 +139,7 @@ impl ClearanceField {
     /// `world` lays its nodes elsewhere (a new extent without bounds, another grid's lattice).
     pub fn with_sensed(mut self, world: &World, h_min: f64, max_nodes: usize) -> Option<Self> {
         let (domain, h, lattice) = Self::grid(world, self.cap, h_min, max_nodes);
-        if Self::layout(world, self.cap, h_min, max_nodes) != self.nodes() {
+        if Grid::over(&domain, h) != self.nodes() {
             return None;
         }
         sensed_layer(&mut self.values, world, lattice, &domain, h, (self.nx, self.ny), self.cap);
@@ -327,7 +340,7 @@ fn sensed_layer(
         return;
     };
     let reach = reach.expanded(cap + 2.0 * h);
-    let index = |v: f64, lo: f64, n: usize| (((v - lo) / h).max(0.0) as usize).min(n - 1);
+    let index = |v: f64, lo: f64, n: usize| nearest_node_below(v, lo, h, n);
     let (i0, i1) = (index(reach.min[0], domain.min[0], nx), index(reach.max[0] + h, domain.min[0], nx));
     let (j0, j1) = (index(reach.min[1], domain.min[1], ny), index(reach.max[1] + h, domain.min[1], ny));
     if (i0, j0, i1, j1) == (0, 0, nx - 1, ny - 1) {
