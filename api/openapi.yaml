@@ -188,12 +188,34 @@ components:
           schema: { $ref: "#/components/schemas/Error" }
   schemas:
     Number: { type: number }
-    Point:
+    Metres:
       description: World position `[x north, y east]`, m.
       type: array
       items: { type: number, maximum: 1000000, minimum: -1000000 }
       minItems: 2
       maxItems: 2
+    LatLon:
+      type: object
+      additionalProperties: false
+      required: [lat, lon]
+      description: "A position in WGS84 degrees, for a request with an `origin` (400 naming the position without one): converted exactly on the ellipsoid into the plane tangent at the origin, at the origin's height. At most 100 km from the origin (400 beyond)."
+      properties:
+        lat: { type: number, minimum: -90, maximum: 90 }
+        lon: { type: number, minimum: -180, maximum: 180 }
+    Point:
+      description: "A position in a request: `[x north, y east]` in m, or `{lat, lon}` in degrees with the request's `origin`."
+      oneOf:
+        - { $ref: "#/components/schemas/Metres" }
+        - { $ref: "#/components/schemas/LatLon" }
+    Origin:
+      type: object
+      additionalProperties: false
+      required: [lat, lon]
+      description: "The local frame's zero on the WGS84 ellipsoid: x points north and y east in the plane tangent there. With it, any position of the request may be `{lat, lon}`, the world may hold `geojson`, and the reply gives `lat` and `lon` beside each position. Within 10 km the plane keeps distances from the origin to 4 mm (it lies 7.8 m above the ground there; docs/geography.md)."
+      properties:
+        lat: { type: number, minimum: -90, maximum: 90, description: "degrees north" }
+        lon: { type: number, minimum: -180, maximum: 180, description: "degrees east" }
+        alt: { type: number, default: 0, minimum: -1000000, maximum: 1000000, description: "Ellipsoidal height the service plans at, m: positions in degrees are taken at it." }
     Position:
       description: World position `[x north, y east]`, m, as flown (a flight may leave the range a request may give).
       type: array
@@ -287,7 +309,8 @@ components:
       required: [type, vertices]
       properties:
         type: { const: polygon }
-        vertices: { description: "A simple polygon (not self-intersecting), convex or concave; 3 to 512 vertices.", type: array, items: { $ref: "#/components/schemas/Point" }, minItems: 3 }
+        vertices: { description: "A simple polygon (not self-intersecting), convex or concave; 3 to 512 vertices, holes included.", type: array, items: { $ref: "#/components/schemas/Point" }, minItems: 3 }
+        holes: { description: "Free space inside the polygon: simple polygons inside it, apart from it and from each other (400 naming the hole otherwise).", type: array, items: { type: array, items: { $ref: "#/components/schemas/Point" }, minItems: 3 } }
         velocity: { $ref: "#/components/schemas/ObstacleVelocity" }
     OccupancyGrid:
       type: object
@@ -360,6 +383,9 @@ components:
       properties:
         obstacles: { type: array, items: { $ref: "#/components/schemas/Obstacle" }, default: [], description: "At most 5000 (configurable); a grid, a scan or a point set counts as one." }
         bounds: { $ref: "#/components/schemas/Bounds" }
+        geojson:
+          type: object
+          description: "No-fly zones and a fly-inside fence as an RFC 7946 FeatureCollection, Feature or geometry ([longitude, latitude] positions; needs `origin`). A Polygon or MultiPolygon is a zone (its holes free); a Point with properties.radius (m) a circular zone; a Polygon with properties.kind \"inclusion\" the fence the vehicle stays inside, laid down as an obstacle covering the box around it with the fence as its hole (the bounds become that box if none are given; one fence per world). The zones join `obstacles` after the ones given there. A ring that is not closed, crosses itself or its polygon's other rings, or a position out of range is 400 naming its path (world.geojson.features.2.geometry.coordinates.0)."
     State:
       type: object
       additionalProperties: false
@@ -380,6 +406,7 @@ components:
       additionalProperties: false
       required: [world, state, goal]
       properties:
+        origin: { $ref: "#/components/schemas/Origin" }
         vehicle: { $ref: "#/components/schemas/Vehicle" }
         planner: { $ref: "#/components/schemas/Planner" }
         world: { $ref: "#/components/schemas/World" }
@@ -393,6 +420,7 @@ components:
       additionalProperties: false
       required: [world, start, goal]
       properties:
+        origin: { $ref: "#/components/schemas/Origin" }
         vehicle: { $ref: "#/components/schemas/Vehicle" }
         planner: { $ref: "#/components/schemas/Planner" }
         world: { $ref: "#/components/schemas/World" }
@@ -411,6 +439,8 @@ components:
       properties:
         t: { type: number, description: "s from now" }
         position: { $ref: "#/components/schemas/Position" }
+        lat: { type: number, description: "degrees, with the request's origin" }
+        lon: { type: number, description: "degrees, with the request's origin" }
         heading: { type: number }
         velocity: { $ref: "#/components/schemas/Velocity" }
     EvaluationEntry:
@@ -449,6 +479,8 @@ components:
       properties:
         t: { type: number, description: "s" }
         position: { $ref: "#/components/schemas/Position" }
+        lat: { type: number, description: "degrees, with the request's origin" }
+        lon: { type: number, description: "degrees, with the request's origin" }
         heading: { type: number }
         velocity: { $ref: "#/components/schemas/Velocity" }
         command: { $ref: "#/components/schemas/Velocity", description: "Held from this step to the next." }
@@ -462,6 +494,7 @@ components:
       additionalProperties: false
       required: [world, vehicles]
       properties:
+        origin: { $ref: "#/components/schemas/Origin" }
         world: { $ref: "#/components/schemas/World" }
         vehicles: { type: array, minItems: 1, maxItems: 16, items: { $ref: "#/components/schemas/FleetMember" }, description: "At most 16 (max_fleet). Starts may not overlap; every planner.dt must be the same." }
         max_time: { type: number, exclusiveMinimum: 0, default: 300, description: "Simulated-time budget, s, for every vehicle.", maximum: 1000000 }
@@ -505,7 +538,7 @@ components:
           required: [points, t]
           description: "With vehicle.sensor: the sensor's returns (one per cell of half the clearance field's spacing, of an eighth of it with vehicle.footprint), points[k] first seen at t[k] s."
           properties:
-            points: { type: array, items: { $ref: "#/components/schemas/Point" } }
+            points: { type: array, items: { $ref: "#/components/schemas/Position" } }
             t: { type: array, items: { type: number } }
         stats:
           type: object

@@ -12,6 +12,7 @@
 // The pipeline, bottom up: the map, the aircraft, the planner, flights, the wire, the service.
 pub mod api;
 pub mod fleet;
+pub mod geo;
 pub mod planner;
 #[cfg(feature = "server")]
 pub mod server;

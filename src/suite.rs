@@ -216,7 +216,7 @@ fn obstacles(family: Family, rng: &mut Rng) -> (Vec<ObstacleShape>, Bounds) {
                         let (c, s) = (rot.cos(), rot.sin());
                         let vertices =
                             local.iter().map(|p| [cx + p[0] * c - p[1] * s, cy + p[0] * s + p[1] * c]).collect();
-                        out.push(ObstacleShape::Polygon { vertices });
+                        out.push(ObstacleShape::Polygon { vertices, holes: Vec::new() });
                     } else if rng.range(0.0, 1.0) < 0.85 {
                         out.push(rect(cx, cy, rng.range(8.0, 20.0), rng.range(8.0, 20.0), rng.range(-0.5, 0.5)));
                     }
@@ -280,7 +280,7 @@ fn obstacles(family: Family, rng: &mut Rng) -> (Vec<ObstacleShape>, Bounds) {
                 [x, off - half],
                 [x - depth, off - half],
             ];
-            out.push(ObstacleShape::Polygon { vertices });
+            out.push(ObstacleShape::Polygon { vertices, holes: Vec::new() });
         }
         Family::Posts => {
             // Centres at least 1 m apart leave gaps of 0.6 m and up between posts of radius 0.1-0.2 m;
@@ -455,6 +455,7 @@ pub fn generate_for(family: Family, seed: u64, index: usize, vehicle: &Vehicle) 
                 name: format!("{}-{seed}-{index}", family.name()),
                 description: format!("generated {} map {index} of seed {seed} (attempt {attempt})", family.name()),
                 request: SimulateRequest {
+                    origin: None,
                     max_time: f64::max(max_time, 3.0 * distance / vehicle.transition_speed.min(vehicle.vx_max)),
                     vehicle,
                     planner: PlannerParams::default(),

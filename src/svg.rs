@@ -85,9 +85,18 @@ pub fn draw(world: &World, req: &SimulateRequest, flights: &[(Mode, &SimulateRep
                     .collect();
                 let _ = writeln!(s, r##"<polygon points="{}" fill="#555"/>"##, corners.join(" "));
             }
-            ObstacleShape::Polygon { vertices } => {
+            ObstacleShape::Polygon { vertices, holes } if holes.is_empty() => {
                 let pts: Vec<String> = vertices.iter().map(|v| format!("{:.1},{:.1}", sx(v[1]), sy(v[0]))).collect();
                 let _ = writeln!(s, r##"<polygon points="{}" fill="#555"/>"##, pts.join(" "));
+            }
+            ObstacleShape::Polygon { vertices, holes } => {
+                // One path through every ring, filled even-odd: the holes show through.
+                let ring = |r: &[[f64; 2]]| {
+                    let pts: Vec<String> = r.iter().map(|v| format!("{:.1},{:.1}", sx(v[1]), sy(v[0]))).collect();
+                    format!("M{}Z", pts.join("L"))
+                };
+                let d: String = std::iter::once(vertices).chain(holes).map(|r| ring(r)).collect();
+                let _ = writeln!(s, r##"<path d="{d}" fill="#555" fill-rule="evenodd"/>"##);
             }
             // Sensed obstacles are drawn as what the map holds: a dot per return, a square per cell.
             _ => match o.sensed() {

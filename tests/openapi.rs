@@ -97,6 +97,16 @@ async fn real_replies_match_the_spec() {
         "start": {"position": [0, 0]}, "goal": {"position": [-150, 0]}, "max_time": 30,
     });
     check(&spec, "SimulateRequest", &run_down);
+    // A flight given in degrees, with a GeoJSON zone: lat and lon in the reply.
+    let degrees = json!({
+        "origin": {"lat": 59.33, "lon": 18.06, "alt": 30.0},
+        "world": {"geojson": {"type": "Polygon", "coordinates": [[[18.0605, 59.3302], [18.0606, 59.3302], [18.0606, 59.3303], [18.0605, 59.3302]]]}},
+        "start": {"position": {"lat": 59.33, "lon": 18.06}}, "goal": {"position": [40, 40]}, "max_time": 30,
+    });
+    check(&spec, "SimulateRequest", &degrees);
+    let (status, _, r) = post(&c, &s.url("/v1/simulate"), &degrees).await;
+    assert!(status == 200 && r["trajectory"][0]["lat"].is_f64(), "{r}");
+    check_reply(&spec, "/v1/simulate", "post", status, &r);
     let (status, _, r) = post(&c, &s.url("/v1/simulate"), &run_down).await;
     assert_eq!(r["outcome"], "struck");
     check_reply(&spec, "/v1/simulate", "post", status, &r);

@@ -92,6 +92,7 @@ proptest! {
         let flight = engine.simulate(&req, None).unwrap();
         let at = flight.trajectory.last().unwrap();
         let plan = PlanRequest {
+            origin: None,
             vehicle: req.vehicle.clone(),
             planner: req.planner.clone(),
             world: req.world.clone(),
@@ -213,6 +214,7 @@ proptest! {
         let mut planner = sc.planner.clone();
         planner.mode = mode;
         let req = PlanRequest {
+            origin: None,
             vehicle: sc.vehicle.clone(),
             planner,
             world: sc.world.clone(),

@@ -58,6 +58,7 @@ impl Aircraft {
             seq: Some(seq),
             stamp: Some(stamp),
             context: None,
+            origin: None,
             goal: first.then_some(self.goal),
             world: first.then(|| world.clone()),
             sensed: None,

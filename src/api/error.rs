@@ -108,6 +108,26 @@ impl std::error::Error for ApiError {}
 
 /// Parse a JSON body, naming the field at fault on failure.
 pub fn parse<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    parse_about(bytes, None)
+}
+
+/// [`parse`] for a body whose positions in latitude and longitude may refer to `origin` when it
+/// gives none of its own (the origin a stream context holds). Positions and GeoJSON are turned
+/// into local metres first (`located`); a body that is not JSON is left to the typed read to name.
+pub fn parse_about<T: serde::de::DeserializeOwned>(
+    bytes: &[u8],
+    origin: Option<crate::geo::Origin>,
+) -> Result<T, ApiError> {
+    if super::located::mentions_geography(bytes)
+        && let Ok(mut body) = serde_json::from_slice::<serde_json::Value>(bytes)
+    {
+        super::located::localize(&mut body, origin)?;
+        return typed(&serde_json::to_vec(&body).expect("a JSON value serialises"));
+    }
+    typed(bytes)
+}
+
+fn typed<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let field = dotted(e.path());
@@ -168,6 +188,7 @@ fn obstacle_field(bytes: &[u8], field: &str) -> Option<String> {
         size: Option<[f64; 2]>,
         rotation: Option<f64>,
         vertices: Option<Vec<[f64; 2]>>,
+        holes: Option<Vec<Vec<[f64; 2]>>>,
         origin: Option<[f64; 2]>,
         resolution: Option<f64>,
         width: Option<usize>,

@@ -3,6 +3,8 @@
 
 mod cache;
 pub mod error;
+pub mod geojson;
+pub mod located;
 mod sensing;
 pub mod types;
 pub mod validate;
@@ -11,7 +13,7 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 pub use cache::{CacheStats, Map, MapCache};
-pub use error::{ApiError, Code, parse};
+pub use error::{ApiError, Code, parse, parse_about};
 pub use types::*;
 
 use crate::fleet;
@@ -269,11 +271,22 @@ impl Engine {
         let intent = std::mem::take(&mut plan.intent);
         let mut reply = plan_reply(&planner.objective, plan);
         reply.stamp = req.stamp;
+        if let Some(o) = req.origin {
+            located::locate_plan(&mut reply, o);
+        }
         Ok((reply, intent))
     }
 
     /// POST /v1/simulate. `cancel` ends the flight early (client gone, deadline).
     pub fn simulate(&self, req: &SimulateRequest, cancel: Option<&AtomicBool>) -> Result<SimulateReply, ApiError> {
+        let mut reply = self.fly(req, cancel)?;
+        if let Some(o) = req.origin {
+            located::locate_flight(&mut reply, o);
+        }
+        Ok(reply)
+    }
+
+    fn fly(&self, req: &SimulateRequest, cancel: Option<&AtomicBool>) -> Result<SimulateReply, ApiError> {
         let (map, traffic) = self.prepare(&req.vehicle, &req.planner, &req.world)?;
         validate::state("start", &req.start, &req.vehicle, &map.world, &traffic)?;
         validate::goal(&req.goal, &map.world)?;
@@ -375,7 +388,7 @@ impl Engine {
             })
             .collect();
         let flown = fleet::simulate_fleet(&mut members, &moving, cancel, self.clock);
-        Ok(FleetReply {
+        let mut reply = FleetReply {
             vehicles: members
                 .iter()
                 .zip(&flown.flights)
@@ -386,7 +399,11 @@ impl Engine {
                 between: c.between,
                 t: seconds(c.t),
             }),
-        })
+        };
+        if let Some(o) = req.origin {
+            reply.vehicles.iter_mut().for_each(|f| located::locate_flight(f, o));
+        }
+        Ok(reply)
     }
 }
 
@@ -485,6 +502,8 @@ pub fn plan_reply(objective: &Objective, plan: Plan) -> PlanReply {
             .map(|(t, s)| PredictedPoint {
                 t: seconds(*t),
                 position: [s.x, s.y],
+                lat: None,
+                lon: None,
                 heading: s.heading,
                 velocity: s.velocity,
             })
@@ -526,6 +545,8 @@ pub fn simulate_reply(objective: &Objective, f: &sim::Flight) -> SimulateReply {
             .map(|s| TrajectoryPoint {
                 t: seconds(s.t),
                 position: [s.state.x, s.state.y],
+                lat: None,
+                lon: None,
                 heading: s.state.heading,
                 velocity: s.state.velocity,
                 command: s.command,

@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::geo::Origin;
 use crate::planner::{PlanStatus, PlannerParams};
 use crate::rollout::Goal;
 use crate::sim::Outcome;
@@ -92,6 +93,11 @@ pub struct PlanRequest {
     pub vehicle: Vehicle,
     #[serde(default)]
     pub planner: PlannerParams,
+    /// The local frame's zero on the WGS84 ellipsoid. With it any position may be given as
+    /// `{"lat", "lon"}` and the world may hold `geojson`; the reply gives `lat` and `lon` beside
+    /// each position.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "present")]
+    pub origin: Option<Origin>,
     pub world: WorldSpec,
     pub state: StateSpec,
     pub goal: Goal,
@@ -128,6 +134,11 @@ pub struct SimulateRequest {
     pub vehicle: Vehicle,
     #[serde(default)]
     pub planner: PlannerParams,
+    /// The local frame's zero on the WGS84 ellipsoid. With it any position may be given as
+    /// `{"lat", "lon"}` and the world may hold `geojson`; the reply gives `lat` and `lon` beside
+    /// each position.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "present")]
+    pub origin: Option<Origin>,
     pub world: WorldSpec,
     pub start: StateSpec,
     pub goal: Goal,
@@ -142,6 +153,7 @@ impl SimulateRequest {
         PlanRequest {
             vehicle: self.vehicle.clone(),
             planner: self.planner.clone(),
+            origin: self.origin,
             world: self.world.clone(),
             state: self.start,
             goal: self.goal,
@@ -183,6 +195,11 @@ pub struct TermEntry {
 pub struct PredictedPoint {
     pub t: f64,
     pub position: [f64; 2],
+    /// Degrees, WGS84, when the request has an `origin`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
     pub heading: f64,
     pub velocity: Velocity,
 }
@@ -232,6 +249,11 @@ pub struct PlanReply {
 pub struct TrajectoryPoint {
     pub t: f64,
     pub position: [f64; 2],
+    /// Degrees, WGS84, when the request has an `origin`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
     pub heading: f64,
     pub velocity: Velocity,
     pub command: Velocity,
@@ -259,6 +281,11 @@ pub struct SimStats {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FleetRequest {
+    /// The local frame's zero on the WGS84 ellipsoid. With it any position may be given as
+    /// `{"lat", "lon"}` and the world may hold `geojson`; the reply gives `lat` and `lon` beside
+    /// each position.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "present")]
+    pub origin: Option<Origin>,
     pub world: WorldSpec,
     pub vehicles: Vec<FleetMember>,
     /// Simulated-time budget, s (for every vehicle).

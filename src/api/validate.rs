@@ -276,7 +276,7 @@ pub fn world(w: &WorldSpec, limits: &Limits) -> Check {
                 positive(&format!("{f}.size.1"), size[1])?;
                 finite(&format!("{f}.rotation"), *rotation)?;
             }
-            ObstacleShape::Polygon { vertices } => polygon(&f, vertices, limits)?,
+            ObstacleShape::Polygon { vertices, holes } => polygon(&f, vertices, holes, limits)?,
             ObstacleShape::OccupancyGrid { origin, resolution, width, height, data, occupied_threshold, .. } => {
                 point(&format!("{f}.origin"), origin)?;
                 positive(&format!("{f}.resolution"), *resolution)?;
@@ -377,8 +377,62 @@ fn sensed_caps(w: &WorldSpec, limits: &Limits) -> Check {
     Ok(())
 }
 
-fn polygon(f: &str, vertices: &[[f64; 2]], limits: &Limits) -> Check {
-    simple_polygon(&format!("{f}.vertices"), vertices, limits.max_polygon_vertices)
+fn polygon(f: &str, vertices: &[[f64; 2]], holes: &[Vec<[f64; 2]>], limits: &Limits) -> Check {
+    let total = vertices.len() + holes.iter().map(Vec::len).sum::<usize>();
+    if total > limits.max_polygon_vertices {
+        let field = if holes.is_empty() { format!("{f}.vertices") } else { format!("{f}.holes") };
+        return Err(ApiError::too_large(
+            field,
+            format!(
+                "{total} vertices, outline and holes together, over the cap of {} per polygon",
+                limits.max_polygon_vertices
+            ),
+        ));
+    }
+    simple_polygon(&format!("{f}.vertices"), vertices, limits.max_polygon_vertices)?;
+    let mut rings = vec![vertices];
+    for (k, hole) in holes.iter().enumerate() {
+        simple_polygon(&format!("{f}.holes.{k}"), hole, limits.max_polygon_vertices)?;
+        rings.push(hole);
+    }
+    nested(&rings).map_err(|(k, why)| {
+        ApiError::invalid(if k == 0 { format!("{f}.vertices") } else { format!("{f}.holes.{}", k - 1) }, why)
+    })
+}
+
+/// The rings of one polygon, each a simple polygon, the first its outline and the rest holes
+/// inside it (a GeoJSON polygon's, at `path.K`).
+pub(crate) fn rings(path: &str, rings: &[&[[f64; 2]]]) -> Check {
+    for (k, r) in rings.iter().enumerate() {
+        simple_polygon(&format!("{path}.{k}"), r, usize::MAX)?;
+    }
+    nested(rings).map_err(|(k, why)| ApiError::invalid(format!("{path}.{k}"), why))
+}
+
+/// Whether holes `rings[1..]` lie inside outline `rings[0]`, apart from it and from each other;
+/// else the ring at fault and why.
+fn nested(rings: &[&[[f64; 2]]]) -> Result<(), (usize, String)> {
+    let edges =
+        |r: &[[f64; 2]]| -> Vec<([f64; 2], [f64; 2])> { (0..r.len()).map(|i| (r[i], r[(i + 1) % r.len()])).collect() };
+    let all: Vec<_> = rings.iter().map(|r| edges(r)).collect();
+    for k in 1..rings.len() {
+        if !crate::world::outline::contains(rings[0], rings[k][0]) {
+            return Err((k, "a hole lies inside its polygon's outline".into()));
+        }
+        for j in 0..k {
+            let touch = all[k].iter().any(|&(a, b)| all[j].iter().any(|&(c, d)| segments_touch(a, b, c, d)));
+            if touch {
+                return Err((k, format!("crosses or touches ring {j}: rings of one polygon stay apart")));
+            }
+            if j > 0
+                && (crate::world::outline::contains(rings[j], rings[k][0])
+                    || crate::world::outline::contains(rings[k], rings[j][0]))
+            {
+                return Err((k, format!("lies inside hole {}, or it inside this one: holes stay apart", j - 1)));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A vehicle outline: a simple polygon of at most this many vertices holding the body origin.

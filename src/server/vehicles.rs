@@ -52,6 +52,7 @@ pub struct Job {
 /// What a plan needs besides the state.
 #[derive(Clone, Debug)]
 pub struct Context {
+    pub origin: Option<crate::geo::Origin>,
     pub world: Arc<WorldSpec>,
     pub goal: Goal,
     pub vehicle: Vehicle,
@@ -75,6 +76,7 @@ pub enum Filed {
 }
 
 struct Entry {
+    origin: Option<crate::geo::Origin>,
     world: Option<Arc<WorldSpec>>,
     world_bytes: usize,
     goal: Option<Goal>,
@@ -94,6 +96,7 @@ struct Entry {
 impl Entry {
     fn new(now: Instant) -> Self {
         Entry {
+            origin: None,
             world: None,
             world_bytes: 0,
             goal: None,
@@ -154,6 +157,11 @@ impl Store {
 
     /// The vehicle and planner a message's context parts would be checked against: its own, else
     /// the stored ones, else the defaults.
+    /// The origin vehicle `id`'s context holds, for the latitudes and longitudes of its states.
+    pub fn origin(&self, id: &str) -> Option<crate::geo::Origin> {
+        self.map.get(id)?.origin
+    }
+
     pub fn check_basis(&self, id: &str, msg: &StateMessage) -> (Vehicle, PlannerParams) {
         let stored = self.map.get(id);
         let vehicle = msg.vehicle.clone().or_else(|| stored.map(|e| e.vehicle.clone())).unwrap_or_default();
@@ -203,6 +211,13 @@ impl Store {
                  states must carry increasing seq (send world and goal with a state to start over)"
             );
             return Filed::Refused(ApiError::invalid("seq", text));
+        }
+        // The stored world's metres are about the stored origin: a new origin comes with its world.
+        if msg.origin.is_some() && msg.origin != e.origin && msg.world.is_none() && e.world.is_some() {
+            let text = format!(
+                "vehicle `{id}`'s stored world is in metres about another origin: send the world again with the new origin"
+            );
+            return Filed::Refused(ApiError::invalid("origin", text));
         }
         // A sensed update replaces the sensed part of the world stored (or sent with it).
         let msg = match msg.sensed.clone() {
@@ -266,6 +281,9 @@ impl Store {
         if let Some(g) = msg.goal {
             e.goal = Some(g);
         }
+        if msg.origin.is_some() {
+            e.origin = msg.origin;
+        }
         if let Some(v) = msg.vehicle {
             e.vehicle = v;
         }
@@ -307,6 +325,7 @@ impl Store {
     pub fn context(&self, id: &str) -> Context {
         let e = self.map.get(id).expect("busy entries are never removed");
         Context {
+            origin: e.origin,
             world: e.world.clone().expect("checked before the job was filed"),
             goal: e.goal.expect("checked before the job was filed"),
             vehicle: e.vehicle.clone(),
@@ -383,6 +402,7 @@ mod tests {
             seq: Some(seq),
             stamp: None,
             context: None,
+            origin: None,
             goal: None,
             world: None,
             sensed: None,

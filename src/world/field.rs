@@ -192,7 +192,9 @@ impl ClearanceField {
                     let dx = (a.max[0].min(domain.max[0]) - a.min[0].max(domain.min[0])).max(0.0);
                     let dy = (a.max[1].min(domain.max[1]) - a.min[1].max(domain.min[1])).max(0.0);
                     let edges = match &o.shape {
-                        super::ObstacleShape::Polygon { vertices } => vertices.len() as f64,
+                        super::ObstacleShape::Polygon { vertices, holes } => {
+                            (vertices.len() + holes.iter().map(Vec::len).sum::<usize>()) as f64
+                        }
                         _ => 1.0,
                     };
                     (dx / h + 1.0) * (dy / h + 1.0) * edges
@@ -462,6 +464,7 @@ mod tests {
             Obstacle::new(ObstacleShape::Circle { center: [10.0, 5.0], radius: 3.0 }).unwrap(),
             Obstacle::new(ObstacleShape::Rectangle { center: [-8.0, 0.0], size: [6.0, 2.0], rotation: 0.7 }).unwrap(),
             Obstacle::new(ObstacleShape::Polygon {
+                holes: Vec::new(),
                 vertices: vec![[0.0, -20.0], [6.0, -20.0], [6.0, -10.0], [3.0, -14.0], [0.0, -10.0]],
             })
             .unwrap(),

@@ -171,6 +171,7 @@ mod tests {
                     .unwrap(),
                 // An L-shaped (concave) building.
                 Obstacle::new(ObstacleShape::Polygon {
+                    holes: Vec::new(),
                     vertices: vec![
                         [-20.0, 0.0],
                         [-10.0, 0.0],

@@ -445,6 +445,7 @@ mod tests {
         // A wall across x = 50 from y = -30 to 30, and a sealed box around (20, 40).
         let wall = ObstacleShape::Rectangle { center: [50.0, 0.0], size: [2.0, 60.0], rotation: 0.0 };
         let room = ObstacleShape::Polygon {
+            holes: Vec::new(),
             vertices: vec![
                 [10.0, 30.0],
                 [30.0, 30.0],

@@ -195,8 +195,14 @@ fn obstacle_distance(o: &Obstacle, poly: &[[f64; 2]], aabb: &Bounds, best: f64) 
             }
             best
         }
-        None => best
-            .min(polygons_distance(poly, &o.outline().expect("a drawn obstacle that is not a circle has an outline"))),
+        None => {
+            let outer = o.outline().expect("a drawn obstacle that is not a circle has an outline");
+            best.min(if o.holes().is_empty() {
+                polygons_distance(poly, &outer)
+            } else {
+                region_distance(poly, &outer, o.holes())
+            })
+        }
     }
 }
 
@@ -251,6 +257,24 @@ pub fn polygons_distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
     // distances to the other's edges. Squared until the end, one square root per pair of polygons
     // (libm's hypot per vertex and edge was most of a rectangle's plan among a costmap's cells).
     vertices_to_edges_squared(a, b).min(vertices_to_edges_squared(b, a)).sqrt()
+}
+
+/// Distance from simple polygon `a` to the region inside `outer` and outside every one of `holes`
+/// (a zone with holes, or the cover around a fence), 0 if they touch or overlap. As for two
+/// polygons: apart, the nearest pair has a vertex at one end, on whichever ring.
+pub fn region_distance(a: &[[f64; 2]], outer: &[[f64; 2]], holes: &[Vec<[f64; 2]>]) -> f64 {
+    let rings = || std::iter::once(outer).chain(holes.iter().map(Vec::as_slice));
+    let in_region = contains(outer, a[0]) && !holes.iter().any(|h| contains(h, a[0]));
+    if in_region || rings().any(|r| contains(a, r[0])) {
+        return 0.0;
+    }
+    if rings().any(|r| edges(a).any(|(p, q)| edges(r).any(|(u, v)| cross(p, q, u, v)))) {
+        return 0.0;
+    }
+    rings()
+        .map(|r| vertices_to_edges_squared(a, r).min(vertices_to_edges_squared(r, a)))
+        .fold(f64::INFINITY, f64::min)
+        .sqrt()
 }
 
 /// The smallest squared distance from a vertex of `a` to an edge of `b`.
@@ -351,6 +375,7 @@ mod tests {
                 Obstacle::new(ObstacleShape::Rectangle { center: [-2.0, 1.0], size: [1.0, 0.4], rotation: 0.6 })
                     .unwrap(),
                 Obstacle::new(ObstacleShape::Polygon {
+                    holes: Vec::new(),
                     vertices: vec![[0.0, 3.0], [1.0, 3.0], [1.0, 4.0], [0.5, 3.3], [0.0, 4.0]],
                 })
                 .unwrap(),

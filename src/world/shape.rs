@@ -25,9 +25,12 @@ pub enum ObstacleShape {
         #[serde(default)]
         rotation: f64,
     },
-    /// A simple polygon (not self-intersecting), convex or concave, vertices in either order.
+    /// A simple polygon (not self-intersecting), convex or concave, vertices in either order;
+    /// `holes`, simple polygons inside it and apart, are free space.
     Polygon {
         vertices: Vec<[f64; 2]>,
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        holes: Vec<Vec<[f64; 2]>>,
     },
     /// nav_msgs/OccupancyGrid in our frame (see `cells`): every cell at or above
     /// `occupied_threshold` (0-100) is a square obstacle; unknown cells (-1) are free unless
@@ -124,7 +127,7 @@ impl Bounds {
 enum Geometry {
     Circle { center: [f64; 2], radius: f64 },
     Rectangle { iso: Isometry<f64>, cuboid: Cuboid },
-    Polygon { outline: Polyline, vertices: Vec<Point<f64>> },
+    Polygon { outline: Polyline, vertices: Vec<Point<f64>>, holes: Vec<Vec<Point<f64>>> },
     Cells(Cells),
     Points(Points),
 }
@@ -165,19 +168,26 @@ impl Obstacle {
                     Bounds { min: [center[0] - hx, center[1] - hy], max: [center[0] + hx, center[1] + hy] },
                 )
             }
-            ObstacleShape::Polygon { vertices } => {
-                if vertices.len() < 3 {
-                    return Err("a polygon needs at least 3 vertices".into());
+            ObstacleShape::Polygon { vertices, holes } => {
+                if vertices.len() < 3 || holes.iter().any(|h| h.len() < 3) {
+                    return Err("a polygon and each hole need at least 3 vertices".into());
                 }
-                let pts: Vec<Point<f64>> = vertices.iter().map(|v| Point::new(v[0], v[1])).collect();
-                let n = pts.len() as u32;
-                let indices = (0..n).map(|i| [i, (i + 1) % n]).collect();
-                let outline = Polyline::new(pts.clone(), Some(indices));
+                let ring = |r: &[[f64; 2]]| -> Vec<Point<f64>> { r.iter().map(|v| Point::new(v[0], v[1])).collect() };
+                let pts = ring(vertices);
+                // One polyline through every ring: the nearest edge, whichever ring it is on.
+                let (mut all, mut indices) = (Vec::new(), Vec::new());
+                for r in std::iter::once(vertices).chain(holes) {
+                    let (start, n) = (all.len() as u32, r.len() as u32);
+                    all.extend(ring(r));
+                    indices.extend((0..n).map(|i| [start + i, start + (i + 1) % n]));
+                }
+                let outline = Polyline::new(all, Some(indices));
                 let mut b = Bounds { min: vertices[0], max: vertices[0] };
                 for v in vertices {
                     b = b.union(&Bounds { min: *v, max: *v });
                 }
-                (Geometry::Polygon { outline, vertices: pts }, b)
+                let holes = holes.iter().map(|h| ring(h)).collect();
+                (Geometry::Polygon { outline, vertices: pts, holes }, b)
             }
             ObstacleShape::OccupancyGrid { origin, resolution, width, height, data, occupied_threshold, unknown } => {
                 if data.0.len() != width * height {
@@ -250,6 +260,14 @@ impl Obstacle {
         }
     }
 
+    /// A polygon's holes (world frame); none for any other shape.
+    pub fn holes(&self) -> &[Vec<[f64; 2]>] {
+        match &self.shape {
+            ObstacleShape::Polygon { holes, .. } => holes,
+            _ => &[],
+        }
+    }
+
     /// Signed distance (m) from a point to this obstacle's surface, negative inside.
     pub fn signed_distance(&self, x: f64, y: f64) -> f64 {
         match &self.geometry {
@@ -263,10 +281,11 @@ impl Obstacle {
                 let d = (proj.point - p).norm();
                 if proj.is_inside { -d } else { d }
             }
-            Geometry::Polygon { outline, vertices } => {
+            Geometry::Polygon { outline, vertices, holes } => {
                 let p = Point::new(x, y);
                 let d = outline.distance_to_point(&Isometry::identity(), &p, false);
-                if point_in_poly2d(&p, vertices) { -d } else { d }
+                let inside = point_in_poly2d(&p, vertices) && !holes.iter().any(|h| point_in_poly2d(&p, h));
+                if inside { -d } else { d }
             }
             Geometry::Cells(c) => c.signed_distance(x, y),
             Geometry::Points(p) => p.distance(x, y),
@@ -325,7 +344,10 @@ mod tests {
             ObstacleShape::Circle { center: [1.0, -0.5], radius: 1.5 },
             ObstacleShape::Rectangle { center: [0.5, 0.2], size: [3.0, 1.2], rotation: 0.7 },
             ObstacleShape::Rectangle { center: [-0.3, 0.0], size: [2.0, 4.0], rotation: -2.9 },
-            ObstacleShape::Polygon { vertices: vec![[-2.0, -2.0], [2.0, -2.0], [0.0, 0.0], [2.0, 2.0], [-2.0, 2.0]] },
+            ObstacleShape::Polygon {
+                vertices: vec![[-2.0, -2.0], [2.0, -2.0], [0.0, 0.0], [2.0, 2.0], [-2.0, 2.0]],
+                holes: Vec::new(),
+            },
         ];
         for shape in shapes {
             let o = Obstacle::new(shape.clone()).unwrap();
@@ -351,6 +373,7 @@ mod tests {
             vec![
                 ObstacleShape::Rectangle { center: [o + 3.0, o - 2.0], size: [4.0, 1.5], rotation: 0.7 },
                 ObstacleShape::Polygon {
+                    holes: Vec::new(),
                     vertices: vec![
                         [o, o + 5.0],
                         [o + 6.0, o + 5.0],
@@ -369,6 +392,29 @@ mod tests {
                 let (a, b) = (near.signed_distance(px, py), away.signed_distance(far + px, far + py));
                 assert!((a - b).abs() < 1e-6, "({px}, {py}): {a} at the origin, {b} at {far} m");
             }
+        }
+    }
+
+    /// A square zone with a square hole: inside the hole is free (positive), between the rings
+    /// is inside (negative), and the exact outline distance sees the hole's edges as walls.
+    #[test]
+    fn a_hole_is_free_space_with_walls() {
+        let square = |c: f64, h: f64| vec![[c - h, c - h], [c + h, c - h], [c + h, c + h], [c - h, c + h]];
+        let o = Obstacle::new(ObstacleShape::Polygon { vertices: square(0.0, 5.0), holes: vec![square(0.0, 2.0)] })
+            .unwrap();
+        for (x, y, want) in [(0.0, 0.0, 2.0), (-4.0, 0.0, -1.0), (-2.5, 0.0, -0.5), (7.0, 0.0, 2.0), (1.0, 1.5, 0.5)] {
+            assert!((o.signed_distance(x, y) - want).abs() < 1e-12, "({x}, {y}): {}", o.signed_distance(x, y));
+        }
+        let distance = |poly: &[[f64; 2]]| super::super::outline::region_distance(poly, &square(0.0, 5.0), o.holes());
+        assert!((distance(&square(0.0, 0.5)) - 1.5).abs() < 1e-12, "a body in the hole");
+        assert_eq!(distance(&square(2.0, 0.5)), 0.0, "a body across the hole's edge");
+        assert_eq!(distance(&square(3.5, 0.5)), 0.0, "a body inside the zone");
+        let outside: Vec<[f64; 2]> = square(0.0, 0.5).iter().map(|p| [p[0] + 7.0, p[1]]).collect();
+        assert!((distance(&outside) - 1.5).abs() < 1e-12, "a body outside the zone");
+        let mut column = vec![f32::INFINITY; 41];
+        o.lower_column(-0.5, (-10.0, 0, 0.5), &mut column);
+        for (k, v) in column.iter().enumerate() {
+            assert!((*v as f64 - o.signed_distance(-0.5, -10.0 + 0.5 * k as f64)).abs() < 1e-6);
         }
     }
 }

@@ -258,6 +258,7 @@ mod tests {
             mover(ObstacleShape::Rectangle { center: [80.0, 40.0], size: [6.0, 3.0], rotation: 0.4 }, [-8.0, -6.0]),
             mover(
                 ObstacleShape::Polygon {
+                    holes: Vec::new(),
                     vertices: vec![[20.0, 20.0], [26.0, 20.0], [26.0, 30.0], [23.0, 24.0], [20.0, 30.0]],
                 },
                 [3.0, -4.0],

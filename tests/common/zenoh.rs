@@ -109,6 +109,7 @@ pub fn state_msg(req: &SimulateRequest, state: StateSpec, seq: u64, first: bool)
         seq: Some(seq),
         stamp: None,
         context: None,
+        origin: None,
         goal: first.then_some(req.goal),
         world: first.then(|| req.world.clone()),
         sensed: None,

@@ -26,6 +26,10 @@ pub struct StateMessage {
     /// `context`, so that a takeover never plans silently against an older world.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub context: Option<u64>,
+    /// The local frame's zero on the WGS84 ellipsoid (as /v1/plan's `origin`), held with the
+    /// context: later states may give positions in latitude and longitude without it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<crate::geo::Origin>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub goal: Option<Goal>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -49,6 +53,7 @@ impl StateMessage {
     /// Whether the message sets any part of the vehicle's context.
     pub fn sets_context(&self) -> bool {
         self.goal.is_some()
+            || self.origin.is_some()
             || self.world.is_some()
             || self.sensed.is_some()
             || self.grid_update.is_some()
@@ -175,7 +180,7 @@ pub fn world_bytes(w: &WorldSpec) -> usize {
         .obstacles
         .iter()
         .map(|o| match &o.shape {
-            ObstacleShape::Polygon { vertices } => vertices.len(),
+            ObstacleShape::Polygon { vertices, holes } => vertices.len() + holes.iter().map(Vec::len).sum::<usize>(),
             ObstacleShape::Points { points } => points.len(),
             ObstacleShape::Scan { ranges, .. } => ranges.len(),
             _ => 0,

@@ -23,7 +23,7 @@ use zenoh::sample::Sample;
 
 use super::messages::{CommandMessage, ErrorMessage, IntentMessage, StateMessage};
 use super::{Membership, Settings};
-use crate::api::{ApiError, PlanReply, PlanRequest, StateSpec, parse};
+use crate::api::{ApiError, PlanReply, PlanRequest, StateSpec, parse, parse_about};
 use crate::server::Service;
 use crate::server::intents::{self, Board};
 use crate::server::pool::{Lane, Source};
@@ -252,7 +252,8 @@ impl Streams {
             return refuse(ApiError::too_large("body", "the state message is over the size cap"), None);
         }
         let bytes = sample.payload().to_bytes();
-        let msg: StateMessage = match parse(&bytes) {
+        let held = self.store().origin(id);
+        let msg: StateMessage = match parse_about(&bytes, held) {
             Ok(m) => m,
             Err(e) => {
                 // Echo the seq if the message got that far.
@@ -400,6 +401,7 @@ impl Streams {
                             // The world is copied here, on the worker, not on the runtime.
                             let near = others.iter().map(|i| i.on_clock(t)).collect();
                             let req = PlanRequest {
+                                origin: cx.origin,
                                 vehicle: cx.vehicle,
                                 planner: cx.planner,
                                 world: (*cx.world).clone(),
