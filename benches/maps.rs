@@ -143,6 +143,7 @@ fn robot_cycle(c: &mut Criterion) {
     group.sample_size(20);
     let grid = costmap([0.0, -2.25], 240, 90, 0.05, 0.9, 7);
     let req = PlanRequest {
+        origin: None,
         vehicle: small_vehicle(),
         planner: Default::default(),
         world: WorldSpec {

@@ -112,6 +112,7 @@ async fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
             seq: Some(seq),
             stamp: None,
             context: None,
+            origin: None,
             goal: send_context.then_some(req.goal),
             world: send_context.then(|| req.world.clone()),
             sensed: None,
