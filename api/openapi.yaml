@@ -404,7 +404,8 @@ components:
     PlanRequest:
       type: object
       additionalProperties: false
-      required: [world, state, goal]
+      required: [world, state]
+      anyOf: [{ required: [goal] }, { required: [route] }]
       properties:
         origin: { $ref: "#/components/schemas/Origin" }
         vehicle: { $ref: "#/components/schemas/Vehicle" }
@@ -412,13 +413,15 @@ components:
         world: { $ref: "#/components/schemas/World" }
         state: { $ref: "#/components/schemas/State" }
         goal: { $ref: "#/components/schemas/Goal" }
+        route: { type: array, minItems: 1, maxItems: 256, items: { $ref: "#/components/schemas/Goal" }, description: "Waypoints flown through in order instead of one goal (give one or the other; with a route, goal, if given, must be its last waypoint): the vehicle passes each within its radius without stopping (the planner knows the next waypoint and measures on past it along that waypoint's own shortest path) and is reached at the last. 400 naming route.K for a waypoint outside the bounds or inside an obstacle." }
         evaluation: { type: boolean, default: false, description: "Also return every evaluated candidate with its terms (the evaluation map; with the default coarse-to-fine search, the candidates it reached)." }
         stamp: { type: number, minimum: 0, maximum: 1.0e11, description: "When the state was measured, seconds since the Unix epoch (UTC); echoed in the reply." }
         deadline: { type: number, minimum: 0.01, maximum: 60, description: "Longest wait for a planning thread, s (0.01 s, the shortest dt, to the service's deadline, 60 s by default): a plan that cannot start within it is answered 504 timeout naming `deadline`. Left out: three control periods (3 * planner.dt). Plans run on threads of their own, never behind simulations or fleets." }
     SimulateRequest:
       type: object
       additionalProperties: false
-      required: [world, start, goal]
+      required: [world, start]
+      anyOf: [{ required: [goal] }, { required: [route] }]
       properties:
         origin: { $ref: "#/components/schemas/Origin" }
         vehicle: { $ref: "#/components/schemas/Vehicle" }
@@ -426,6 +429,7 @@ components:
         world: { $ref: "#/components/schemas/World" }
         start: { $ref: "#/components/schemas/State" }
         goal: { $ref: "#/components/schemas/Goal" }
+        route: { type: array, minItems: 1, maxItems: 256, items: { $ref: "#/components/schemas/Goal" }, description: "Waypoints flown through in order instead of one goal (give one or the other; with a route, goal, if given, must be its last waypoint): the vehicle passes each within its radius without stopping (the planner knows the next waypoint and measures on past it along that waypoint's own shortest path) and is reached at the last. 400 naming route.K for a waypoint outside the bounds or inside an obstacle." }
         max_time: { type: number, exclusiveMinimum: 0, default: 300, description: "Simulated-time budget, s (at most 1200 by default, configurable).", maximum: 1200 }
     Score:
       type: object
@@ -457,6 +461,7 @@ components:
       additionalProperties: false
       required: [command, status, score, predicted, candidates]
       properties:
+        waypoint: { type: integer, minimum: 0, description: "With a route: the index of the waypoint this command flies to, the first the state is not already within (a client flying a route over /v1/plan drops the waypoints before it from the next request)." }
         command: { $ref: "#/components/schemas/Velocity" }
         status: { enum: [ok, no_admissible_command, evading], description: "no_admissible_command: nothing could still stop safely (an unsafe state); the command is the candidate with a clear first period whose rollout keeps clear longest (the stop command where none has one and something moves). evading: no way to rest keeps off the moving obstacles' predicted paths (while braking and for the horizon after); the command flees them and can still come to rest clear of every still obstacle." }
         score: { $ref: "#/components/schemas/Score" }
@@ -501,12 +506,14 @@ components:
     FleetMember:
       type: object
       additionalProperties: false
-      required: [start, goal]
+      required: [start]
+      anyOf: [{ required: [goal] }, { required: [route] }]
       properties:
         vehicle: { $ref: "#/components/schemas/Vehicle" }
         planner: { $ref: "#/components/schemas/Planner" }
         start: { $ref: "#/components/schemas/State" }
         goal: { $ref: "#/components/schemas/Goal" }
+        route: { type: array, minItems: 1, maxItems: 256, items: { $ref: "#/components/schemas/Goal" }, description: "Waypoints flown through in order instead of one goal (give one or the other; with a route, goal, if given, must be its last waypoint): the vehicle passes each within its radius without stopping (the planner knows the next waypoint and measures on past it along that waypoint's own shortest path) and is reached at the last. 400 naming route.K for a waypoint outside the bounds or inside an obstacle." }
     FleetReply:
       type: object
       additionalProperties: false
@@ -527,6 +534,7 @@ components:
       additionalProperties: false
       required: [outcome, time, path_length, min_clearance, trajectory, stats]
       properties:
+        passed: { type: array, items: { type: number }, description: "With a route: when each waypoint was passed, s, in order; the last is `time` when the flight reached." }
         outcome: { enum: [reached, collided, struck, stalled, timeout, cancelled], description: "collided: the footprint touched a static obstacle or the bounds, or drove into a moving one. struck: a moving obstacle touched the footprint while the vehicle was at rest or moving away from it (nothing it could do kept it clear). stalled: no progress toward the target over the stall window (a local minimum)." }
         time: { type: number, description: "Time to target when reached, else time simulated, s." }
         path_length: { type: number, description: "m" }

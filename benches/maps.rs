@@ -144,6 +144,7 @@ fn robot_cycle(c: &mut Criterion) {
     let grid = costmap([0.0, -2.25], 240, 90, 0.05, 0.9, 7);
     let req = PlanRequest {
         origin: None,
+        route: Vec::new(),
         vehicle: small_vehicle(),
         planner: Default::default(),
         world: WorldSpec {
@@ -151,7 +152,7 @@ fn robot_cycle(c: &mut Criterion) {
             bounds: Some(Bounds { min: [-1.0, -2.25], max: [13.0, 2.25] }),
         },
         state: StateSpec { position: [-0.5, 0.0], heading: 0.0, velocity: Default::default() },
-        goal: Goal { position: [12.5, 0.0], radius: 0.5 },
+        goal: Goal { position: [12.5, 0.0], radius: 0.5, then: None },
         evaluation: false,
         stamp: None,
         deadline: None,

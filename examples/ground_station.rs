@@ -113,6 +113,7 @@ async fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
             stamp: None,
             context: None,
             origin: None,
+            route: None,
             goal: send_context.then_some(req.goal),
             world: send_context.then(|| req.world.clone()),
             sensed: None,

@@ -36,7 +36,8 @@ pub struct Member<'a> {
     pub world: &'a World,
     pub field: &'a ClearanceField,
     pub start: State,
-    pub goal: Goal,
+    /// Waypoints in order; the last is the goal.
+    pub route: Vec<Goal>,
     pub budget: Budget,
 }
 
@@ -67,7 +68,7 @@ pub fn simulate_fleet(
     let dt = members.first().map_or(0.2, |m| m.planner.params.dt);
     let radius: Vec<f64> = members.iter().map(|m| m.planner.vehicle().reach()).collect();
     let mut sorties: Vec<Sortie> =
-        members.iter().map(|m| Sortie::new(&m.planner, m.world, traffic, &m.start, m.budget)).collect();
+        members.iter().map(|m| Sortie::new(&m.planner, m.world, traffic, &m.start, &m.route, m.budget)).collect();
     let position = |s: &Sortie| (s.pose.state.x, s.pose.state.y);
     let mut closest: Option<Approach> = None;
     let mut note = |d: f64, i: usize, j: usize, t: f64| {
@@ -115,7 +116,7 @@ pub fn simulate_fleet(
                 announced: (0..n).filter(|&j| j != i).map(|j| announced[j].clone()).collect(),
             };
             let m = &mut members[i];
-            next[i] = sorties[i].plan(&mut m.planner, &m.goal, m.field, &seen, cancel, clock);
+            next[i] = sorties[i].plan(&mut m.planner, m.field, &seen, cancel, clock);
             if next[i].is_some() {
                 announced[i] = Announced::new(t, dt, std::mem::take(&mut sorties[i].intent), radius[i]);
             } else {
@@ -128,7 +129,7 @@ pub fn simulate_fleet(
         for (i, p) in next.iter().enumerate() {
             if let Some(p) = p {
                 let m = &members[i];
-                sorties[i].fly(m.world, traffic, &m.goal, *p);
+                sorties[i].fly(m.world, traffic, *p);
             }
         }
         let stop = |i: usize, at: (f64, f64), announced: &mut [Announced]| {

@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 
 use crate::planner::{PlanStatus, Planner};
-use crate::rollout::Goal;
+use crate::rollout::{Goal, leg};
 use crate::vehicle::{Command, Pose, State};
 use crate::world::{ClearanceField, Outline, Traffic, World, pose_segment_clearance, segment_clearance};
 
@@ -94,6 +94,8 @@ pub struct Flight {
     /// Smallest exact footprint clearance along the flown path, m.
     pub min_clearance: f64,
     pub steps: Vec<Step>,
+    /// When each waypoint of the route was passed, s, in order (the last is `time` if reached).
+    pub passed: Vec<f64>,
 }
 
 impl Flight {
@@ -134,7 +136,8 @@ pub fn no_clock() -> u64 {
     0
 }
 
-/// Fly from `start` to `goal` within `budget`. `cancel`, when set, ends the flight at the next cycle
+/// Fly from `start` through each of `route`'s waypoints in order (a lone goal is a route of one)
+/// within `budget`. `cancel`, when set, ends the flight at the next cycle
 /// with [`Outcome::Cancelled`]; `clock` times the planning cycles. `traffic` moves on the flight's
 /// clock (t = 0 at the start): the planner sees it where it is at each cycle and the referee checks
 /// each flown segment against each moving obstacle where it is along that segment, exactly.
@@ -145,14 +148,14 @@ pub fn simulate(
     field: &ClearanceField,
     traffic: &Traffic,
     start: &State,
-    goal: &Goal,
+    route: &[Goal],
     budget: Budget,
     cancel: Option<&AtomicBool>,
     clock: Clock,
 ) -> Flight {
-    let mut sortie = Sortie::new(planner, world, traffic, start, budget);
-    while let Some(next) = sortie.plan(planner, goal, field, traffic, cancel, clock) {
-        sortie.fly(world, traffic, goal, next);
+    let mut sortie = Sortie::new(planner, world, traffic, start, route, budget);
+    while let Some(next) = sortie.plan(planner, field, traffic, cancel, clock) {
+        sortie.fly(world, traffic, next);
     }
     sortie.finish()
 }
@@ -179,10 +182,24 @@ pub struct Sortie {
     pub outcome: Option<Outcome>,
     /// The last plan's announced path (`Plan::intent`; empty without traffic).
     pub intent: Vec<(f64, f64)>,
+    route: Vec<Goal>,
+    /// The waypoint flown to, and when each before it was passed.
+    leg: usize,
+    passed: Vec<f64>,
+    /// A waypoint was passed in flight: the planner is aimed at the next one before it plans.
+    aim: bool,
 }
 
 impl Sortie {
-    pub fn new(planner: &Planner, world: &World, traffic: &Traffic, start: &State, budget: Budget) -> Self {
+    pub fn new(
+        planner: &Planner,
+        world: &World,
+        traffic: &Traffic,
+        start: &State,
+        route: &[Goal],
+        budget: Budget,
+    ) -> Self {
+        assert!(!route.is_empty(), "a flight has somewhere to go");
         let (dt, radius) = (planner.params.dt, planner.vehicle().reach());
         let outline = planner.vehicle().footprint.clone();
         let max_steps = (budget.max_time / dt).round() as usize;
@@ -202,7 +219,26 @@ impl Sortie {
             best: (0.0, f64::INFINITY),
             outcome: None,
             intent: Vec::new(),
+            route: route.to_vec(),
+            leg: 0,
+            passed: Vec::new(),
+            aim: false,
         }
+    }
+
+    /// The planner's target now: the waypoint flown to, knowing the route past it.
+    pub fn goal(&self) -> Goal {
+        leg(&self.route, self.leg)
+    }
+
+    /// Marks the waypoint flown to as passed at `t` and turns to the next one; the distance
+    /// toward which the stall rule measures progress starts over.
+    fn pass(&mut self, t: f64) {
+        self.passed.push(t);
+        self.leg += 1;
+        self.aim = true;
+        let (s, g) = (self.pose.state, self.goal());
+        self.best = (t, g.distance(s.x, s.y));
     }
 
     /// Time (s) of the current state.
@@ -215,7 +251,6 @@ impl Sortie {
     pub fn plan(
         &mut self,
         planner: &mut Planner,
-        goal: &Goal,
         field: &ClearanceField,
         traffic: &Traffic,
         cancel: Option<&AtomicBool>,
@@ -225,10 +260,18 @@ impl Sortie {
             return None;
         }
         let (k, t, s) = (self.steps.len(), self.t(), self.pose.state);
-        let d = goal.distance(s.x, s.y);
         if k == 0 {
-            self.best = (0.0, d);
+            self.best = (0.0, self.goal().distance(s.x, s.y));
         }
+        // A start (or a state) inside waypoints flown through has passed them.
+        while self.leg + 1 < self.route.len() && self.goal().distance(s.x, s.y) <= self.goal().radius {
+            self.pass(t);
+        }
+        let goal = &self.goal();
+        if std::mem::take(&mut self.aim) {
+            planner.aim(goal);
+        }
+        let d = goal.distance(s.x, s.y);
         let mut record = Step {
             t,
             state: s,
@@ -244,6 +287,7 @@ impl Sortie {
         let ended = if self.here - self.radius <= 0.0 {
             Some(Outcome::Collided)
         } else if d <= goal.radius {
+            self.passed.push(t);
             Some(Outcome::Reached)
         } else if t - self.best.0 >= self.budget.stall_window {
             Some(Outcome::Stalled)
@@ -275,7 +319,7 @@ impl Sortie {
 
     /// Fly the period just planned, to `next`: referee the segment against the still `world` and
     /// the moving obstacles of `traffic` where they truly are along it.
-    pub fn fly(&mut self, world: &World, traffic: &Traffic, goal: &Goal, next: Pose) {
+    pub fn fly(&mut self, world: &World, traffic: &Traffic, next: Pose) {
         let (radius, dt) = (self.radius, self.dt);
         // The period's start (written as `plan` did, so that times are the same bits).
         let t = (self.steps.len() - 1) as f64 * dt;
@@ -304,12 +348,20 @@ impl Sortie {
         let seg = seg_still.min(seg_moving);
         self.min_clearance = self.min_clearance.min(seg - radius);
         self.path_length += (b.0 - a.0).hypot(b.1 - a.1);
+        let goal = self.goal();
         let nd = goal.distance(b.0, b.1);
         if nd < self.best.1 - self.budget.stall_progress {
             self.best = (t + dt, nd);
         }
         self.pose = next;
         self.here = there;
+        // A waypoint flown through is passed where the segment comes within its radius: at speed
+        // the vehicle may cross the disc between two states.
+        if self.leg + 1 < self.route.len()
+            && let Some(f) = entry(a, b, goal.position, goal.radius)
+        {
+            self.pass(t + f * dt);
+        }
         if seg - radius <= 0.0 {
             // The contact happened inside this segment.
             let outcome = if seg_still - radius <= 0.0 || driving_into(traffic, &s, a, b, t + dt) {
@@ -338,8 +390,26 @@ impl Sortie {
             path_length: self.path_length,
             min_clearance: self.min_clearance,
             steps: self.steps,
+            passed: self.passed,
         }
     }
+}
+
+/// The fraction (0 to 1) of the way from `a` to `b` at which the segment first comes within
+/// `radius` of `c`, if it does.
+pub fn entry(a: (f64, f64), b: (f64, f64), c: [f64; 2], radius: f64) -> Option<f64> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (fx, fy) = (a.0 - c[0], a.1 - c[1]);
+    let (qa, qb, qc) = (dx * dx + dy * dy, 2.0 * (fx * dx + fy * dy), fx * fx + fy * fy - radius * radius);
+    if qc <= 0.0 {
+        return Some(0.0);
+    }
+    let disc = qb * qb - 4.0 * qa * qc;
+    if qa == 0.0 || disc < 0.0 {
+        return None;
+    }
+    let f = (-qb - disc.sqrt()) / (2.0 * qa);
+    (0.0..=1.0).contains(&f).then_some(f)
 }
 
 /// The referee refines a segment's clearance to within this (m), or to half the room at its ends.

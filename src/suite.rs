@@ -456,6 +456,7 @@ pub fn generate_for(family: Family, seed: u64, index: usize, vehicle: &Vehicle) 
                 description: format!("generated {} map {index} of seed {seed} (attempt {attempt})", family.name()),
                 request: SimulateRequest {
                     origin: None,
+                    route: Vec::new(),
                     max_time: f64::max(max_time, 3.0 * distance / vehicle.transition_speed.min(vehicle.vx_max)),
                     vehicle,
                     planner: PlannerParams::default(),
@@ -464,7 +465,7 @@ pub fn generate_for(family: Family, seed: u64, index: usize, vehicle: &Vehicle) 
                         bounds: Some(bounds),
                     },
                     start: StateSpec { position: start, heading: 0.0, velocity: Velocity::new(speed, 0.0, 0.0) },
-                    goal: Goal { position: goal, radius: goal_radius },
+                    goal: Goal { position: goal, radius: goal_radius, then: None },
                 },
             };
             if !can_brake_at_start(&scenario.request, world.distance(start[0], start[1])) {

@@ -107,6 +107,17 @@ async fn real_replies_match_the_spec() {
     let (status, _, r) = post(&c, &s.url("/v1/simulate"), &degrees).await;
     assert!(status == 200 && r["trajectory"][0]["lat"].is_f64(), "{r}");
     check_reply(&spec, "/v1/simulate", "post", status, &r);
+    // A route instead of a goal: pass times in the flight, the waypoint in a plan.
+    let routed = json!({"world": {}, "start": {"position": [0, 0]}, "route": [{"position": [60, 10]}, {"position": [120, -10], "radius": 3}], "max_time": 60});
+    check(&spec, "SimulateRequest", &routed);
+    let (status, _, r) = post(&c, &s.url("/v1/simulate"), &routed).await;
+    assert!(status == 200 && r["passed"].as_array().map(Vec::len) == Some(2), "{r}");
+    check_reply(&spec, "/v1/simulate", "post", status, &r);
+    let plan = json!({"world": {}, "state": {"position": [0, 0]}, "route": routed["route"]});
+    check(&spec, "PlanRequest", &plan);
+    let (status, _, r) = post(&c, &s.url("/v1/plan"), &plan).await;
+    assert!(status == 200 && r["waypoint"] == 0, "{r}");
+    check_reply(&spec, "/v1/plan", "post", status, &r);
     let (status, _, r) = post(&c, &s.url("/v1/simulate"), &run_down).await;
     assert_eq!(r["outcome"], "struck");
     check_reply(&spec, "/v1/simulate", "post", status, &r);

@@ -93,6 +93,7 @@ proptest! {
         let at = flight.trajectory.last().unwrap();
         let plan = PlanRequest {
             origin: None,
+            route: Vec::new(),
             vehicle: req.vehicle.clone(),
             planner: req.planner.clone(),
             world: req.world.clone(),
@@ -215,6 +216,7 @@ proptest! {
         planner.mode = mode;
         let req = PlanRequest {
             origin: None,
+            route: Vec::new(),
             vehicle: sc.vehicle.clone(),
             planner,
             world: sc.world.clone(),

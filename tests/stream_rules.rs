@@ -229,3 +229,54 @@ async fn a_stored_world_takes_sensed_updates_without_being_resent() {
     assert_eq!(field(&e), "world", "{e}");
     t.close().await;
 }
+
+/// A route over the stream, with an origin held in the context: the states give their positions
+/// in degrees, the commands name the waypoint they fly to, which advances as the states pass the
+/// waypoints and never goes back, and carry lat and lon in their predicted paths.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_route_is_passed_waypoint_by_waypoint_and_the_origin_is_held() {
+    use hybrid_dwa::geo::{Origin, Tangent};
+    let port = free_port();
+    let (_svc, _t) = instance("r6", "only", port, &[]).await;
+    let st = Station::new(port, "r6", "uav1").await;
+    let origin = Origin { lat: 35.68, lon: 139.77, alt: 40.0 };
+    let t = Tangent::new(origin);
+    let at = |p: [f64; 2]| {
+        let (lat, lon) = t.lat_lon(p);
+        json!({"lat": lat, "lon": lon})
+    };
+    let state = |p: [f64; 2]| json!({"position": at(p), "velocity": [10, 0, 0]});
+    let first = json!({
+        "seq": 0, "state": state([0.0, 0.0]), "origin": origin,
+        "world": {"obstacles": [{"type": "circle", "center": at([150.0, 20.0]), "radius": 10}],
+                  "bounds": {"min": [-50, -150], "max": [400, 150]}},
+        "route": [{"position": at([100.0, 0.0])}, {"position": [200.0, 50.0]}, {"position": at([300.0, 0.0]), "radius": 3}],
+    });
+    let c = st.send(first.to_string()).await.unwrap();
+    assert_eq!(c["waypoint"], 0, "{c}");
+    let p = &c["predicted"][3];
+    let [x, y] = t.local(p["lat"].as_f64().unwrap(), p["lon"].as_f64().unwrap());
+    assert!(
+        (x - p["position"][0].as_f64().unwrap()).abs() < 1e-3 && (y - p["position"][1].as_f64().unwrap()).abs() < 1e-3
+    );
+    // Later states give their positions in degrees without the origin: the context's stands.
+    let c = st.send(json!({"seq": 1, "state": state([60.0, 0.0])}).to_string()).await.unwrap();
+    assert_eq!(c["waypoint"], 0, "{c}");
+    // The way from the last state crosses the first waypoint's disc: passed.
+    let c = st.send(json!({"seq": 2, "state": state([108.0, 2.0])}).to_string()).await.unwrap();
+    assert_eq!(c["waypoint"], 1, "{c}");
+    // Still outside it later, but it was passed: the second waypoint is flown to.
+    let c = st.send(json!({"seq": 3, "state": state([112.0, 10.0])}).to_string()).await.unwrap();
+    assert_eq!(c["waypoint"], 1, "{c}");
+    // A new origin without the world it is for is refused; the held one still plans.
+    let moved = json!({"seq": 4, "state": {"position": [120, 12]}, "origin": {"lat": 35.7, "lon": 139.77}});
+    assert_eq!(field(&st.send(moved.to_string()).await.unwrap_err()), "origin");
+    let c = st.send(json!({"seq": 5, "state": state([196.0, 49.0])}).to_string()).await.unwrap();
+    assert_eq!(c["waypoint"], 2, "{c}");
+    // A goal alone ends the route.
+    let c = st
+        .send(json!({"seq": 6, "state": state([200.0, 45.0]), "goal": {"position": [250, 0]}}).to_string())
+        .await
+        .unwrap();
+    assert!(c.get("waypoint").is_none(), "{c}");
+}

@@ -43,7 +43,7 @@ impl Aircraft {
         Aircraft {
             id,
             state,
-            goal: Goal { position: goal, radius: 5.0 },
+            goal: Goal { position: goal, radius: 5.0, then: None },
             vehicle: Vehicle::default(),
             planner,
             streams: true,
@@ -59,6 +59,7 @@ impl Aircraft {
             stamp: Some(stamp),
             context: None,
             origin: None,
+            route: None,
             goal: first.then_some(self.goal),
             world: first.then(|| world.clone()),
             sensed: None,

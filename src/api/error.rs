@@ -118,11 +118,24 @@ pub fn parse_about<T: serde::de::DeserializeOwned>(
     bytes: &[u8],
     origin: Option<crate::geo::Origin>,
 ) -> Result<T, ApiError> {
-    if super::located::mentions_geography(bytes)
+    let has = |key: &[u8]| bytes.windows(key.len()).any(|w| w == key);
+    let (geography, route) = (super::located::mentions_geography(bytes), has(b"\"route\""));
+    if (geography || route)
         && let Ok(mut body) = serde_json::from_slice::<serde_json::Value>(bytes)
     {
-        super::located::localize(&mut body, origin)?;
-        return typed(&serde_json::to_vec(&body).expect("a JSON value serialises"));
+        if geography {
+            super::located::localize(&mut body, origin)?;
+        }
+        let filled = super::types::goal_from_route(&mut body)?;
+        return typed(&serde_json::to_vec(&body).expect("a JSON value serialises")).map_err(|mut e| {
+            // A fault in a goal filled from a route is the route's last waypoint's.
+            if let Some(f) = &e.field
+                && let Some((goal, waypoint)) = filled.iter().find(|(g, _)| f == g || f.starts_with(&format!("{g}.")))
+            {
+                e.field = Some(f.replacen(goal.as_str(), waypoint, 1));
+            }
+            e
+        });
     }
     typed(bytes)
 }

@@ -263,14 +263,19 @@ impl Engine {
     ) -> Result<(PlanReply, Vec<(f64, f64)>), ApiError> {
         let (map, mut traffic) = self.prepare(&req.vehicle, &req.planner, &req.world)?;
         validate::state("state", &req.state, &req.vehicle, &map.world, &traffic)?;
-        validate::goal(&req.goal, &map.world)?;
+        validate::targets(&req.goal, &req.route, &map.world)?;
         traffic.announced = others;
-        let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
-        let mut plan =
-            planner.plan_among(&State::from(&req.state), &req.goal, &map.field, &traffic, 0.0, req.evaluation);
+        // Along a route, the first waypoint the state is not already within.
+        let route = targets(&req.route, &req.goal);
+        let [x, y] = req.state.position;
+        let k = route.iter().position(|w| w.distance(x, y) > w.radius).unwrap_or(route.len() - 1);
+        let goal = crate::rollout::leg(&route, k);
+        let mut planner = planner_for(&req.vehicle, &req.planner, &map, &goal);
+        let mut plan = planner.plan_among(&State::from(&req.state), &goal, &map.field, &traffic, 0.0, req.evaluation);
         let intent = std::mem::take(&mut plan.intent);
         let mut reply = plan_reply(&planner.objective, plan);
         reply.stamp = req.stamp;
+        reply.waypoint = (!req.route.is_empty()).then_some(k);
         if let Some(o) = req.origin {
             located::locate_plan(&mut reply, o);
         }
@@ -280,6 +285,9 @@ impl Engine {
     /// POST /v1/simulate. `cancel` ends the flight early (client gone, deadline).
     pub fn simulate(&self, req: &SimulateRequest, cancel: Option<&AtomicBool>) -> Result<SimulateReply, ApiError> {
         let mut reply = self.fly(req, cancel)?;
+        if req.route.is_empty() {
+            reply.passed = None;
+        }
         if let Some(o) = req.origin {
             located::locate_flight(&mut reply, o);
         }
@@ -289,7 +297,7 @@ impl Engine {
     fn fly(&self, req: &SimulateRequest, cancel: Option<&AtomicBool>) -> Result<SimulateReply, ApiError> {
         let (map, traffic) = self.prepare(&req.vehicle, &req.planner, &req.world)?;
         validate::state("start", &req.start, &req.vehicle, &map.world, &traffic)?;
-        validate::goal(&req.goal, &map.world)?;
+        validate::targets(&req.goal, &req.route, &map.world)?;
         validate::max_time(req.max_time, req.planner.dt, &self.limits)?;
         if let Some(sensor) = req.vehicle.sensor {
             let work = sensing::work(req, &sensor);
@@ -307,14 +315,15 @@ impl Engine {
             reply.seen = Some(Seen { points: seen.points, t: seen.t.into_iter().map(seconds).collect() });
             return Ok(reply);
         }
-        let mut planner = planner_for(&req.vehicle, &req.planner, &map, &req.goal);
+        let route = targets(&req.route, &req.goal);
+        let mut planner = planner_for(&req.vehicle, &req.planner, &map, &crate::rollout::leg(&route, 0));
         let flight = sim::simulate(
             &mut planner,
             &map.world,
             &map.field,
             &traffic,
             &State::from(&req.start),
-            &req.goal,
+            &route,
             Budget::for_vehicle(req.max_time, &req.vehicle),
             cancel,
             self.clock,
@@ -352,7 +361,7 @@ impl Engine {
             }
             let (map, traffic) = self.prepare(&m.vehicle, &m.planner, &req.world).map_err(under)?;
             validate::state("start", &m.start, &m.vehicle, &map.world, &traffic).map_err(under)?;
-            validate::goal(&m.goal, &map.world).map_err(under)?;
+            validate::targets(&m.goal, &m.route, &map.world).map_err(under)?;
             validate::max_time(req.max_time, m.planner.dt, &self.limits)?;
             if m.planner.dt != dt {
                 return Err(ApiError::invalid(
@@ -379,11 +388,11 @@ impl Engine {
             .iter()
             .zip(&maps)
             .map(|(m, map)| fleet::Member {
-                planner: planner_for(&m.vehicle, &m.planner, map, &m.goal),
+                planner: planner_for(&m.vehicle, &m.planner, map, &crate::rollout::leg(&targets(&m.route, &m.goal), 0)),
                 world: &map.world,
                 field: &map.field,
                 start: State::from(&m.start),
-                goal: m.goal,
+                route: targets(&m.route, &m.goal),
                 budget: Budget::for_vehicle(req.max_time, &m.vehicle),
             })
             .collect();
@@ -400,8 +409,13 @@ impl Engine {
                 t: seconds(c.t),
             }),
         };
-        if let Some(o) = req.origin {
-            reply.vehicles.iter_mut().for_each(|f| located::locate_flight(f, o));
+        for (f, m) in reply.vehicles.iter_mut().zip(&req.vehicles) {
+            if m.route.is_empty() {
+                f.passed = None;
+            }
+            if let Some(o) = req.origin {
+                located::locate_flight(f, o);
+            }
         }
         Ok(reply)
     }
@@ -444,22 +458,23 @@ fn field_reach(reach: f64) -> f64 {
 /// clear everywhere (JSON has no infinity).
 pub const MAX_REPORTED_CLEARANCE: f64 = 1.0e6;
 
-/// A planner for one request; the `navigation` objective gets the map's cost-to-go to the goal.
+/// A planner for one request; the `navigation` objective gets the map's cost-to-go to the goal,
+/// and to each waypoint of a route as the flight turns to it.
 pub fn planner_for(
     vehicle: &crate::vehicle::Vehicle,
     params: &crate::planner::PlannerParams,
-    map: &Map,
+    map: &Arc<Map>,
     goal: &crate::rollout::Goal,
 ) -> Planner {
-    let navigation = crate::objective::composition(params.objective).navigation.then(|| {
-        map.navigation(
-            goal.position,
-            guide_radius(vehicle, params.mode),
-            params.clearance_scale(vehicle),
-            crate::scaling::navigation_spacing(vehicle),
-        )
+    let wanted = crate::objective::composition(params.objective).navigation;
+    let (map, radius, margin) = (map.clone(), guide_radius(vehicle, params.mode), params.clearance_scale(vehicle));
+    let spacing = crate::scaling::navigation_spacing(vehicle);
+    let guide: crate::planner::Guide = Arc::new(move |goal: &crate::rollout::Goal| {
+        wanted.then(|| map.navigation(goal.position, radius, margin, spacing))
     });
-    Planner::with_navigation(vehicle, params, navigation)
+    let mut planner = Planner::with_navigation(vehicle, params, None).guided(guide);
+    planner.aim(goal);
+    planner
 }
 
 /// The disc the navigation function routes (m): the keep-out disc, or for an outline flown nose
@@ -520,6 +535,7 @@ pub fn plan_reply(objective: &Objective, plan: Plan) -> PlanReply {
                 })
                 .collect()
         }),
+        waypoint: None,
         stamp: None,
         computed_at: None,
         queued: None,
@@ -561,6 +577,7 @@ pub fn simulate_reply(objective: &Objective, f: &sim::Flight) -> SimulateReply {
             max_speed: f.top_speed(),
             max_lateral_speed: f.max_lateral_speed(),
         },
+        passed: Some(f.passed.iter().copied().map(seconds).collect()),
         seen: None,
     }
 }

@@ -226,8 +226,8 @@ fn area(req: &SimulateRequest, sensor: &RangeSensor) -> Bounds {
 }
 
 /// A planner guided by `guide`'s navigation function.
-fn planner(vehicle: &Vehicle, req: &SimulateRequest, guide: &Map) -> Planner {
-    super::planner_for(vehicle, &req.planner, guide, &req.goal)
+fn planner(vehicle: &Vehicle, req: &SimulateRequest, guide: Map, goal: &crate::rollout::Goal) -> Planner {
+    super::planner_for(vehicle, &req.planner, &std::sync::Arc::new(guide), goal)
 }
 
 /// Flies `req` with `sensor`, refereed against `truth`: the flight, the objective it was scored
@@ -260,22 +260,24 @@ pub fn fly(
     let start = State::from(&req.start);
     seen.look(&truth.world, &start, &sensor, footprint, 0.0);
     let bounds = truth.world.bounds;
-    let mut planner = planner(&vehicle, req, &guide_map(engine, &seen, bounds, reach, spacing));
-    let mut sortie =
-        Sortie::new(&planner, &truth.world, traffic, &start, Budget::for_vehicle(req.max_time, &req.vehicle));
+    let route = super::targets(&req.route, &req.goal);
+    let mut planner = planner(&vehicle, req, guide_map(engine, &seen, bounds, reach, spacing), &route[0]);
+    let budget = Budget::for_vehicle(req.max_time, &req.vehicle);
+    let mut sortie = Sortie::new(&planner, &truth.world, traffic, &start, &route, budget);
     loop {
         // Every look sweeps new space, so the safety map is built anew each cycle; the guidance
         // only when a return was new.
         if seen.look(&truth.world, &sortie.pose.state, &sensor, footprint, sortie.t()) {
             // The planner is memoryless (each cycle reads only the state and the maps), so a new
             // one guided by the new map plans as the old one would have.
-            planner = self::planner(&vehicle, req, &guide_map(engine, &seen, bounds, reach, spacing));
+            let guide = guide_map(engine, &seen, bounds, reach, spacing);
+            planner = self::planner(&vehicle, req, guide, &sortie.goal());
         }
         let safe = safe_map(engine, &seen, bounds, reach, spacing);
-        let Some(next) = sortie.plan(&mut planner, &req.goal, &safe.field, traffic, cancel, engine.clock) else {
+        let Some(next) = sortie.plan(&mut planner, &safe.field, traffic, cancel, engine.clock) else {
             break;
         };
-        sortie.fly(&truth.world, traffic, &req.goal, next);
+        sortie.fly(&truth.world, traffic, next);
     }
     (sortie.finish(), planner.objective, seen)
 }

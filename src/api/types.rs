@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use super::error::ApiError;
 use crate::geo::Origin;
 use crate::planner::{PlanStatus, PlannerParams};
 use crate::rollout::Goal;
@@ -101,6 +102,10 @@ pub struct PlanRequest {
     pub world: WorldSpec,
     pub state: StateSpec,
     pub goal: Goal,
+    /// Waypoints flown through in order instead of one `goal` (which, left out, is the last of
+    /// them): the vehicle passes each within its radius without stopping and is `reached` at the last.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub route: Vec<Goal>,
     /// Return every candidate with its terms.
     #[serde(default)]
     pub evaluation: bool,
@@ -142,6 +147,10 @@ pub struct SimulateRequest {
     pub world: WorldSpec,
     pub start: StateSpec,
     pub goal: Goal,
+    /// Waypoints flown through in order instead of one `goal` (which, left out, is the last of
+    /// them): the vehicle passes each within its radius without stopping and is `reached` at the last.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub route: Vec<Goal>,
     /// Simulated-time budget, s.
     #[serde(default = "default_max_time")]
     pub max_time: f64,
@@ -157,11 +166,52 @@ impl SimulateRequest {
             world: self.world.clone(),
             state: self.start,
             goal: self.goal,
+            route: self.route.clone(),
             evaluation: false,
             stamp: None,
             deadline: None,
         }
     }
+}
+
+/// The waypoints a request flies to: its route, or its goal alone.
+pub fn targets(route: &[Goal], goal: &Goal) -> Vec<Goal> {
+    if route.is_empty() { vec![*goal] } else { route.to_vec() }
+}
+
+/// Most waypoints of one route.
+pub const MAX_ROUTE: usize = 256;
+
+/// A route given without `goal` has its last waypoint as the goal: filled in on the JSON, so that
+/// every request has a destination (`{"route": [...]}` at the body, at a scenario's `request`, or
+/// at each of a fleet's `vehicles`). Returns, for each goal filled, its path and its waypoint's
+/// (`goal`, `route.3`), for errors to name what the client wrote; an empty route is refused.
+pub(crate) fn goal_from_route(body: &mut serde_json::Value) -> Result<Vec<(String, String)>, ApiError> {
+    use serde_json::Value;
+    let mut filled = Vec::new();
+    let mut fill = |v: &mut Value, at: String| -> Result<(), ApiError> {
+        let Value::Object(fields) = v else { return Ok(()) };
+        let Some(route) = fields.get("route").and_then(Value::as_array) else { return Ok(()) };
+        if route.is_empty() {
+            return Err(ApiError::invalid(format!("{at}route"), "a route has at least one waypoint"));
+        }
+        if !fields.contains_key("goal") {
+            let last = route.len() - 1;
+            fields.insert("goal".into(), route[last].clone());
+            filled.push((format!("{at}goal"), format!("{at}route.{last}")));
+        }
+        Ok(())
+    };
+    fill(body, String::new())?;
+    if let Some(r) = body.get_mut("request") {
+        fill(r, "request.".into())?;
+    }
+    if let Some(Value::Array(members)) = body.get_mut("vehicles") {
+        for (i, m) in members.iter_mut().enumerate() {
+            fill(m, format!("vehicles.{i}."))?;
+        }
+    }
+    Ok(filled)
 }
 
 /// A scenario file: a named /v1/simulate request.
@@ -234,6 +284,10 @@ pub struct PlanReply {
     pub candidates: CandidateCounts,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub evaluation: Option<Vec<EvaluationEntry>>,
+    /// With a route: the waypoint (its index) this command flies to, the first the state is not
+    /// already within.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub waypoint: Option<usize>,
     /// The request's `stamp`, echoed: the state this command answers.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stamp: Option<f64>,
@@ -303,6 +357,10 @@ pub struct FleetMember {
     pub planner: PlannerParams,
     pub start: StateSpec,
     pub goal: Goal,
+    /// Waypoints flown through in order instead of one `goal` (which, left out, is the last of
+    /// them): the vehicle passes each within its radius without stopping and is `reached` at the last.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub route: Vec<Goal>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -332,6 +390,9 @@ pub struct SimulateReply {
     pub min_clearance: f64,
     pub trajectory: Vec<TrajectoryPoint>,
     pub stats: SimStats,
+    /// With a route: when each waypoint was passed, s, in order (the last is `time` if reached).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub passed: Option<Vec<f64>>,
     /// With `vehicle.sensor`: what the sensor saw, each return with the time it was first seen.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub seen: Option<Seen>,

@@ -546,22 +546,48 @@ pub fn state(field: &str, s: &StateSpec, v: &Vehicle, world: &World, traffic: &T
     Ok(())
 }
 
+/// The goal, or with a route each waypoint (named `route.K`), and that the goal a route was given
+/// with is its last waypoint.
+pub fn targets(goal: &Goal, route: &[Goal], world: &World) -> Check {
+    if route.is_empty() {
+        return target("goal", goal, world);
+    }
+    if route.len() > super::MAX_ROUTE {
+        return Err(ApiError::too_large(
+            "route",
+            format!("{} waypoints, over the cap of {}", route.len(), super::MAX_ROUTE),
+        ));
+    }
+    if route.last() != Some(goal) {
+        return Err(ApiError::invalid("goal", "with a route, the goal is its last waypoint: leave goal out"));
+    }
+    for (k, w) in route.iter().enumerate() {
+        target(&format!("route.{k}"), w, world)?;
+    }
+    Ok(())
+}
+
 pub fn goal(g: &Goal, world: &World) -> Check {
-    point("goal.position", &g.position)?;
-    positive("goal.radius", g.radius)?;
+    target("goal", g, world)
+}
+
+fn target(field: &str, g: &Goal, world: &World) -> Check {
+    let at = format!("{field}.position");
+    point(&at, &g.position)?;
+    positive(&format!("{field}.radius"), g.radius)?;
     let [x, y] = g.position;
     if let Some(b) = &world.bounds
         && b.inside_distance(x, y) <= 0.0
     {
         return Err(ApiError::invalid(
-            "goal.position",
+            at,
             format!("[{x}, {y}] lies outside the bounds (min {:?}, max {:?})", b.min, b.max),
         ));
     }
     if let Some(i) = world.obstacles.iter().position(|o| o.signed_distance(x, y) <= 0.0) {
         let kind = world.obstacles[i].shape.type_name();
         return Err(ApiError::invalid(
-            "goal.position",
+            at,
             format!("[{x}, {y}] lies inside obstacle {i} ({kind}): world.obstacles.{i}"),
         ));
     }

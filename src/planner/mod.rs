@@ -166,7 +166,13 @@ pub struct Planner {
     scratch: Vec<crate::rollout::Sample>,
     fan: Fan,
     fallbacks: Vec<Command>,
+    /// Where the objective finds its cost-to-go toward a new target (`aim`).
+    guide: Option<Guide>,
 }
+
+/// The cost-to-go toward a target, for the objectives that measure along one (`None` for the
+/// others): the map's navigation function, built on first use.
+pub type Guide = std::sync::Arc<dyn Fn(&Goal) -> Option<std::sync::Arc<crate::world::CostToGo>> + Send + Sync>;
 
 /// Deterministic order of candidates: deferred ones last (`side_step`, `fixed_point`), then higher total first; on
 /// an exact tie, less lateral speed, then less turn rate, then more forward speed, then the lower vy
@@ -330,6 +336,21 @@ impl Planner {
             eligible: Vec::new(),
             scratch: Vec::new(),
             fan: Fan::default(),
+            guide: None,
+        }
+    }
+
+    /// The same planner, aimed anew by `guide` when its target changes.
+    pub fn guided(self, guide: Guide) -> Self {
+        Planner { guide: Some(guide), ..self }
+    }
+
+    /// Aims the objective at `goal` (a route's next waypoint): its cost-to-go from the guide. A
+    /// planner without a guide measures toward whatever goal each plan is given.
+    pub fn aim(&mut self, goal: &Goal) {
+        if let Some(guide) = &self.guide {
+            let beyond = goal.then.and_then(|t| guide(&Goal { position: t.next, radius: t.radius, then: None }));
+            self.objective = Objective::along(&self.params, &self.response.vehicle, guide(goal), beyond);
         }
     }
 

@@ -46,6 +46,8 @@ pub struct Build<'a> {
     pub params: &'a PlannerParams,
     pub vehicle: &'a Vehicle,
     pub navigation: Option<&'a Arc<CostToGo>>,
+    /// Toward the route's next waypoint, when the target is one flown through.
+    pub beyond: Option<&'a Arc<CostToGo>>,
 }
 
 impl Build<'_> {
@@ -131,12 +133,15 @@ pub const COMPOSITIONS: &[Composition] = &[
                     let p = b.params;
                     let navigation =
                         b.navigation.expect("the navigation objective is built with the map's cost-to-go").clone();
-                    Box::new(Arrival::new(
-                        navigation,
-                        Response::new(b.vehicle, p.dt, p.envelope),
-                        p.mode != Mode::Holonomic,
-                        p.horizon,
-                    ))
+                    Box::new(
+                        Arrival::new(
+                            navigation,
+                            Response::new(b.vehicle, p.dt, p.envelope),
+                            p.mode != Mode::Holonomic,
+                            p.horizon,
+                        )
+                        .with_beyond(b.beyond.cloned()),
+                    )
                 },
             },
             // Twice the paper's weight: with `turn_loss` pricing turns at what they cost, 0.5 let
@@ -328,11 +333,22 @@ impl Objective {
     /// The objective of `p`. `navigation` is the cost-to-go the `navigation` objective measures
     /// along; without one that objective is `progress`.
     pub fn new(p: &PlannerParams, vehicle: &Vehicle, navigation: Option<Arc<CostToGo>>) -> Self {
+        Objective::along(p, vehicle, navigation, None)
+    }
+
+    /// [`new`](Self::new) for a target flown through: `beyond` is the cost-to-go toward the
+    /// route's next waypoint.
+    pub fn along(
+        p: &PlannerParams,
+        vehicle: &Vehicle,
+        navigation: Option<Arc<CostToGo>>,
+        beyond: Option<Arc<CostToGo>>,
+    ) -> Self {
         let mut c = composition(p.objective);
         if c.navigation && navigation.is_none() {
             c = composition(ObjectiveKind::Progress);
         }
-        let build = Build { params: p, vehicle, navigation: navigation.as_ref() };
+        let build = Build { params: p, vehicle, navigation: navigation.as_ref(), beyond: beyond.as_ref() };
         let terms: Vec<Weighted> = c
             .terms
             .iter()

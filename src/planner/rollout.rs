@@ -70,10 +70,35 @@ pub struct Goal {
     /// Reached when the vehicle's centre is within this distance, m (the paper's R_t).
     #[serde(default = "default_goal_radius")]
     pub radius: f64,
+    /// What lies past this target when it is a waypoint the vehicle flies through (a route's, not
+    /// its last): the planner then does not slow for it and prefers arriving lined up with the
+    /// way on. Not on the wire (a request gives `route`).
+    #[serde(skip)]
+    pub then: Option<Then>,
+}
+
+/// The route past a waypoint flown through: the next waypoint, and the straight-line length of
+/// the route beyond that one, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Then {
+    pub next: [f64; 2],
+    /// The next waypoint's radius, m.
+    pub radius: f64,
+    pub rest: f64,
 }
 
 fn default_goal_radius() -> f64 {
     5.0
+}
+
+/// Waypoint `k` of `route` as the planner's target: flown through, knowing the next waypoint and
+/// the length beyond it, unless it is the last.
+pub fn leg(route: &[Goal], k: usize) -> Goal {
+    let length = |r: &[Goal]| r.windows(2).map(|w| w[0].distance(w[1].position[0], w[1].position[1])).sum();
+    Goal {
+        then: route.get(k + 1).map(|n| Then { next: n.position, radius: n.radius, rest: length(&route[k + 1..]) }),
+        ..route[k]
+    }
 }
 
 impl Goal {
@@ -703,7 +728,7 @@ mod tests {
         let field = ClearanceField::build(&world, 20.0, 0.25, 1_000_000);
         let vehicle = Vehicle::default();
         let response = Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated);
-        let goal = Goal { position: [500.0, 0.0], radius: 5.0 };
+        let goal = Goal { position: [500.0, 0.0], radius: 5.0, then: None };
         let traffic = Traffic::default();
         let setup = setup_for(&response, &field, &goal, &traffic, None);
         let start = Pose::new(State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(15.0, 0.0, 0.0) });
@@ -736,7 +761,7 @@ mod tests {
         let field = ClearanceField::build(&world, 20.0, 0.25, 1_000_000);
         let vehicle = Vehicle::default();
         let response = Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated);
-        let goal = Goal { position: [500.0, 0.0], radius: 5.0 };
+        let goal = Goal { position: [500.0, 0.0], radius: 5.0, then: None };
         let traffic = Traffic::default();
         let setup = setup_for(&response, &field, &goal, &traffic, Some(Straighten { after: 5, keep_lateral: false }));
         let start = Pose::new(State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(10.0, 0.0, 0.0) });
@@ -791,7 +816,7 @@ mod tests {
         let field = ClearanceField::build(&world, 20.0, 0.25, 1_000_000);
         let vehicle = Vehicle::default();
         let response = Response::new(&vehicle, 0.2, EnvelopeReading::Coordinated);
-        let goal = Goal { position: [-500.0, 0.0], radius: 5.0 };
+        let goal = Goal { position: [-500.0, 0.0], radius: 5.0, then: None };
         let traffic = Traffic::default();
         let setup = setup_for(&response, &field, &goal, &traffic, None);
         // Where, south of the post, the lower bound is the footprint's radius plus 3 mm.

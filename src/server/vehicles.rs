@@ -53,6 +53,9 @@ pub struct Job {
 #[derive(Clone, Debug)]
 pub struct Context {
     pub origin: Option<crate::geo::Origin>,
+    /// The route's waypoints not yet passed (empty: the goal alone), and how many were.
+    pub route: Vec<Goal>,
+    pub passed: usize,
     pub world: Arc<WorldSpec>,
     pub goal: Goal,
     pub vehicle: Vehicle,
@@ -77,6 +80,8 @@ pub enum Filed {
 
 struct Entry {
     origin: Option<crate::geo::Origin>,
+    route: Vec<Goal>,
+    passed: usize,
     world: Option<Arc<WorldSpec>>,
     world_bytes: usize,
     goal: Option<Goal>,
@@ -97,6 +102,8 @@ impl Entry {
     fn new(now: Instant) -> Self {
         Entry {
             origin: None,
+            route: Vec::new(),
+            passed: 0,
             world: None,
             world_bytes: 0,
             goal: None,
@@ -280,6 +287,9 @@ impl Store {
         }
         if let Some(g) = msg.goal {
             e.goal = Some(g);
+            // A goal alone ends the route; a route starts over at its first waypoint.
+            e.route = msg.route.clone().unwrap_or_default();
+            e.passed = 0;
         }
         if msg.origin.is_some() {
             e.origin = msg.origin;
@@ -291,6 +301,17 @@ impl Store {
             e.planner = p;
         }
         let t = msg.stamp.unwrap_or(unix_now);
+        // Waypoints are passed where a state comes within their radius, or the way from the
+        // state before it crosses the disc.
+        let [x, y] = msg.state.position;
+        let before = e.latest.map_or([x, y], |(s, _)| s.position);
+        while e.passed + 1 < e.route.len() {
+            let w = &e.route[e.passed];
+            if crate::sim::entry((before[0], before[1]), (x, y), w.position, w.radius).is_none() {
+                break;
+            }
+            e.passed += 1;
+        }
         e.latest = Some((msg.state, t));
         if !owns {
             return Filed::Kept;
@@ -326,6 +347,8 @@ impl Store {
         let e = self.map.get(id).expect("busy entries are never removed");
         Context {
             origin: e.origin,
+            route: e.route[e.passed.min(e.route.len())..].to_vec(),
+            passed: e.passed,
             world: e.world.clone().expect("checked before the job was filed"),
             goal: e.goal.expect("checked before the job was filed"),
             vehicle: e.vehicle.clone(),
@@ -404,6 +427,7 @@ mod tests {
             context: None,
             origin: None,
             goal: None,
+            route: None,
             world: None,
             sensed: None,
             grid_update: None,
@@ -414,7 +438,7 @@ mod tests {
 
     fn first(seq: u64) -> StateMessage {
         StateMessage {
-            goal: Some(Goal { position: [100.0, 0.0], radius: 5.0 }),
+            goal: Some(Goal { position: [100.0, 0.0], radius: 5.0, then: None }),
             world: Some(WorldSpec::default()),
             ..state(seq)
         }

@@ -81,7 +81,7 @@ mod tests {
             &map.field,
             &Traffic::default(),
             &start,
-            &req.goal,
+            std::slice::from_ref(&req.goal),
             Budget::new(12.0),
             None,
             sim::no_clock,

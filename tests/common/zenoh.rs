@@ -110,6 +110,7 @@ pub fn state_msg(req: &SimulateRequest, state: StateSpec, seq: u64, first: bool)
         stamp: None,
         context: None,
         origin: None,
+        route: None,
         goal: first.then_some(req.goal),
         world: first.then(|| req.world.clone()),
         sensed: None,

@@ -30,11 +30,20 @@ pub struct Arrival {
     horizon: f64,
     /// Path length (m) to the target from the cycle's own state (set by `prepare`).
     start_length: f64,
+    /// The same estimate toward a route's next waypoint, when the target is one flown through.
+    beyond: Option<Box<Arrival>>,
 }
 
 impl Arrival {
     pub fn new(navigation: Arc<CostToGo>, response: Response, can_turn: bool, horizon: f64) -> Self {
-        Arrival { navigation, response, can_turn, reference: 0.0, horizon, start_length: f64::INFINITY }
+        Arrival { navigation, response, can_turn, reference: 0.0, horizon, start_length: f64::INFINITY, beyond: None }
+    }
+
+    /// The same critic, estimating on past a waypoint flown through along `beyond`, the next
+    /// waypoint's navigation function.
+    pub fn with_beyond(self, beyond: Option<Arc<CostToGo>>) -> Self {
+        let next = beyond.map(|nav| Box::new(Arrival::new(nav, self.response.clone(), self.can_turn, self.horizon)));
+        Arrival { beyond: next, ..self }
     }
 
     /// Estimated time (s) from `s` to the target: turn onto the path, shed lateral speed, then fly the
@@ -79,20 +88,7 @@ impl Arrival {
         } else {
             // Heading held: the path's direction is fixed in the body frame, and so are the speed and
             // acceleration the vehicle can make along it (each direction's, `limits`).
-            let limits = |way: f64| {
-                let off = wrap_angle(way - s.heading);
-                let (c, l) = (off.cos(), off.sin().abs());
-                let forward_top = if c > 0.0 {
-                    vc / c
-                } else if c < 0.0 {
-                    -car.vx_min / -c
-                } else {
-                    f64::INFINITY
-                };
-                let lateral_top = if l > 0.0 { car.vy_max / l } else { f64::INFINITY };
-                let accel = (car.ax_max / c.abs().max(1e-9)).min(car.ay_max / l.max(1e-9));
-                (forward_top.min(lateral_top), accel)
-            };
+            let limits = |way: f64| self.held_limits(s.heading, way);
             let Some((top, accel)) = self.walk(s, way, remaining, limits) else { return f64::INFINITY };
             let time = least_time(remaining, along.min(top), accel, top).max(least_time_ending(
                 remaining,
@@ -247,8 +243,63 @@ impl Arrival {
     /// braking check forbids it in the last seconds, and an estimate that allowed it sent the
     /// vehicle at 30 m/s at the target and then round a loop back to it.
     fn arrival_speed(&self, goal: &Goal) -> f64 {
+        // A waypoint flown through leaves all the room there is past it.
+        if goal.then.is_some() {
+            return f64::INFINITY;
+        }
         let room = self.navigation.goal_clearance - self.response.vehicle.reach() + goal.radius;
         (2.0 * self.response.vehicle.ax_max * room.max(0.0)).sqrt()
+    }
+
+    /// The top speed and acceleration (m/s, m/s^2) of a vehicle holding `heading` along the world
+    /// direction `way`: its forward limits (below the transition speed) and lateral ones, each
+    /// along its own body axis.
+    fn held_limits(&self, heading: f64, way: f64) -> (f64, f64) {
+        let car = &self.response.vehicle;
+        let vc = car.transition_speed.min(car.vx_max);
+        let off = wrap_angle(way - heading);
+        let (c, l) = (off.cos(), off.sin().abs());
+        let forward_top = if c > 0.0 {
+            vc / c
+        } else if c < 0.0 {
+            -car.vx_min / -c
+        } else {
+            f64::INFINITY
+        };
+        let lateral_top = if l > 0.0 { car.vy_max / l } else { f64::INFINITY };
+        let accel = (car.ax_max / c.abs().max(1e-9)).min(car.ay_max / l.max(1e-9));
+        (forward_top.min(lateral_top), accel)
+    }
+
+    /// [`time_to_go`](Self::time_to_go) from `s`, and on along the route past the target if it is a
+    /// waypoint flown through: the vehicle taken to come in along the line from `s`, at its speed.
+    fn to_go(&self, s: &State, goal: &Goal) -> f64 {
+        let here = self.time_to_go(s, goal);
+        if goal.then.is_none() {
+            return here;
+        }
+        let way = bearing((s.x, s.y), goal.position);
+        let speed = s.velocity.vx.hypot(s.velocity.vy);
+        let heading = if self.can_turn { way } else { s.heading };
+        let (sin, cos) = wrap_angle(way - heading).sin_cos();
+        let velocity = crate::vehicle::Velocity { vx: speed * cos, vy: speed * sin, omega: 0.0 };
+        let there = State { x: goal.position[0], y: goal.position[1], heading, velocity };
+        here + self.onward(&there, goal)
+    }
+
+    /// Time (s) from `s`, at a waypoint flown through, on along the route: to the next waypoint by
+    /// its own navigation function (`beyond`, the estimate every rollout gets toward a target), then
+    /// the rest of the route at top speed. 0 past a route's last waypoint or a lone goal; without
+    /// the next leg's navigation function, the straight line to it at top speed.
+    fn onward(&self, s: &State, goal: &Goal) -> f64 {
+        let Some(then) = goal.then else { return 0.0 };
+        let top = self.response.vehicle.vx_max;
+        let Some(beyond) = &self.beyond else {
+            return ((then.next[0] - s.x).hypot(then.next[1] - s.y) + then.rest) / top;
+        };
+        // The next waypoint is flown through too unless it is the last: no slowing for it.
+        let through = (then.rest > 0.0).then_some(then);
+        beyond.time_to_go(s, &Goal { position: then.next, radius: then.radius, then: through }) + then.rest / top
     }
 
     /// Near the target, the time (s) to reach it over open ground through a turn circle, at the
@@ -345,7 +396,7 @@ impl Critic for Arrival {
         // heading-held vehicle whose path at first points backward has none: subtracted, it made
         // every rollout's loss infinite, and the vehicle hovered at a corridor's mouth for good
         // though a sidestep led onto a path it could fly (large vehicle, corridor maps).
-        let reference = self.time_to_go(cx.state, cx.goal);
+        let reference = self.to_go(cx.state, cx.goal);
         self.start_length = self.navigation.at(cx.state.x, cx.state.y);
         self.reference = if reference.is_finite() { reference } else { 0.0 };
     }
@@ -356,16 +407,17 @@ impl Critic for Arrival {
             // Entering the disc faster than the target's room allows is not arriving: the excess
             // speed must be shed past it and the way back flown (twice the time to shed it).
             Some(t) => {
-                (t, 2.0 * (r.end.velocity.vx - self.arrival_speed(cx.goal)).max(0.0) / self.response.vehicle.ax_max)
+                let shed = (r.end.velocity.vx - self.arrival_speed(cx.goal)).max(0.0);
+                (t, 2.0 * shed / self.response.vehicle.ax_max + self.onward(&r.end, cx.goal))
             }
             None if self.past_return(r, cx.goal) => return f64::NEG_INFINITY,
-            None => (r.duration, self.time_to_go(&r.end, cx.goal)),
+            None => (r.duration, self.to_go(&r.end, cx.goal)),
         };
         // Seconds flown close to obstacles count on top (`Rollout::proximity`), as the navigation
         // function charges the metres after them.
         let mut lost = elapsed + r.proximity + to_go - self.reference;
         if let Some(w) = self.way_off(r) {
-            lost = lost.min(w.t + w.proximity + self.time_to_go(&w.state, cx.goal) - self.reference);
+            lost = lost.min(w.t + w.proximity + self.to_go(&w.state, cx.goal) - self.reference);
         }
         // A rollout cut short before a contact shows what it loses over its own length only: set
         // beside rollouts flown for the whole horizon, one that loses time is counted as losing it
@@ -458,7 +510,7 @@ mod tests {
         let target = [141.42, 141.42];
         let nav = CostToGo::build(&field, &bounds, target, v.reach(), 0.0, 1.0, 1_000_000);
         let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), false, 5.0);
-        let goal = Goal { position: target, radius: 1.0 };
+        let goal = Goal { position: target, radius: 1.0, then: None };
         let t = arrival.time_to_go(&State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::ZERO }, &goal);
         let (diagonal, straight) = (1.5 * std::f64::consts::SQRT_2, 1.5);
         let remaining = 200.0 - 1.0;
@@ -494,7 +546,7 @@ mod tests {
         let target = [200.0 * cos, 200.0 * sin];
         let nav = CostToGo::build(&field, &bounds, target, v.reach(), 0.0, 1.0, 1_000_000);
         let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), false, 5.0);
-        let goal = Goal { position: target, radius: 1.0 };
+        let goal = Goal { position: target, radius: 1.0, then: None };
         let t = arrival.time_to_go(&State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::ZERO }, &goal);
         let (top, accel, remaining) = (v.vy_max / sin, v.ay_max / sin, 199.0);
         // Within the grid's error: one horizon's flight of the path at its present direction's
@@ -533,7 +585,7 @@ mod tests {
         let target = [50.0, -2.0];
         let nav = CostToGo::build(&field, &bounds, target, v.reach(), 0.0, 0.08, 10_000_000);
         let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), false, 5.0);
-        let goal = Goal { position: target, radius: 1.0 };
+        let goal = Goal { position: target, radius: 1.0, then: None };
         let at = |x: f64, y: f64| arrival.time_to_go(&State { x, y, heading: 0.0, velocity: Velocity::ZERO }, &goal);
         let (here, round_the_end) = (at(9.5, -2.0), at(9.5, 0.6));
         // Flying 2.6 m sideways to get there takes at least 2.6 / 3 s more.
@@ -569,7 +621,7 @@ mod tests {
         let target = [60.0, 9.3];
         let nav = CostToGo::build(&field, &bounds, target, v.reach(), 0.0, 0.5, 10_000_000);
         let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), false, 5.0);
-        let goal = Goal { position: target, radius: 5.0 };
+        let goal = Goal { position: target, radius: 5.0, then: None };
         let at = |y: f64| arrival.time_to_go(&State { x: 16.0, y, heading: 0.0, velocity: Velocity::ZERO }, &goal);
         let (east, west) = (at(8.4), at(-9.1));
         // 18 m shorter at the slower acceleration: sooner (by 0.5 s; the other way round, 1.3 s).
@@ -666,7 +718,7 @@ mod tests {
         let field = ClearanceField::build(&World::new(vec![], Some(bounds)), 10.0, 0.25, 1_000_000);
         let nav = CostToGo::build(&field, &bounds, [100.0, 0.0], v.reach(), 0.0, 1.0, 1_000_000);
         let arrival = Arrival::new(Arc::new(nav), Response::new(&v, 0.2, EnvelopeReading::Coordinated), true, 5.0);
-        let goal = Goal { position: [100.0, 0.0], radius: 1.0 };
+        let goal = Goal { position: [100.0, 0.0], radius: 1.0, then: None };
         let at = |vx: f64| {
             arrival.time_to_go(&State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(vx, 0.0, 0.0) }, &goal)
         };

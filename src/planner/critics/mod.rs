@@ -63,7 +63,7 @@ pub(crate) mod tests {
     /// Vehicle at the origin heading north, target 100 m north.
     pub fn context() -> (State, Goal, Vehicle) {
         let state = State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::ZERO };
-        (state, Goal { position: [100.0, 0.0], radius: 5.0 }, Vehicle::default())
+        (state, Goal { position: [100.0, 0.0], radius: 5.0, then: None }, Vehicle::default())
     }
 
     pub fn rollout_ending_at(x: f64, y: f64, heading: f64) -> Rollout {

@@ -32,6 +32,10 @@ pub struct StateMessage {
     pub origin: Option<crate::geo::Origin>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub goal: Option<Goal>,
+    /// Waypoints flown through in order (the goal, left out, is the last): held with the context,
+    /// which passes them one by one as the states come within their radii.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub route: Option<Vec<Goal>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub world: Option<WorldSpec>,
     /// What the vehicle's sensors see now (occupancy grids, scans, point sets): replaces the sensed
@@ -53,6 +57,7 @@ impl StateMessage {
     /// Whether the message sets any part of the vehicle's context.
     pub fn sets_context(&self) -> bool {
         self.goal.is_some()
+            || self.route.is_some()
             || self.origin.is_some()
             || self.world.is_some()
             || self.sensed.is_some()

@@ -407,11 +407,14 @@ impl Streams {
                                 world: (*cx.world).clone(),
                                 state,
                                 goal: cx.goal,
+                                route: cx.route,
                                 evaluation: false,
                                 stamp,
                                 deadline: None,
                             };
                             let (mut reply, path) = engine.plan_among(&req, near)?;
+                            // Counted along the whole route, passed waypoints included.
+                            reply.waypoint = reply.waypoint.map(|k| k + cx.passed);
                             reply.computed_at = crate::server::unix_now();
                             reply.queued = Some(waited.as_secs_f64());
                             Ok((reply, path))
