@@ -302,6 +302,44 @@ function apartAsDrawn(a, b) {
   return Math.max(one(a, b), one(b, a));
 }
 
+/** The origin of the GeoJSON test's map (Zurich, the service's pymap3d reference point). */
+const GEO_ORIGIN = { lat: 47.397742, lon: 8.545594 };
+
+/**
+ * [longitude, latitude] of a local point [x north, y east] (m) about GEO_ORIGIN, by the WGS84 radii
+ * of curvature there: first order, good to a centimetre over a few hundred metres, and apart from
+ * the page's exact conversion (web/js/geo.js), which it checks.
+ */
+function lonLatNear([x, y]) {
+  const e2 = (1 / 298.257223563) * (2 - 1 / 298.257223563);
+  const phi = (GEO_ORIGIN.lat * Math.PI) / 180;
+  const w = 1 - e2 * Math.sin(phi) ** 2;
+  const M = (6378137 * (1 - e2)) / w ** 1.5;
+  const N = 6378137 / Math.sqrt(w);
+  return [GEO_ORIGIN.lon + ((y / (N * Math.cos(phi))) * 180) / Math.PI, GEO_ORIGIN.lat + ((x / M) * 180) / Math.PI];
+}
+
+/** Twice the signed area of a ring of [lon, lat] (or any [east, north]): positive counterclockwise. */
+const turning = (r) => r.reduce((sum, p, i) => sum + p[0] * r[(i + 1) % r.length][1] - r[(i + 1) % r.length][0] * p[1], 0);
+
+/** A ring of local points as a closed GeoJSON ring of [lon, lat], turned as RFC 7946 has it
+ * (an outline counterclockwise, a hole clockwise). */
+function geoRing(local, outline) {
+  let r = local.map(lonLatNear);
+  if (outline ? turning(r) < 0 : turning(r) > 0) r = [r[0], ...r.slice(1).reverse()];
+  return [...r, [...r[0]]];
+}
+
+/** Is p inside the ring (a list of [a, b], not closed or closed)? */
+function inside(p, ring) {
+  let yes = false;
+  for (let i = 0, j = ring.length - 1; i < ring.length; j = i++) {
+    const [a, b] = [ring[i], ring[j]];
+    if ((a[1] > p[1]) !== (b[1] > p[1]) && p[0] < ((b[0] - a[0]) * (p[1] - a[1])) / (b[1] - a[1]) + a[0]) yes = !yes;
+  }
+  return yes;
+}
+
 const MODE_COLOR = { holonomic: '#1f6fd1', nonholonomic: '#e07b00', hybrid: '#1a9a4b' };
 const SEEN_COLOUR = '#d500f9'; // the page's colour of a lidar's returns (web/js/drawseen.js)
 const outcomeCell = (mode) => `td[data-mode="${mode}"][data-field="outcome"]`;
@@ -1024,6 +1062,238 @@ describe('web page', { timeout: 600_000 }, () => {
     // An empty map for the steps below (and no 5 MB world in their requests).
     await page.click('#btn-new');
     assert.equal((await exported()).world.obstacles.length, 0);
+  });
+
+  it('imports GeoJSON zones and a fence about an origin, flies inside the fence, and exports them back', async () => {
+    // The page's conversion is the service's (web/js/geo.js mirrors src/geo.rs): pymap3d's points.
+    const ref = await page.evaluate(async () => {
+      const { Tangent } = await import('./js/geo.js');
+      return [[[47.397742, 8.545594, 488], [47.4, 8.6, 520]], [[-33.8568, 151.2153, 40], [-34.2, 150.9, 0]]]
+        .map(([o, p]) => new Tangent({ lat: o[0], lon: o[1], alt: o[2] }).ned(...p));
+    });
+    const pymap3d = [[252.4972, 4107.2531, -30.6751], [-38113.0590, -29060.3315, 220.4174]];
+    ref.forEach((got, k) => assert.ok(got.every((v, i) => near(v, pymap3d[k][i], 1e-3)), `geo.js NED ${got} against ${pymap3d[k]}`));
+
+    // The map in local metres: a zone with a hole west of the line from the start to the goal, a
+    // circular zone on it, and a six-sided fence around them all. Each ring is turned as RFC 7946
+    // has it in longitude and latitude (outlines counterclockwise, holes clockwise), so that the
+    // export, which turns them so, gives them back position for position.
+    const S = [0, 0];
+    const G = [220, 0];
+    const zone = [[60, -60], [60, -15], [120, -15], [120, -60]];
+    const hole = [[75, -48], [105, -48], [105, -27], [75, -27]];
+    const circle = { center: [150, 4], radius: 10 };
+    const fence = [[-40, -70], [-40, 70], [120, 90], [260, 70], [260, -70], [120, -90]];
+    for (const [r, outline] of [[zone, true], [hole, false], [fence, true]]) {
+      assert.equal(turning(r.map(([x, y]) => [y, x])) > 0, outline, `the test's ring ${JSON.stringify(r)} is turned the wrong way`);
+    }
+    const doc = {
+      type: 'FeatureCollection',
+      features: [
+        { type: 'Feature', properties: { name: 'hangar' }, geometry: { type: 'Polygon', coordinates: [geoRing(zone, true), geoRing(hole, false)] } },
+        { type: 'Feature', properties: { radius: circle.radius }, geometry: { type: 'Point', coordinates: lonLatNear(circle.center) } },
+        { type: 'Feature', properties: { kind: 'inclusion' }, geometry: { type: 'Polygon', coordinates: [geoRing(fence, true)] } },
+      ],
+    };
+    const file = (name, value) => ({ name, mimeType: 'application/geo+json', buffer: Buffer.from(typeof value === 'string' ? value : JSON.stringify(value)) });
+    const message = async (pattern) => {
+      await page.waitForFunction((src) => new RegExp(src).test(document.querySelector('#geo-msg').textContent), pattern.source, { timeout: 30_000 });
+      return page.textContent('#geo-msg');
+    };
+
+    // The origin, typed as a person would: half of it waits for the other half.
+    await page.fill('#origin-lat', String(GEO_ORIGIN.lat));
+    await page.press('#origin-lat', 'Enter');
+    assert.match(await page.textContent('#geo-msg'), /Give the longitude too/);
+    assert.equal((await exported()).origin, undefined);
+    await page.fill('#origin-lon', String(GEO_ORIGIN.lon));
+    await page.press('#origin-lon', 'Enter');
+    assert.deepEqual((await exported()).origin, GEO_ORIGIN);
+
+    // A file that is not JSON, and one whose ring is not closed: said in words, the map unchanged.
+    const before = (await exported()).world;
+    await page.setInputFiles('#geojson-file', file('broken.geojson', '{"type": "Feature",'));
+    assert.match(await message(/not JSON/), /^broken\.geojson is not JSON/);
+    const open = structuredClone(doc);
+    open.features[0].geometry.coordinates[0].pop();
+    await page.setInputFiles('#geojson-file', file('open.geojson', open));
+    const refused = await message(/not a map of zones/);
+    assert.match(refused, /features\.0\.geometry\.coordinates\.0: a linear ring ends on its first position/);
+    assert.equal(await page.getAttribute('#geo-msg', 'class'), 'small error');
+    assert.deepEqual((await exported()).world, before);
+
+    // The document itself: two zones and the fence, in metres about the origin.
+    await page.setInputFiles('#geojson-file', file('zones.geojson', doc));
+    assert.equal(await message(/Imported/), 'Imported zones.geojson: 1 polygon zone (1 hole), 1 circular zone and a fence.');
+    let req = await exported();
+    assert.deepEqual(req.origin, GEO_ORIGIN);
+    assert.equal(req.world.bounds, undefined, 'the old bounds stayed: the fence bounds the map now');
+    const [poly, disc] = req.world.obstacles;
+    assert.equal(req.world.obstacles.length, 2);
+    const close = (got, want, what) => assert.ok(got.length === want.length && got.every((p, k) => Math.hypot(p[0] - want[k][0], p[1] - want[k][1]) < 0.05),
+      `${what}: ${JSON.stringify(got)} against ${JSON.stringify(want)}`);
+    assert.equal(poly.type, 'polygon');
+    close(poly.vertices, zone, 'the zone');
+    assert.equal(poly.holes.length, 1);
+    close(poly.holes[0], hole, 'the hole');
+    assert.equal(disc.type, 'circle');
+    close([disc.center], [circle.center], 'the circle');
+    assert.equal(disc.radius, circle.radius);
+    // The fence goes as the service reads one: an inclusion Polygon in world.geojson.
+    assert.equal(req.world.geojson.type, 'Feature');
+    assert.deepEqual(req.world.geojson.properties, { kind: 'inclusion' });
+    const sentFence = req.world.geojson.geometry.coordinates[0];
+    assert.equal(sentFence.length, fence.length + 1);
+    sentFence.forEach((p, k) => assert.ok(p.every((v, i) => near(v, doc.features[2].geometry.coordinates[0][k][i], 1e-7)), `fence position ${k}: ${p}`));
+    assert.match(await page.textContent('#legend [data-fence]'), /^fence: fly inside \(6 vertices\)/);
+
+    // The start north of the fence's south side aimed north, the goal near its north side; a
+    // longer time budget than the lidar flight's (the field sits in a closed panel).
+    await page.click('[data-tool="start"]');
+    await drag(await toClient(S), await toClient([S[0] + 20, S[1]]));
+    await page.click('[data-tool="goal"]');
+    await clickAt(await toClient(G));
+    await page.click('#btn-fit');
+    await page.$eval('#max-time', (el) => { el.value = '120'; el.dispatchEvent(new Event('change')); });
+    req = await exported();
+    assert.ok(Math.hypot(req.start.position[0] - S[0], req.start.position[1] - S[1]) < 1 && near(req.start.heading, 0, 0.05), JSON.stringify(req.start));
+    assert.ok(Math.hypot(req.goal.position[0] - G[0], req.goal.position[1] - G[1]) < 1, JSON.stringify(req.goal));
+
+    // Drawn: the zone dark, its hole free, the circle dark, the fence's outline in its colour and
+    // the map outside it shaded. The cursor's readout gives latitude and longitude.
+    const solid = [66, -40]; // in the zone, 12 m or more from its vertices (their handles once selected)
+    const inHole = [90.5, -37.3];
+    const shades = { solid: await pixel(await toClient(solid)), hole: await pixel(await toClient(inHole)), circle: await pixel(await toClient([150.4, 4.3])) };
+    const outsideFence = await meanBrightness(await toClient([0, -84]), 3);
+    const insideFence = await meanBrightness(await toClient([0, -55]), 3);
+    console.log('geojson map brightness:', shades, { outsideFence, insideFence });
+    assert.ok(shades.solid < 450 && shades.circle < 450, `zone ${shades.solid}, circle ${shades.circle}`);
+    assert.ok(shades.hole > 600, `the hole is drawn ${shades.hole}: not free`);
+    assert.ok(outsideFence < insideFence - 10, `outside the fence ${outsideFence}, inside ${insideFence}`);
+    assert.ok(await pixelsOf('#3949ab', 10) > 300, 'the fence is not drawn');
+    await page.mouse.move(...(await toClient(inHole)));
+    assert.match(await page.textContent('#coords'), /° N, \d+\.\d{6}° E$/);
+    await page.$eval('#sec-geo', (e) => e.scrollIntoView({ block: 'center' }));
+    await shot('16-geojson');
+
+    // A click in the hole selects nothing (it is free space); on the zone, the zone, and a drag
+    // moves its hole with it. Undone, it is back where it was imported.
+    await page.click('[data-tool="select"]');
+    await clickAt(await toClient(inHole));
+    assert.equal((await selection()).title, '');
+    await clickAt(await toClient(solid));
+    const sel = await selection();
+    assert.equal(sel.title, 'Obstacle #1: polygon');
+    assert.match(sel.note, /^4 vertices, 1 hole of 4 vertices \(free space\)/);
+    assert.match(await page.textContent('#selection-body [data-latlon]'), /^at 47\.39\d+° N, 8\.54\d+° E$/);
+    await drag(await toClient(solid), await toClient([solid[0] + 10, solid[1] - 5]));
+    const moved = (await exported()).world.obstacles[0];
+    const shift = [moved.vertices[0][0] - poly.vertices[0][0], moved.vertices[0][1] - poly.vertices[0][1]];
+    assert.ok(Math.hypot(shift[0] - 10, shift[1] + 5) < 1, `moved by ${shift}`);
+    const by = (a, b) => a.every((p, k) => near(p[0] - b[k][0], shift[0], 0.02) && near(p[1] - b[k][1], shift[1], 0.02));
+    assert.ok(by(moved.vertices, poly.vertices) && by(moved.holes[0], poly.holes[0]), `the hole did not move with the outline: ${JSON.stringify(moved)}`);
+    await page.keyboard.press('Control+z');
+    assert.deepEqual((await exported()).world.obstacles[0], poly);
+
+    // Fly the hybrid mode: the request carries the origin and the fence; the reply is located, and
+    // the flight reaches the goal without leaving the fence.
+    await page.check('#mode-hybrid');
+    for (const m of ['holonomic', 'nonholonomic']) await page.uncheck(`#mode-${m}`);
+    const asked = page.waitForRequest((r) => r.url().endsWith('/v1/simulate'));
+    const replied = page.waitForResponse((r) => r.url().endsWith('/v1/simulate'), { timeout: FLY_TIMEOUT });
+    await page.click('#btn-fly');
+    const sent = JSON.parse((await asked).postData());
+    assert.deepEqual(sent.origin, GEO_ORIGIN);
+    assert.deepEqual(sent.world.geojson, req.world.geojson);
+    assert.deepEqual(sent.world.obstacles, req.world.obstacles);
+    const res = await replied;
+    assert.equal(res.status(), 200, await res.text());
+    const reply = await res.json();
+    await flown(1);
+    console.log('geojson flight:', reply.outcome, 'in', reply.time, 's, clearance', reply.min_clearance);
+    assert.equal(reply.outcome, 'reached', `page says: ${await page.textContent('#fly-error')}`);
+    assert.equal((await page.textContent(outcomeCell('hybrid'))).trim(), 'reached');
+    const tr = reply.trajectory;
+    assert.ok(tr.every((p) => typeof p.lat === 'number' && typeof p.lon === 'number'), 'a trajectory point without lat and lon');
+    const fenceLonLat = doc.features[2].geometry.coordinates[0];
+    const out = tr.filter((p) => !inside([p.lon, p.lat], fenceLonLat) || !inside(p.position, fence));
+    assert.deepEqual(out.map((p) => p.position), [], 'trajectory points outside the fence');
+    assert.ok(tr.every((p) => !inside(p.position, zone) || inside(p.position, hole)) && tr.every((p) => Math.hypot(p.position[0] - circle.center[0], p.position[1] - circle.center[1]) > circle.radius),
+      'the flight crossed a zone');
+    // The page's inverse conversion is the service's too: its lat/lon of the reply's positions.
+    const located = await page.evaluate(async ([o, ps]) => {
+      const { Tangent } = await import('./js/geo.js');
+      const t = new Tangent(o);
+      return ps.map((p) => t.latLon(p));
+    }, [GEO_ORIGIN, tr.map((p) => p.position)]);
+    const worst = Math.max(...tr.map((p, k) => Math.max(Math.abs(located[k][0] - p.lat), Math.abs(located[k][1] - p.lon))));
+    assert.ok(worst < 1e-9, `geo.js and the service part by ${worst} degrees`);
+    await pause();
+    await shot('17-geojson-flown');
+
+    // Exported: the same three features, rings closed, within 1e-7 degrees of the imported ones.
+    const [download] = await Promise.all([page.waitForEvent('download'), page.click('#btn-geojson-export')]);
+    assert.equal(download.suggestedFilename(), 'hdwa-map.geojson');
+    const back = JSON.parse(fs.readFileSync(await download.path(), 'utf8'));
+    assert.match(await message(/Saved/), /^Saved 3 features as hdwa-map\.geojson\.$/);
+    assert.equal(back.type, 'FeatureCollection');
+    assert.equal(back.features.length, doc.features.length);
+    const positionsNear = (got, want, what) => {
+      assert.equal(got.length, want.length, `${what}: ${got.length} positions, imported ${want.length}`);
+      got.forEach((p, k) => assert.ok(p.length === 2 && p.every((v, i) => Math.abs(v - want[k][i]) <= 1e-7), `${what} position ${k}: ${p} against ${want[k]}`));
+    };
+    back.features.forEach((f, i) => {
+      const want = doc.features[i].geometry;
+      assert.equal(f.type, 'Feature');
+      assert.equal(f.geometry.type, want.type, `feature ${i}`);
+      if (want.type === 'Point') {
+        positionsNear([f.geometry.coordinates], [want.coordinates], `feature ${i}`);
+        assert.equal(f.properties.radius, circle.radius);
+        return;
+      }
+      assert.equal(f.geometry.coordinates.length, want.coordinates.length, `feature ${i}: rings`);
+      f.geometry.coordinates.forEach((r, k) => {
+        assert.deepEqual(r[r.length - 1], r[0], `feature ${i} ring ${k} is not closed`);
+        positionsNear(r, want.coordinates[k], `feature ${i} ring ${k}`);
+      });
+    });
+    assert.equal(back.features[2].properties.kind, 'inclusion');
+    assert.notEqual(back.features[0].properties.kind, 'inclusion');
+
+    // Without an origin the document gives one, its first position. The origin cannot go while
+    // the fence is there: remove the fence, then the origin.
+    await page.fill('#origin-lat', '');
+    await page.fill('#origin-lon', '');
+    await page.press('#origin-lon', 'Enter');
+    assert.match(await message(/remove the fence before the origin/), /^The fence is placed on the earth by the origin/);
+    assert.deepEqual((await exported()).origin, GEO_ORIGIN);
+    await page.click('#btn-fence-remove');
+    assert.equal((await exported()).world.geojson, undefined);
+    await page.fill('#origin-lat', '');
+    await page.fill('#origin-lon', '');
+    await page.press('#origin-lon', 'Enter');
+    assert.equal((await exported()).origin, undefined);
+    await page.click('#btn-geojson-export');
+    assert.match(await message(/Set the origin first/), /GeoJSON is in longitude and latitude/);
+    await page.setInputFiles('#geojson-file', file('zones.geojson', doc));
+    assert.match(await message(/Imported/), /^No origin was set: the document's first position, .* is the origin now\. Imported zones\.geojson/);
+    const first = doc.features[0].geometry.coordinates[0][0];
+    assert.deepEqual((await exported()).origin, { lat: first[1], lon: first[0] });
+    assert.deepEqual([Number(await page.inputValue('#origin-lat')), Number(await page.inputValue('#origin-lon'))], [first[1], first[0]]);
+    // The zone's first vertex is the origin now.
+    const again = (await exported()).world.obstacles[0].vertices[0];
+    assert.ok(Math.hypot(...again) < 1e-3, `the zone's first vertex at ${again}`);
+    // And a request in latitude and longitude loads into metres (the dialog reads it as the service does).
+    await upload('located.json', {
+      origin: GEO_ORIGIN,
+      start: { position: { lat: GEO_ORIGIN.lat, lon: GEO_ORIGIN.lon }, heading: 0, velocity: [10, 0, 0] },
+      goal: { position: [220, 0], radius: 5 },
+      world: { obstacles: [], geojson: doc },
+    });
+    req = await exported();
+    assert.ok(Math.hypot(...req.start.position) < 1e-3, `start at ${req.start.position}`);
+    assert.equal(req.world.obstacles.length, 2);
+    assert.deepEqual(req.world.geojson, sent.world.geojson);
   });
 
   it('shows a service error next to the field at fault', async () => {

@@ -18,6 +18,8 @@ import { createFlights } from './flight.js';
 import { installMapFields } from './mapfields.js';
 import { renderClosest, renderLegend, renderResults, renderSeenCounts } from './results.js';
 import { installVehicles } from './vehicles.js';
+import { installGeo } from './geoio.js';
+import { formatLatLon, tangentAt } from './geo.js';
 import { clone, fmt, obstacleBox } from './geom.js';
 
 const $ = (id) => document.getElementById(id);
@@ -61,6 +63,7 @@ function fitView() {
   if (b) box = [b.min[0], b.min[1], b.max[0], b.max[1]];
   else {
     const boxes = doc.world.obstacles.map(obstacleBox).filter(Boolean);
+    if (doc.world.fence) boxes.push(obstacleBox({ type: 'polygon', vertices: doc.world.fence }));
     const pts = doc.vehicles.flatMap((v) => [v.start.position, v.goal.position]);
     boxes.push(...pts.map((p) => [p[0] - 10, p[1] - 10, p[0] + 10, p[1] + 10]));
     box = [0, 1, 2, 3].map((k) => (k < 2 ? Math.min : Math.max)(...boxes.map((x) => x[k])));
@@ -104,7 +107,7 @@ const flights = createFlights({
 function chrome(st, prev) {
   if (st.flights !== prev.flights) renderResults($('results'), st, (id) => flights.whyAt(id));
   if (st.flights !== prev.flights || st.why !== prev.why || st.showPredicted !== prev.showPredicted || st.stale !== prev.stale
-    || st.doc.world.obstacles !== prev.doc?.world.obstacles) {
+    || st.doc.world.obstacles !== prev.doc?.world.obstacles || st.doc.world.fence !== prev.doc?.world.fence) {
     renderLegend($('legend'), st);
   }
   if (st.flights !== prev.flights || st.time !== prev.time) {
@@ -125,16 +128,25 @@ store.subscribe(chrome);
 
 // ---- Loading a request (a scenario, a file) ----
 
+/** A new world for the map (and its origin, when given), keeping the vehicles and settings, for a
+ * person to place the start and goal in it. */
+function replaceWorld(world, origin) {
+  flights.clear();
+  flights.clearErrors();
+  store.commit((doc) => {
+    doc.world = world;
+    if (origin) doc.origin = origin;
+  }, { sel: null });
+  fitView();
+}
+
 /** Returns a problem in words, or null. A world alone (a sensor's map, say) replaces the map's
- * world and keeps the vehicles and settings, for a person to place the start and goal in it. */
+ * world (replaceWorld). */
 function loadRequest(v) {
   const w = fromWorld(v);
   if (w) {
     if (w.problem) return w.problem;
-    flights.clear();
-    flights.clearErrors();
-    store.commit((doc) => { doc.world = w.world; }, { sel: null });
-    fitView();
+    replaceWorld(w.world);
     return null;
   }
   const { doc, vehicle, planner, problem } = fromRequest(v);
@@ -158,6 +170,11 @@ const dialog = new JsonDialog({
   dialog: $('json-dialog'), text: $('json-text'), error: $('json-msg'), curl: $('curl-line'), endpoint: $('json-endpoint'), what: $('json-what'), copy: $('btn-copy'),
   download: $('btn-download'), upload: $('btn-upload'), file: $('json-file'), load: $('btn-load'), close: $('btn-close'),
 }, { getRequest: () => flights.exported(exportMode()), loadRequest });
+
+installGeo(store, {
+  section: $('sec-geo'), lat: $('origin-lat'), lon: $('origin-lon'), importBtn: $('btn-geojson-import'), file: $('geojson-file'),
+  exportBtn: $('btn-geojson-export'), removeFence: $('btn-fence-remove'), msg: $('geo-msg'),
+}, { replaceWorld });
 
 let scenarios = [];
 async function loadScenarios() {
@@ -192,7 +209,11 @@ async function loadWeights() {
 installTools(canvas, {
   store, cam, redraw,
   onWhy: (id, index) => flights.whyAt(id, index),
-  onCoords: (w) => { $('coords').textContent = `x ${fmt(w[0], 1)} m (north)  y ${fmt(w[1], 1)} m (east)`; },
+  onCoords: (w) => {
+    const o = store.get().doc.origin;
+    const at = o ? `  ${formatLatLon(...tangentAt(o).latLon(w))}` : '';
+    $('coords').textContent = `x ${fmt(w[0], 1)} m (north)  y ${fmt(w[1], 1)} m (east)${at}`;
+  },
 });
 for (const b of document.querySelectorAll('#toolbar [data-tool]')) b.addEventListener('click', () => setTool(store, b.dataset.tool));
 $('btn-undo').addEventListener('click', store.undo);

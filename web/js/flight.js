@@ -59,6 +59,10 @@ export function createFlights({ store, settings, playback, heat, els }) {
   async function fly() {
     if (busy) return;
     clearErrors();
+    if (store.get().doc.world.fence && !store.get().doc.origin) {
+      els.error.textContent = 'The fence is placed on the earth by the map\'s origin: set the origin (or remove the fence) to fly.';
+      return;
+    }
     if (isFleet()) {
       await flyFleet();
       return;
@@ -143,7 +147,8 @@ export function createFlights({ store, settings, playback, heat, els }) {
     const r = f.request;
     // A sensed flight planned on what it had seen by then: ask about that map, not the true one.
     const world = f.reply.seen ? knownWorld(r.world, f.reply.seen, step.t) : r.world;
-    const req = { vehicle: r.vehicle, planner: r.planner, world, state, goal: r.goal, evaluation: true };
+    // The flight's origin too: its world may hold the fence as GeoJSON, and the reply is located.
+    const req = { ...(r.origin ? { origin: r.origin } : {}), vehicle: r.vehicle, planner: r.planner, world, state, goal: r.goal, evaluation: true };
     const why = { id, index, state, t: step.t };
     store.set({ why });
     playback.pause();

@@ -69,17 +69,23 @@ export function hitObstacle(o, p, tol) {
     const [u, v] = rectLocal(o, p);
     return Math.abs(u) <= o.size[0] / 2 + tol && Math.abs(v) <= o.size[1] / 2 + tol;
   }
-  const vs = o.vertices;
-  if (pointInPolygon(p, vs)) return true;
-  for (let i = 0; i < vs.length; i++) {
-    if (segmentDistance(p, vs[i], vs[(i + 1) % vs.length]) <= tol) return true;
+  // A polygon's holes are free space: a point in one is not in the polygon, but near its edge is.
+  const holes = o.holes || [];
+  if (pointInPolygon(p, o.vertices) && !holes.some((h) => pointInPolygon(p, h))) return true;
+  for (const vs of [o.vertices, ...holes]) {
+    for (let i = 0; i < vs.length; i++) {
+      if (segmentDistance(p, vs[i], vs[(i + 1) % vs.length]) <= tol) return true;
+    }
   }
   return false;
 }
 
 export function translateObstacle(o, dx, dy) {
-  if (o.type === 'polygon') o.vertices = o.vertices.map(([x, y]) => [x + dx, y + dy]);
-  else o.center = [o.center[0] + dx, o.center[1] + dy];
+  const shift = ([x, y]) => [x + dx, y + dy];
+  if (o.type === 'polygon') {
+    o.vertices = o.vertices.map(shift);
+    if (o.holes) o.holes = o.holes.map((h) => h.map(shift));
+  } else o.center = shift(o.center);
 }
 
 export function obstacleCenter(o) {

@@ -50,14 +50,7 @@ export class JsonDialog {
   download() {
     const text = JSON.stringify(this.getRequest(), null, 2);
     this.els.text.value = text;
-    const url = URL.createObjectURL(new Blob([`${text}\n`], { type: 'application/json' }));
-    const a = document.createElement('a');
-    a.href = url;
-    a.download = 'hdwa-request.json';
-    document.body.append(a);
-    a.click();
-    a.remove();
-    setTimeout(() => URL.revokeObjectURL(url), 5000);
+    saveFile('hdwa-request.json', text, 'application/json');
     this.say('Saved as hdwa-request.json.', false);
   }
 
@@ -87,6 +80,18 @@ export class JsonDialog {
   }
 }
 
+/** Hands `text` to the browser as a download named `name`. */
+export function saveFile(name, text, type) {
+  const url = URL.createObjectURL(new Blob([`${text}\n`], { type }));
+  const a = document.createElement('a');
+  a.href = url;
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 5000);
+}
+
 /**
  * A request for the page from any of: a /v1/simulate request, a scenario file
  * ({ name, description, request }) or a /v1/plan request (state instead of start).
@@ -110,9 +115,19 @@ export function obstaclesProblem(obstacles) {
     if (!['circle', 'rectangle', 'polygon', ...SENSED].includes(o && o.type)) return `Obstacle #${i + 1} has an unknown type.`;
     const problem = SENSED.includes(o.type) && sensedProblem(o);
     if (problem) return `Obstacle #${i + 1} (${SENSED_LABEL[o.type]}): ${problem}.`;
+    if (o.type === 'polygon') {
+      // The map draws what it loads: rings it cannot draw are refused here, the rest (a ring too
+      // short, a hole outside its outline) by the service, which names the ring.
+      if (!isRing(o.vertices)) return `Obstacle #${i + 1} (polygon): its vertices are a list of [x, y].`;
+      if (o.holes !== undefined && !(Array.isArray(o.holes) && o.holes.every(isRing))) {
+        return `Obstacle #${i + 1} (polygon): its holes are a list of rings, each a list of [x, y].`;
+      }
+    }
   }
   return null;
 }
+
+const isRing = (r) => Array.isArray(r) && r.every((p) => Array.isArray(p) && p.length === 2 && p.every((x) => typeof x === 'number'));
 
 /**
  * A world without vehicles (a sensor's map to fly in): { world: { obstacles, bounds? } },

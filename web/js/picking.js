@@ -27,7 +27,10 @@ export function handlesFor(state, cam) {
   const o = state.doc.world.obstacles[s.index];
   if (!o || isSensed(o)) return []; // a sensed obstacle is kept as sensed: nothing to drag
   if (o.type === 'circle') return [{ id: 'radius', p: [o.center[0], o.center[1] + o.radius] }];
-  if (o.type === 'polygon') return o.vertices.map((p, i) => ({ id: 'vertex', i, p }));
+  if (o.type === 'polygon') {
+    const holes = (o.holes || []).flatMap((h, ring) => h.map((p, i) => ({ id: 'vertex', ring, i, p })));
+    return [...o.vertices.map((p, i) => ({ id: 'vertex', i, p })), ...holes];
+  }
   const hs = rectCorners(o).map((p, i) => ({ id: 'corner', i, p }));
   const d = dirOf(o.rotation || 0);
   const L = o.size[0] / 2 + 24 / cam.scale;

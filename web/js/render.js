@@ -1,4 +1,4 @@
-// Draws the map from the state alone: grid, bounds, obstacles (the sensed ones by drawsensed.js),
+// Draws the map from the state alone: grid, bounds, the fence, obstacles (the sensed ones by drawsensed.js),
 // what a flight's lidar had seen by the playback time (drawseen.js), goals, starts, flown
 // trajectories, the vehicles at the playback time, the "why" rollout, the shape being drawn and
 // the selection's handles. A pure function of (canvas context, camera, state).
@@ -13,6 +13,8 @@ import { drawSensed } from './drawsensed.js';
 import { drawSeen, drawSensorViews } from './drawseen.js';
 
 const SELECTED = '#c2185b';
+/** The fly-inside fence's outline (the legend's swatch: style.css .sw.fence). */
+const FENCE = '#3949ab';
 
 export function render(ctx, cam, state) {
   const dpr = window.devicePixelRatio || 1;
@@ -21,6 +23,7 @@ export function render(ctx, cam, state) {
   ctx.fillRect(0, 0, cam.width, cam.height);
   drawGrid(ctx, cam);
   drawBounds(ctx, cam, state.doc.world.bounds);
+  drawFence(ctx, cam, state.doc.world.fence);
   const { sel, errorTarget } = state;
   state.doc.world.obstacles.forEach((o, i) => {
     const selected = sel && sel.kind === 'obstacle' && sel.index === i;
@@ -48,6 +51,11 @@ export function render(ctx, cam, state) {
 
 function pathOf(ctx, cam, pts, close) {
   ctx.beginPath();
+  subpath(ctx, cam, pts, close);
+}
+
+/** `pts` as one more piece of the current path. */
+function subpath(ctx, cam, pts, close) {
   pts.forEach((p, i) => {
     const s = cam.toScreen(p);
     if (i === 0) ctx.moveTo(s[0], s[1]);
@@ -72,7 +80,30 @@ function drawBounds(ctx, cam, b) {
   ctx.restore();
 }
 
-/** The obstacle's outline as the current path. */
+/** The fly-inside fence (a ring of [x, y]): the map outside it shaded, as outside the bounds,
+ * and its outline solid, labelled. */
+function drawFence(ctx, cam, ring) {
+  if (!ring || ring.length < 3) return;
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(0, 0, cam.width, cam.height);
+  subpath(ctx, cam, ring, true);
+  ctx.fillStyle = 'rgba(57, 73, 171, 0.07)';
+  ctx.fill('evenodd');
+  pathOf(ctx, cam, ring, true);
+  ctx.strokeStyle = FENCE;
+  ctx.lineWidth = 2;
+  ctx.stroke();
+  // The label at the northernmost vertex, just outside.
+  const top = cam.toScreen(ring.reduce((a, p) => (p[0] > a[0] ? p : a)));
+  ctx.fillStyle = FENCE;
+  ctx.font = '12px system-ui, sans-serif';
+  ctx.fillText('fence', top[0] + 4, top[1] - 5);
+  ctx.restore();
+}
+
+/** The obstacle's outline as the current path; a polygon's holes are more rings of it, so that a
+ * fill by the even-odd rule leaves them free. */
 function shapePath(ctx, cam, o) {
   if (o.type === 'circle') {
     const c = cam.toScreen(o.center);
@@ -80,6 +111,7 @@ function shapePath(ctx, cam, o) {
     ctx.arc(c[0], c[1], Math.max(1, o.radius * cam.scale), 0, 2 * Math.PI);
   } else {
     pathOf(ctx, cam, o.type === 'rectangle' ? rectCorners(o) : o.vertices, true);
+    if (o.type === 'polygon') for (const h of o.holes || []) subpath(ctx, cam, h, true);
   }
 }
 
@@ -87,7 +119,7 @@ function drawObstacle(ctx, cam, o, selected, bad) {
   ctx.save();
   shapePath(ctx, cam, o);
   ctx.fillStyle = bad ? 'rgba(214, 40, 40, 0.55)' : 'rgba(70, 82, 96, 0.75)';
-  ctx.fill();
+  ctx.fill('evenodd');
   ctx.lineWidth = selected || bad ? 2.5 : 1;
   ctx.strokeStyle = bad ? '#c00' : selected ? SELECTED : '#2f3842';
   ctx.stroke();
@@ -98,7 +130,7 @@ function drawObstacle(ctx, cam, o, selected, bad) {
 function movedBy(o, t) {
   const [vn, ve] = o.velocity;
   const shift = (p) => [p[0] + vn * t, p[1] + ve * t];
-  if (o.type === 'polygon') return { ...o, vertices: o.vertices.map(shift) };
+  if (o.type === 'polygon') return { ...o, vertices: o.vertices.map(shift), ...(o.holes ? { holes: o.holes.map((h) => h.map(shift)) } : {}) };
   return { ...o, center: shift(o.center) };
 }
 

@@ -1,7 +1,13 @@
 // The map document and the settings as the service's requests (api/openapi.yaml), and back.
 // Pure functions: the page's state in, JSON out.
+//
+// The map is kept in metres. Its `origin` ({ lat, lon }, optional) places it on the earth: the
+// requests then carry it (the replies give latitude and longitude beside each position), and the
+// map's fly-inside fence (`world.fence`, a ring of [x, y]) is sent as the service reads a fence,
+// an inclusion Polygon in `world.geojson` about that origin (geojson.js).
 
 import { clone } from './geom.js';
+import { fenceFeature, localizeRequest } from './geojson.js';
 import { normaliseRequest, worldOnly } from './io.js';
 import { MODES } from './modes.js';
 import { storedObstacle } from './sensed.js';
@@ -15,8 +21,14 @@ export const EMPTY_DOC = {
 function world(doc) {
   const w = { obstacles: clone(doc.world.obstacles) };
   if (doc.world.bounds) w.bounds = clone(doc.world.bounds);
+  // A fence has an origin (the page keeps them together: geoio.js), but a fence sent without one
+  // would be refused as a whole request, so the check stays here too.
+  if (doc.world.fence && doc.origin) w.geojson = fenceFeature(doc.world.fence, doc.origin);
   return w;
 }
+
+/** The request's first member: the map's origin, when it has one. */
+const located = (doc) => (doc.origin ? { origin: clone(doc.origin) } : {});
 
 /** settings: { vehicle, planner } as Settings.read() gives them. */
 function plannerFor(settings, objective, mode) {
@@ -26,7 +38,9 @@ function plannerFor(settings, objective, mode) {
 /** The /v1/simulate request of the first vehicle flown in `mode`. */
 export function simulateRequest(doc, settings, objective, mode) {
   const v = doc.vehicles[0];
-  const req = { vehicle: clone(settings.vehicle), planner: plannerFor(settings, objective, mode), world: world(doc), start: clone(v.start), goal: clone(v.goal) };
+  const req = {
+    ...located(doc), vehicle: clone(settings.vehicle), planner: plannerFor(settings, objective, mode), world: world(doc), start: clone(v.start), goal: clone(v.goal),
+  };
   if (doc.max_time !== undefined) req.max_time = doc.max_time;
   return req;
 }
@@ -43,7 +57,7 @@ export function fleetRequest(doc, settings, objective) {
   const vehicles = doc.vehicles.map((v) => ({
     vehicle: fleetVehicle(settings), planner: plannerFor(settings, objective, v.mode), start: clone(v.start), goal: clone(v.goal),
   }));
-  const req = { world: world(doc), vehicles };
+  const req = { ...located(doc), world: world(doc), vehicles };
   if (doc.max_time !== undefined) req.max_time = doc.max_time;
   return req;
 }
@@ -69,10 +83,20 @@ export function fromWorld(v) {
 
 /**
  * A request (a /v1/simulate or /v1/plan request, a scenario file, or a /v1/fleet request) as
- * { doc, vehicle, planner } for the page, or { problem } in words.
+ * { doc, vehicle, planner } for the page, or { problem } in words. One with an origin may give its
+ * positions in latitude and longitude and its zones and fence as world.geojson (geojson.js).
  */
 export function fromRequest(v) {
-  if (v && typeof v === 'object' && Array.isArray((v.request || v).vehicles)) return fromFleet(v.request || v);
+  const raw = v && typeof v === 'object' && v.request && typeof v.request === 'object' ? v.request : v;
+  const { request: r, origin, fence, problem: where } = localizeRequest(raw);
+  if (where) return { problem: `The request cannot be placed: ${where}.` };
+  const out = r && typeof r === 'object' && Array.isArray(r.vehicles) ? fromFleet(r) : fromSingle(r);
+  if (out.doc && origin) out.doc.origin = origin;
+  if (out.doc && fence) out.doc.world.fence = fence;
+  return out;
+}
+
+function fromSingle(v) {
   const { request: r, problem } = normaliseRequest(v);
   if (problem) return { problem };
   const doc = {

@@ -84,6 +84,14 @@ export function renderResults(table, state, onWhy) {
 
 export function renderLegend(el, state) {
   el.innerHTML = '';
+  if (state.doc.world.fence) {
+    const d = document.createElement('div');
+    d.dataset.fence = '';
+    const sw = document.createElement('i');
+    sw.className = 'sw fence';
+    d.append(sw, `fence: fly inside (${state.doc.world.fence.length} vertices)`);
+    el.append(d);
+  }
   state.doc.world.obstacles.forEach((o, i) => {
     if (!isSensed(o)) return;
     const d = document.createElement('div');

@@ -3,7 +3,8 @@
 // here are undo steps too. A sensed obstacle (grid, scan, points) has no numbers to edit: the
 // panel says what it holds and offers the delete.
 
-import { DEG, fmtShort, round } from './geom.js';
+import { DEG, fmtShort, obstacleCenter, round } from './geom.js';
+import { formatLatLon, tangentAt } from './geo.js';
 import { SENSED_LABEL, describeSensed, isSensed } from './sensed.js';
 
 const num = (label, value, unit, set, extra = {}) => ({ label, value, unit, set, ...extra });
@@ -23,8 +24,19 @@ function motion(o, at) {
   ];
 }
 
-/** What the panel shows for the selection: { title, path, fields: [{ label, value, unit, set(doc, v) }] }. */
+/** What the panel shows for the selection: { title, path, fields: [{ label, value, unit, set(doc, v) }],
+ * at (the point whose latitude and longitude it gives when the map has an origin) }. */
 function fieldsFor(state) {
+  const spec = specFor(state);
+  const s = state.sel;
+  if (!spec || !s) return spec;
+  const o = s.kind === 'obstacle' && state.doc.world.obstacles[s.index];
+  if (o && !isSensed(o)) spec.at = obstacleCenter(o);
+  else if (!o) spec.at = state.doc.vehicles[s.vehicle][s.kind].position;
+  return spec;
+}
+
+function specFor(state) {
   const s = state.sel;
   const doc = state.doc;
   if (!s) return null;
@@ -94,7 +106,8 @@ function fieldsFor(state) {
       ],
     };
   }
-  return { title, path, deletable: true, fields: motion(o, at), note: `${o.vertices.length} vertices: drag them on the map.` };
+  const holes = o.holes?.length ? `, ${o.holes.length} hole${o.holes.length > 1 ? 's' : ''} of ${o.holes.map((h) => h.length).join(', ')} vertices (free space)` : '';
+  return { title, path, deletable: true, fields: motion(o, at), note: `${o.vertices.length} vertices${holes}: drag them on the map.` };
 }
 
 export class SelectionPanel {
@@ -144,6 +157,14 @@ export class SelectionPanel {
       unit.textContent = f.unit;
       row.append(name, input, unit);
       this.el.append(row);
+    }
+    // Where it is on the earth, when the map has an origin (for a polygon, its vertices' mean).
+    if (spec.at && state.doc.origin) {
+      const p = document.createElement('p');
+      p.className = 'small mono';
+      p.dataset.latlon = '';
+      p.textContent = `at ${formatLatLon(...tangentAt(state.doc.origin).latLon(spec.at))}`;
+      this.el.append(p);
     }
     if (spec.note) {
       const p = document.createElement('p');

@@ -180,6 +180,7 @@ function startDrag(store, cam, s, w, onWhy) {
           translateObstacle(o, dx, dy);
           if (o.center) o.center = roundPt(o.center, 2);
           if (o.vertices) o.vertices = o.vertices.map((v) => roundPt(v, 2));
+          if (o.holes) o.holes = o.holes.map((h) => h.map((v) => roundPt(v, 2)));
           doc.world.obstacles[hit.index] = o;
         } else {
           item(doc).position = roundPt([orig.position[0] + dx, orig.position[1] + dy], 2);
@@ -201,7 +202,11 @@ function handleDrag(store, h, base, commit) {
   } else if (h.id === 'radius') {
     move = (p) => (doc) => { const o = obstacle(doc); o.radius = Math.max(0.1, round(dist(o.center, p), 2)); };
   } else if (h.id === 'vertex') {
-    move = (p) => (doc) => { obstacle(doc).vertices[h.i] = roundPt(p, 2); };
+    // A vertex of the outline, or of hole h.ring.
+    move = (p) => (doc) => {
+      const o = obstacle(doc);
+      (h.ring === undefined ? o.vertices : o.holes[h.ring])[h.i] = roundPt(p, 2);
+    };
   } else if (h.id === 'rotate') {
     move = (p, ev) => (doc) => {
       const o = obstacle(doc);
