@@ -154,7 +154,7 @@ mod tests {
     }
 
     /// pymap3d 3.2.0's geodetic2ned (an independent implementation) on the same ellipsoid, for
-    /// points from 1 to 90 km away at four latitudes, to the millimetre.
+    /// points from 1 to 90 km away at five origins, to the millimetre.
     #[test]
     fn matches_pymap3d() {
         for (origin, point, want) in REFERENCE {

@@ -13,6 +13,8 @@
 pub mod api;
 pub mod fleet;
 pub mod geo;
+#[cfg(feature = "server")]
+pub mod mavlink;
 pub mod planner;
 #[cfg(feature = "server")]
 pub mod server;

@@ -105,6 +105,34 @@ enum Cmd {
         #[arg(long, default_value = "docs")]
         out: PathBuf,
     },
+    /// Fly a PX4 or ArduPilot vehicle over MAVLink as its companion computer: the mission's
+    /// waypoints as a route, inside its fence, clear of OBSTACLE_DISTANCE, while it is in offboard
+    /// (PX4) or guided (ArduPilot) mode (docs/mavlink.md).
+    Mavlink {
+        /// The link: udpin:HOST:PORT (listen), udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or
+        /// serial:DEVICE:BAUD, e.g. udpin:0.0.0.0:14540 beside PX4's SITL.
+        #[arg(long)]
+        connect: String,
+        /// Oldest vehicle state (s) a setpoint may be planned from: past it the bridge stops.
+        #[arg(long, default_value_t = 1.0)]
+        timeout: f64,
+        /// The vehicle, as a request's `vehicle` object (JSON); default: the default vehicle.
+        #[arg(long)]
+        vehicle: Option<String>,
+        /// Planner settings, as a request's `planner` object (JSON). A setpoint goes out every
+        /// `planner.dt` (0.2 s by default: 5 Hz, above PX4's 2 Hz offboard minimum).
+        #[arg(long)]
+        planner: Option<String>,
+        /// Our MAVLink system id (the vehicle's, as an onboard computer's is) and component id
+        /// (191, MAV_COMP_ID_ONBOARD_COMPUTER).
+        #[arg(long, default_value_t = 1)]
+        system: u8,
+        #[arg(long, default_value_t = 191)]
+        component: u8,
+        /// Stop after this many seconds; run until interrupted if left out.
+        #[arg(long)]
+        duration: Option<f64>,
+    },
     /// List the built-in scenarios.
     Scenarios,
     /// Run the planning service: HTTP (and the web page) and zenoh.
@@ -386,6 +414,41 @@ fn run(cli: Cli) -> Result<(), ApiError> {
     let engine = Engine::default();
     match cli.command {
         Cmd::Serve(args) => return serve(*args),
+        Cmd::Mavlink { connect, timeout, vehicle, planner, system, component, duration } => {
+            let json = |field: &str, text: Option<String>| -> Result<serde_json::Value, ApiError> {
+                match text {
+                    Some(t) => {
+                        serde_json::from_str(&t).map_err(|e| ApiError::invalid(field, format!("is not JSON: {e}")))
+                    }
+                    None => Ok(serde_json::json!({})),
+                }
+            };
+            #[derive(serde::Deserialize)]
+            struct Settings {
+                #[serde(default)]
+                vehicle: hybrid_dwa::vehicle::Vehicle,
+                #[serde(default)]
+                planner: hybrid_dwa::planner::PlannerParams,
+            }
+            let body =
+                serde_json::json!({"vehicle": json("--vehicle", vehicle)?, "planner": json("--planner", planner)?});
+            let s: Settings = parse(body.to_string().as_bytes())?;
+            hybrid_dwa::api::validate::vehicle(&s.vehicle)?;
+            hybrid_dwa::api::validate::planner(&s.planner, &s.vehicle, &engine.limits)?;
+            if !(timeout > 0.0 && timeout <= 60.0) {
+                return Err(ApiError::invalid("--timeout", "is a number of seconds above 0 and at most 60"));
+            }
+            let opts = hybrid_dwa::mavlink::Options {
+                connect,
+                timeout,
+                vehicle: s.vehicle,
+                planner: s.planner,
+                system,
+                component,
+                duration,
+            };
+            return hybrid_dwa::mavlink::run(opts, &engine).map_err(|e| ApiError::new(Code::Io, e));
+        }
         Cmd::Simulate { file, mode, model, svg } => {
             let mut req = simulate_request(&file)?;
             if let Some(m) = model {
