@@ -129,6 +129,10 @@ enum Cmd {
         system: u8,
         #[arg(long, default_value_t = 191)]
         component: u8,
+        /// Out of offboard mode, stream zero-velocity setpoints: PX4 lets offboard be entered only
+        /// once setpoints arrive (ArduPilot's guided needs none). Off by default.
+        #[arg(long)]
+        prime: bool,
         /// Stop after this many seconds; run until interrupted if left out.
         #[arg(long)]
         duration: Option<f64>,
@@ -414,7 +418,7 @@ fn run(cli: Cli) -> Result<(), ApiError> {
     let engine = Engine::default();
     match cli.command {
         Cmd::Serve(args) => return serve(*args),
-        Cmd::Mavlink { connect, timeout, vehicle, planner, system, component, duration } => {
+        Cmd::Mavlink { connect, timeout, vehicle, planner, system, component, prime, duration } => {
             let json = |field: &str, text: Option<String>| -> Result<serde_json::Value, ApiError> {
                 match text {
                     Some(t) => {
@@ -445,6 +449,7 @@ fn run(cli: Cli) -> Result<(), ApiError> {
                 planner: s.planner,
                 system,
                 component,
+                prime,
                 duration,
             };
             return hybrid_dwa::mavlink::run(opts, &engine).map_err(|e| ApiError::new(Code::Io, e));

@@ -49,6 +49,9 @@ pub struct Options {
     /// Our MAVLink system and component ids (the vehicle's system, the onboard computer's id).
     pub system: u8,
     pub component: u8,
+    /// Out of offboard mode, stream zero-velocity setpoints (PX4 switches to offboard only once
+    /// setpoints arrive); off by default, so that nothing is sent outside the mode.
+    pub prime: bool,
     /// Stop after this many seconds (for tests and trials); run for ever if left out.
     pub duration: Option<f64>,
 }
@@ -275,10 +278,44 @@ pub fn run(opts: Options, engine: &Engine) -> Result<(), String> {
                     say(mav::MavSeverity::MAV_SEVERITY_WARNING, &format!("hdwa: stop: {why}"));
                     holding = Some(why);
                 }
+                // PX4 enters offboard only once setpoints are streaming: with --prime, a vehicle
+                // that is merely out of that mode (link and state fine) gets "hold still".
+                let out_of_mode = heard.heartbeat.as_ref().is_some_and(|(hb, _)| !offboard(hb));
+                if opts.prime
+                    && out_of_mode
+                    && heard.position.as_ref().is_some_and(|(_, at)| now.duration_since(*at) <= timeout)
+                {
+                    send(&setpoint(started, target, 0.0, 0.0, 0.0));
+                }
             }
         }
     }
     Ok(())
+}
+
+/// SET_POSITION_TARGET_LOCAL_NED for a north and east velocity (m/s) and a yaw rate (rad/s), the
+/// height held (vz 0); `boot` is when the bridge began, for time_boot_ms.
+fn setpoint(boot: Instant, target: u8, vn: f64, ve: f64, yaw_rate: f64) -> MavMessage {
+    use mav::PositionTargetTypemask as M;
+    let mask = M::POSITION_TARGET_TYPEMASK_X_IGNORE
+        | M::POSITION_TARGET_TYPEMASK_Y_IGNORE
+        | M::POSITION_TARGET_TYPEMASK_Z_IGNORE
+        | M::POSITION_TARGET_TYPEMASK_AX_IGNORE
+        | M::POSITION_TARGET_TYPEMASK_AY_IGNORE
+        | M::POSITION_TARGET_TYPEMASK_AZ_IGNORE
+        | M::POSITION_TARGET_TYPEMASK_YAW_IGNORE;
+    MavMessage::SET_POSITION_TARGET_LOCAL_NED(mav::SET_POSITION_TARGET_LOCAL_NED_DATA {
+        time_boot_ms: boot.elapsed().as_millis() as u32,
+        vx: vn as f32,
+        vy: ve as f32,
+        vz: 0.0,
+        yaw_rate: yaw_rate as f32,
+        type_mask: mask,
+        target_system: target,
+        target_component: 1,
+        coordinate_frame: mav::MavFrame::MAV_FRAME_LOCAL_NED,
+        ..Default::default()
+    })
 }
 
 /// The route and the fenced world, and the planning of each period.
@@ -341,28 +378,7 @@ impl Plan {
             self.passed += 1;
         }
         let boot = *self.boot.get_or_insert_with(Instant::now);
-        let hover = |vn: f64, ve: f64, yaw_rate: f64| {
-            use mav::PositionTargetTypemask as M;
-            let mask = M::POSITION_TARGET_TYPEMASK_X_IGNORE
-                | M::POSITION_TARGET_TYPEMASK_Y_IGNORE
-                | M::POSITION_TARGET_TYPEMASK_Z_IGNORE
-                | M::POSITION_TARGET_TYPEMASK_AX_IGNORE
-                | M::POSITION_TARGET_TYPEMASK_AY_IGNORE
-                | M::POSITION_TARGET_TYPEMASK_AZ_IGNORE
-                | M::POSITION_TARGET_TYPEMASK_YAW_IGNORE;
-            MavMessage::SET_POSITION_TARGET_LOCAL_NED(mav::SET_POSITION_TARGET_LOCAL_NED_DATA {
-                time_boot_ms: boot.elapsed().as_millis() as u32,
-                vx: vn as f32,
-                vy: ve as f32,
-                vz: 0.0,
-                yaw_rate: yaw_rate as f32,
-                type_mask: mask,
-                target_system: target,
-                target_component: 1,
-                coordinate_frame: mav::MavFrame::MAV_FRAME_LOCAL_NED,
-                ..Default::default()
-            })
-        };
+        let hover = |vn: f64, ve: f64, yaw_rate: f64| setpoint(boot, target, vn, ve, yaw_rate);
         if self.route.is_empty() {
             return Err("the mission has no waypoint to fly".into());
         }

@@ -11,16 +11,22 @@ if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import pymavlink" 2>/
   "$venv/bin/pip" install -q "pymavlink>=2.4.40,<3"
 fi
 PYTHON="$venv/bin/python"
-port=$((20000 + RANDOM % 20000))
-log=$(mktemp)
-# A small, slow vehicle for a field of a few hundred metres; setpoints at 10 Hz.
-"$HDWA_BIN" mavlink --connect "udpin:127.0.0.1:$port" --timeout 1.0 --duration 200 \
-    --vehicle '{"vx_max": 10, "vy_max": 3, "transition_speed": 5, "ax_max": 2, "ay_max": 2, "radius": 1.0, "tau_x": 0.8, "tau_y": 0.8, "tau_omega": 0.5}' \
-    --planner '{"dt": 0.1}' 2>"$log" &
-bridge=$!
-trap 'kill $bridge 2>/dev/null || true; rm -f "$log"' EXIT
-status=0
-"$PYTHON" tests/mavlink/vehicle.py --bridge "udpout:127.0.0.1:$port" --station-port $((port + 1)) --timeout 1.0 || status=$?
-echo "--- the bridge's log"
-cat "$log"
-exit $status
+
+fly() {  # fly [--prime]: one bridge, one vehicle and station
+  local port=$((20000 + RANDOM % 20000)) log status=0
+  log=$(mktemp)
+  # A small, slow vehicle for a field of a few hundred metres; setpoints at 10 Hz.
+  "$HDWA_BIN" mavlink --connect "udpin:127.0.0.1:$port" --timeout 1.0 --duration 200 "$@" \
+      --vehicle '{"vx_max": 10, "vy_max": 3, "transition_speed": 5, "ax_max": 2, "ay_max": 2, "radius": 1.0, "tau_x": 0.8, "tau_y": 0.8, "tau_omega": 0.5}' \
+      --planner '{"dt": 0.1}' 2>"$log" &
+  local bridge=$!
+  "$PYTHON" tests/mavlink/vehicle.py --bridge "udpout:127.0.0.1:$port" --station-port $((port + 1)) --timeout 1.0 "$@" || status=$?
+  kill $bridge 2>/dev/null || true
+  echo "--- the bridge's log ($*)"
+  cat "$log"
+  rm -f "$log"
+  return $status
+}
+fly
+# As PX4 wants it: setpoints stream before offboard is entered, holding still.
+fly --prime

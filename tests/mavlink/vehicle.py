@@ -187,7 +187,7 @@ class Vehicle:
             self.downloads[msg.mission_type] = True
         elif t == "SET_POSITION_TARGET_LOCAL_NED":
             age = now - self.last_state_sent if self.last_state_sent is not None else math.inf
-            self.setpoints.append((now, age, self.mode, self.x, self.y))
+            self.setpoints.append((now, age, self.mode, math.hypot(msg.vx, msg.vy) + abs(msg.yaw_rate)))
             if self.mode == PX4_OFFBOARD:
                 self.cmd = (msg.vx, msg.vy, msg.yaw_rate)
         elif t == "STATUSTEXT":
@@ -222,12 +222,19 @@ class Station:
             self.sent_count_at = now
 
 
+def count_since(setpoints, t0):
+    return sum(1 for p in setpoints if p[0] >= t0)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bridge", required=True, help="udpout:HOST:PORT of the bridge's udpin")
     ap.add_argument("--station-port", type=int, required=True)
     ap.add_argument("--timeout", type=float, default=1.0, help="the bridge's --timeout, s")
     ap.add_argument("--budget", type=float, default=150.0)
+    ap.add_argument("--prime", action="store_true",
+                    help="the bridge runs with --prime: offboard is entered only once setpoints stream, as PX4 does, and "
+                         "setpoints out of offboard must hold still")
     args = ap.parse_args()
     v = Vehicle(args.bridge, f"udpin:127.0.0.1:{args.station_port}")
     s = Station(f"udpout:127.0.0.1:{args.station_port}")
@@ -245,7 +252,8 @@ def main():
         for link in (v.station, v.bridge):
             while (msg := link.recv_match(blocking=False)) is not None:
                 v.serve(link, msg, now)
-        if phase == "upload" and not s.queue:
+        streaming = count_since(v.setpoints, now - 1.0) >= 3
+        if phase == "upload" and not s.queue and (streaming or not args.prime):
             phase, v.mode = "route", PX4_OFFBOARD
             events["offboard"] = now
         elif phase == "route" and len(v.reached) == len(WAYPOINTS):
@@ -275,7 +283,10 @@ def main():
     check(s.acked == [(0, 0), (1, 0)], f"the uploads were accepted {s.acked}")
     check(len(v.bridge_heartbeats) >= 5, f"the bridge sends HEARTBEAT ({len(v.bridge_heartbeats)})")
     before = [p for p in v.setpoints if "offboard" in events and p[0] < events["offboard"]]
-    check(not before, f"no setpoint before offboard ({len(before)})")
+    if args.prime:
+        check(before and all(p[3] == 0.0 for p in before), f"before offboard, only hold-still setpoints ({len(before)})")
+    else:
+        check(not before, f"no setpoint before offboard ({len(before)})")
     check(len(v.reached) == len(WAYPOINTS), f"every waypoint reached in order {v.reached}")
     check(v.min_fence >= VEHICLE_RADIUS, f"inside the fence, {v.min_fence:.2f} m from its edge at the closest")
     check(v.min_no_fly >= VEHICLE_RADIUS, f"outside the no-fly circle, {v.min_no_fly:.2f} m at the closest")
@@ -283,8 +294,11 @@ def main():
     if "left_offboard" in events:
         # The bridge hears of the mode by HEARTBEAT (1 Hz, as PX4 sends it): none once it has.
         told = min(t for t, mode in v.heartbeats_sent if t >= events["left_offboard"] and mode == PX4_POSCTL)
-        late = count(told + 0.3, events["back_offboard"])
-        check(late == 0, f"no setpoint once out of offboard was heard ({late}; {count(events['left_offboard'], told + 0.3)} before)")
+        late = [p for p in v.setpoints if told + 0.3 <= p[0] < events["back_offboard"]]
+        if args.prime:
+            check(late and all(p[3] == 0.0 for p in late), f"out of offboard, only hold-still setpoints ({len(late)})")
+        else:
+            check(not late, f"no setpoint once out of offboard was heard ({len(late)})")
         check(count(events["back_offboard"] + 0.5, events["silent"]) > 0, "setpoints again once back in offboard")
     if "silent" in events:
         after = count(events["silent"] + args.timeout + 0.3, math.inf)
