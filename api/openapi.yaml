@@ -233,6 +233,7 @@ components:
       additionalProperties: false
       description: Vehicle limits (paper Table 1) and response constants. Every field is optional.
       properties:
+        preset: { enum: [quadrotor, helicopter, tiltrotor, vtol_fixed_wing], description: "Start from an airframe's defaults (docs/vehicle.md, \"Presets\"); every field given overrides them. Without transition_speed, a vx_max below 15 m/s lowers the transition speed to it." }
         vx_max: { type: number, exclusiveMinimum: 0, maximum: 1000, default: 30, description: "Maximum forward speed, m/s." }
         vx_min: { type: number, maximum: 0, default: 0, description: "Minimum forward speed, m/s; must be <= 0 (the safety check needs a vehicle that can stop)." }
         vy_max: { type: number, minimum: 0, maximum: 1000, default: 5, description: "Maximum lateral speed, m/s." }
@@ -394,6 +395,7 @@ components:
         position: { $ref: "#/components/schemas/Point" }
         heading: { type: number, default: 0, description: "rad from north, clockwise.", maximum: 1000000, minimum: -1000000 }
         velocity: { $ref: "#/components/schemas/Velocity" }
+        velocity_ned: { type: array, items: { type: number }, minItems: 3, maxItems: 3, description: "The velocity in the world frame instead of the body frame: [north, east, omega] (m/s, m/s, rad/s), as LOCAL_POSITION_NED and ATTITUDE report it; turned into the body frame by heading. Give velocity or velocity_ned, not both (400 naming the state)." }
     Goal:
       type: object
       additionalProperties: false
@@ -461,6 +463,7 @@ components:
       additionalProperties: false
       required: [command, status, score, predicted, candidates]
       properties:
+        valid_until: { type: number, description: "Until when the command holds, s since the Unix epoch: planner.dt after the state it answers (its stamp, or when it was computed)." }
         waypoint: { type: integer, minimum: 0, description: "With a route: the index of the waypoint this command flies to, the first the state is not already within (a client flying a route over /v1/plan drops the waypoints before it from the next request)." }
         command: { $ref: "#/components/schemas/Velocity" }
         status: { enum: [ok, no_admissible_command, evading], description: "no_admissible_command: nothing could still stop safely (an unsafe state); the command is the candidate with a clear first period whose rollout keeps clear longest (the stop command where none has one and something moves). evading: no way to rest keeps off the moving obstacles' predicted paths (while braking and for the horizon after); the command flees them and can still come to rest clear of every still obstacle." }

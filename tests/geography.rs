@@ -212,3 +212,42 @@ async fn bad_geography_gets_a_400_naming_the_path() {
         assert_eq!((status, r["error"]["field"].as_str()), (400, Some(field)), "{r}");
     }
 }
+
+/// What a station and an autopilot report, as they report it: a velocity in the world frame, a
+/// vehicle by its airframe, a speed limit below the default transition speed, and a command's
+/// validity.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_station_may_speak_in_its_own_terms() {
+    let s = Server::default().await;
+    let client = reqwest::Client::new();
+    let plan = |state: Value| json!({"world": {}, "state": state, "goal": {"position": [0, 200]}, "stamp": 1.8e9});
+    // Heading east at 10 m/s: [10, 0, 0] in the body frame is [0, 10, 0] north-east-omega.
+    let body = json!({"position": [0, 0], "heading": std::f64::consts::FRAC_PI_2, "velocity": [10, 0, 0.05]});
+    let world = json!({"position": [0, 0], "heading": std::f64::consts::FRAC_PI_2, "velocity_ned": [0, 10, 0.05]});
+    let (status, _, a) = post(&client, &s.url("/v1/plan"), &plan(body)).await;
+    let (_, _, b) = post(&client, &s.url("/v1/plan"), &plan(world)).await;
+    assert_eq!(status, 200, "{a}");
+    for (p, q) in a["predicted"].as_array().unwrap().iter().zip(b["predicted"].as_array().unwrap()) {
+        for k in 0..2 {
+            assert!((p["position"][k].as_f64().unwrap() - q["position"][k].as_f64().unwrap()).abs() < 1e-9);
+        }
+    }
+    // The command holds one control period past the state it answers.
+    assert!((a["valid_until"].as_f64().unwrap() - (1.8e9 + 0.2)).abs() < 1e-6, "{}", a["valid_until"]);
+    let both = json!({"position": [0, 0], "velocity": [1, 0, 0], "velocity_ned": [1, 0, 0]});
+    let (status, _, r) = post(&client, &s.url("/v1/plan"), &plan(both)).await;
+    assert_eq!((status, r["error"]["field"].as_str()), (400, Some("state")), "{r}");
+    // A quadrotor by its preset, slowed below the default transition speed: flies and keeps to it.
+    for vehicle in [json!({"preset": "quadrotor"}), json!({"preset": "quadrotor", "vx_max": 8}), json!({"vx_max": 12})]
+    {
+        let body = json!({"vehicle": vehicle, "world": {}, "start": {"position": [0, 0]}, "goal": {"position": [150, 40]}, "max_time": 120});
+        let (status, _, r) = post(&client, &s.url("/v1/simulate"), &body).await;
+        assert_eq!((status, &r["outcome"]), (200, &json!("reached")), "{vehicle}: {r}");
+        let top = vehicle["vx_max"].as_f64().unwrap_or(15.0);
+        let fastest =
+            r["trajectory"].as_array().unwrap().iter().map(|p| p["velocity"][0].as_f64().unwrap()).fold(0.0, f64::max);
+        assert!(fastest <= top + 1e-6, "{vehicle}: vx reached {fastest}");
+    }
+    let (status, _, r) = post(&client, &s.url("/v1/simulate"), &json!({"vehicle": {"preset": "jet"}, "world": {}, "start": {"position": [0, 0]}, "goal": {"position": [50, 0]}})).await;
+    assert_eq!((status, r["error"]["field"].as_str()), (400, Some("vehicle.preset")), "{r}");
+}

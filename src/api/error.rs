@@ -120,12 +120,14 @@ pub fn parse_about<T: serde::de::DeserializeOwned>(
 ) -> Result<T, ApiError> {
     let has = |key: &[u8]| bytes.windows(key.len()).any(|w| w == key);
     let (geography, route) = (super::located::mentions_geography(bytes), has(b"\"route\""));
-    if (geography || route)
+    let vehicle = has(b"\"preset\"") || (has(b"\"vx_max\"") && !has(b"\"transition_speed\""));
+    if (geography || route || vehicle)
         && let Ok(mut body) = serde_json::from_slice::<serde_json::Value>(bytes)
     {
         if geography {
             super::located::localize(&mut body, origin)?;
         }
+        super::presets::fill_body(&mut body)?;
         let filled = super::types::goal_from_route(&mut body)?;
         return typed(&serde_json::to_vec(&body).expect("a JSON value serialises")).map_err(|mut e| {
             // A fault in a goal filled from a route is the route's last waypoint's.

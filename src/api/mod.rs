@@ -5,6 +5,7 @@ mod cache;
 pub mod error;
 pub mod geojson;
 pub mod located;
+pub mod presets;
 mod sensing;
 pub mod types;
 pub mod validate;
@@ -536,6 +537,7 @@ pub fn plan_reply(objective: &Objective, plan: Plan) -> PlanReply {
                 .collect()
         }),
         waypoint: None,
+        valid_until: None,
         stamp: None,
         computed_at: None,
         queued: None,

@@ -56,9 +56,11 @@ fn present<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Resul
     T::deserialize(d).map(Some)
 }
 
-/// A vehicle state on the wire.
+/// A vehicle state on the wire. Its velocity may instead be given in the world frame as
+/// `velocity_ned`: `[north, east, omega]` (m/s, m/s, rad/s), as LOCAL_POSITION_NED and ATTITUDE
+/// report it; it is turned into the body frame by the state's heading when read.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "StateWire")]
 pub struct StateSpec {
     /// World position `[x, y]`, m.
     pub position: [f64; 2],
@@ -68,6 +70,36 @@ pub struct StateSpec {
     /// Body velocity `[vx, vy, omega]`.
     #[serde(default)]
     pub velocity: Velocity,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StateWire {
+    position: [f64; 2],
+    #[serde(default)]
+    heading: f64,
+    #[serde(default)]
+    velocity: Option<Velocity>,
+    #[serde(default)]
+    velocity_ned: Option<[f64; 3]>,
+}
+
+impl TryFrom<StateWire> for StateSpec {
+    type Error = String;
+    fn try_from(w: StateWire) -> Result<StateSpec, String> {
+        let velocity = match (w.velocity, w.velocity_ned) {
+            (Some(_), Some(_)) => {
+                return Err("give velocity (body: vx, vy, omega) or velocity_ned (north, east, omega), not both".into());
+            }
+            (Some(v), None) => v,
+            (None, Some([north, east, omega])) => {
+                let (s, c) = w.heading.sin_cos();
+                Velocity { vx: north * c + east * s, vy: -north * s + east * c, omega }
+            }
+            (None, None) => Velocity::ZERO,
+        };
+        Ok(StateSpec { position: w.position, heading: w.heading, velocity })
+    }
 }
 
 impl From<&StateSpec> for State {
@@ -291,6 +323,11 @@ pub struct PlanReply {
     /// The request's `stamp`, echoed: the state this command answers.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stamp: Option<f64>,
+    /// Until when the command holds, seconds since the Unix epoch (UTC): one control period
+    /// (`planner.dt`) after the state it answers (its `stamp`, or when it was computed without
+    /// one). Set by the service (HTTP and zenoh), as `computed_at`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub valid_until: Option<f64>,
     /// When the service computed the plan, seconds since the Unix epoch (UTC), and how long the
     /// request waited for a planning thread first, s. Set by the service (HTTP and zenoh).
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -168,6 +168,7 @@ pub fn plan_job(
         }
         let mut reply = engine.plan(&req)?;
         reply.computed_at = unix_now();
+        reply.valid_until = reply.stamp.or(reply.computed_at).map(|t| t + req.planner.dt);
         reply.queued = Some(waited.as_secs_f64());
         Ok(reply)
     })

@@ -416,6 +416,7 @@ impl Streams {
                             // Counted along the whole route, passed waypoints included.
                             reply.waypoint = reply.waypoint.map(|k| k + cx.passed);
                             reply.computed_at = crate::server::unix_now();
+                            reply.valid_until = reply.stamp.or(reply.computed_at).map(|t| t + dt);
                             reply.queued = Some(waited.as_secs_f64());
                             Ok((reply, path))
                         })
