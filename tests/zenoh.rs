@@ -75,14 +75,16 @@ async fn queryables_answer_exactly_what_http_answers() {
     t.close().await;
 }
 
-/// A plan reply without when it was computed and how long it waited.
+/// A plan reply without when it was computed, until when it holds and how long it waited.
 fn unstamped(body: &str) -> Value {
     let mut v: Value = serde_json::from_str(body).unwrap();
     let m = v.as_object_mut().unwrap();
-    assert!(
-        m.remove("computed_at").is_some_and(|t| t.as_f64().unwrap() > 1.7e9),
-        "a plan says when it was computed: {body}"
-    );
+    let computed = m.remove("computed_at").and_then(|t| t.as_f64());
+    assert!(computed.is_some_and(|t| t > 1.7e9), "a plan says when it was computed: {body}");
+    // Without a stamp the command holds one control period (dt, at most 1 s) past its computation.
+    let valid = m.remove("valid_until").and_then(|t| t.as_f64());
+    let period = valid.zip(computed).map(|(v, c)| v - c);
+    assert!(m.contains_key("stamp") || period.is_some_and(|p| p > 0.0 && p <= 1.0 + 1e-6), "{body}");
     assert!(m.remove("queued").is_some_and(|t| t.as_f64().unwrap() >= 0.0));
     v
 }
