@@ -105,6 +105,27 @@ async fn an_occupancy_grid_is_flown_through_its_gap_in_base64_or_as_an_array() {
     assert_eq!(same["trajectory"], r["trajectory"]);
 }
 
+/// The wall alone as a costmap of 0.05 m cells (x in [38, 44], 120 x 2,400 cells), too fine for the
+/// clearance field to have a node at every cell corner over the fenced 120 x 140 m (6.7 million,
+/// over the cap of 4 million): the field is laid on every fifth corner (0.25 m, the paper vehicle's
+/// spacing) and is exact there, and the flight keeps the footprint off the same squares.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_costmap_finer_than_the_field_is_flown_as_exactly() {
+    let s = Server::default().await;
+    let (coarse, squares) = walled_grid();
+    let (w, h) = (120usize, 2400usize);
+    let data: Vec<i8> = (0..w * h).map(|k| coarse[(k / w / 20) * 100 + 38 + (k % w) / 20]).collect();
+    let fine = json!([{"type": "occupancy_grid", "origin": [38, -60], "resolution": 0.05, "width": w, "height": h,
+                       "data": base64(&data)}]);
+    let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &flight(fine)).await;
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(r["outcome"], "reached", "{}", r["outcome"]);
+    let own = clearance(&r, &squares, &[]);
+    assert!(own > RADIUS, "the footprint came within {own} m of a cell's centre line");
+    let reported = r["min_clearance"].as_f64().unwrap();
+    assert!(reported > 0.0 && reported <= own - RADIUS + 1e-6, "reported {reported}, measured {}", own - RADIUS);
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn grid_cells_are_exact_squares_and_unknown_cells_are_free_unless_asked() {
     let s = Server::default().await;

@@ -4,10 +4,59 @@
 //! for that build (single flight) instead of each building their own.
 
 use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
 use std::sync::{Arc, Mutex, OnceLock};
 
-use super::ApiError;
-use crate::world::{Bounds, ClearanceField, CostToGo, World};
+use super::{ApiError, ObstacleSpec};
+use crate::world::{Bounds, ClearanceField, CostToGo, ObstacleShape, World};
+
+/// The canonical bytes of the still obstacles among `obstacles` and of `bounds`, for a cache key:
+/// each obstacle as its JSON, but an occupancy grid's cells as their bytes (a 2000 x 2000 costmap
+/// is then 4 MB copied, not 5.3 MB of base64 written and scanned), each part length-prefixed so
+/// that no two worlds give the same bytes.
+pub fn world_key<'a>(obstacles: impl Iterator<Item = &'a ObstacleSpec>, bounds: Option<&Bounds>) -> Vec<u8> {
+    let mut key = Vec::new();
+    let part = |key: &mut Vec<u8>, tag: u8, bytes: &[u8]| {
+        key.push(tag);
+        key.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+        key.extend_from_slice(bytes);
+    };
+    for o in obstacles.filter(|o| o.velocity.is_none()) {
+        match &o.shape {
+            ObstacleShape::OccupancyGrid { origin, resolution, width, height, data, occupied_threshold, unknown } => {
+                let head = serde_json::to_vec(&(origin, resolution, width, height, occupied_threshold, unknown));
+                part(&mut key, b'G', &head.expect("a grid's fields serialise"));
+                // i8 and u8 share a layout.
+                part(&mut key, b'D', &data.0.iter().map(|&v| v as u8).collect::<Vec<u8>>());
+            }
+            shape => part(&mut key, b'O', &serde_json::to_vec(shape).expect("a shape serialises")),
+        }
+    }
+    part(&mut key, b'B', &serde_json::to_vec(&bounds).expect("bounds serialise"));
+    key
+}
+
+/// A map's key: its bytes (compared whole) and their hash, computed once, so that a large key is
+/// hashed once per request however often the cache looks it up.
+#[derive(Clone, PartialEq, Eq)]
+struct Key {
+    hash: u64,
+    bytes: Arc<[u8]>,
+}
+
+impl Key {
+    fn new(bytes: Vec<u8>) -> Self {
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        bytes.hash(&mut h);
+        Key { hash: h.finish(), bytes: bytes.into() }
+    }
+}
+
+impl Hash for Key {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        state.write_u64(self.hash);
+    }
+}
 
 pub struct Map {
     pub world: Arc<World>,
@@ -69,9 +118,9 @@ pub struct MapCache {
 type Building = Arc<OnceLock<Result<Arc<Map>, ApiError>>>;
 
 struct Inner {
-    entries: HashMap<Vec<u8>, Entry>,
+    entries: HashMap<Key, Entry>,
     /// Maps being built now, by key.
-    building: HashMap<Vec<u8>, Building>,
+    building: HashMap<Key, Building>,
     bytes: usize,
     clock: u64,
     hits: u64,
@@ -115,6 +164,7 @@ impl MapCache {
         key: Vec<u8>,
         build: impl FnOnce() -> Result<Map, ApiError>,
     ) -> Result<Arc<Map>, ApiError> {
+        let key = Key::new(key);
         let (flight, mine) = {
             let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
             g.clock += 1;
@@ -151,7 +201,7 @@ impl MapCache {
         // Counted at its most: the navigation functions a map may come to hold are built later,
         // each with three values per node (cost, way back, room).
         let navigation = GOALS_PER_MAP * NAVIGATION_NODES * 3 * std::mem::size_of::<f32>();
-        let bytes = map.field.bytes() + navigation + key.len() + map.world.obstacles.len() * 256;
+        let bytes = map.field.bytes() + navigation + key.bytes.len() + map.world.obstacles.len() * 256;
         if bytes > self.max_bytes {
             return result;
         }

@@ -128,14 +128,13 @@ impl Engine {
         validate::world(spec, &self.limits)?;
         let reach = field_reach(reach);
         // Moving obstacles are not part of the map: they are elsewhere on every request.
-        let spec = &spec.still();
-        let mut key = serde_json::to_vec(spec).expect("world serialises");
+        let mut key = cache::world_key(spec.obstacles.iter(), spec.bounds.as_ref());
         key.extend_from_slice(&reach.to_le_bytes());
         key.extend_from_slice(&spacing.to_le_bytes());
         let limits = &self.limits;
         self.cache.get_or_build(key, || {
             let mut obstacles = Vec::with_capacity(spec.obstacles.len());
-            for (i, o) in spec.obstacles.iter().enumerate() {
+            for (i, o) in spec.obstacles.iter().enumerate().filter(|(_, o)| o.velocity.is_none()) {
                 obstacles.push(Obstacle::new(o.shape.clone()).map_err(|e| ApiError::invalid(format!("world.obstacles.{i}"), e))?);
             }
             let world = World::new(obstacles, spec.bounds);
@@ -164,12 +163,8 @@ impl Engine {
     /// drawn shapes and fence pays for those once, and each cycle only for what its sensors add.
     fn drawn_map(&self, spec: &WorldSpec, world: &World, reach: f64, spacing: f64) -> Arc<Map> {
         let nodes = ClearanceField::layout(world, reach, spacing, self.limits.field_nodes);
-        let drawn = WorldSpec {
-            obstacles: spec.obstacles.iter().filter(|o| !o.shape.is_sensed()).cloned().collect(),
-            bounds: spec.bounds,
-        };
         let mut key = b"drawn ".to_vec();
-        key.extend_from_slice(&serde_json::to_vec(&drawn).expect("world serialises"));
+        key.extend(cache::world_key(spec.obstacles.iter().filter(|o| !o.shape.is_sensed()), spec.bounds.as_ref()));
         for v in [reach, nodes.min[0], nodes.min[1], nodes.h] {
             key.extend_from_slice(&v.to_le_bytes());
         }

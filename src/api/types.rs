@@ -41,16 +41,6 @@ impl From<ObstacleShape> for ObstacleSpec {
     }
 }
 
-impl WorldSpec {
-    /// The same world without its moving obstacles: what the cached map is built from.
-    pub fn still(&self) -> WorldSpec {
-        WorldSpec {
-            obstacles: self.obstacles.iter().filter(|o| o.velocity.is_none()).cloned().collect(),
-            bounds: self.bounds,
-        }
-    }
-}
-
 /// An optional field that, when present, must hold a value (not `null`).
 fn present<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<Option<T>, D::Error> {
     T::deserialize(d).map(Some)

@@ -143,6 +143,11 @@ impl Cells {
         self.occupied[j * self.width + i]
     }
 
+    /// Row j's occupancy, `row(j)[i]` for cell (i, j).
+    pub fn row(&self, j: usize) -> &[bool] {
+        &self.occupied[j * self.width..(j + 1) * self.width]
+    }
+
     /// Box around the occupied cells, m, or None if there is none.
     pub fn aabb(&self) -> Option<Bounds> {
         let (i0, j0, i1, j1) = self.occupied_box?;

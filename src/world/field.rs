@@ -11,7 +11,7 @@
 //! near it, exactly. Sensed ones (grid cells, scan returns, points) are many and small: they go in
 //! through one distance transform of the grid (`sensed_layer`), linear in the node count.
 
-use super::edt::distance_transform;
+use super::edt::{distance_transform, sampled_transform};
 use super::shape::Sensed;
 use super::{Bounds, Obstacle, World};
 
@@ -248,11 +248,13 @@ impl ClearanceField {
 }
 
 /// The largest occupancy grid of `world` and the field's domain and spacing laid on its lattice: a
-/// spacing `r / m` (m whole) no coarser than `h`, and the domain's corner moved down onto a cell
-/// corner. On such a field every cell corner is a node, and the nearest point of a cell's square
-/// to a node is a node too (the node clamped into the square), so a distance transform of the
-/// nodes in occupied squares gives exact distances, with no search. None if no grid is there or the
-/// finer lattice would pass `max_nodes`.
+/// spacing `r / m` (m whole) no coarser than `h`, or where that would pass `max_nodes`, `m r` (less
+/// than twice `h`), and the domain's corner moved down onto a cell corner. On the finer lattice
+/// every cell corner is a node; on the coarser one every node is a cell corner. Either way the
+/// nearest point of a cell's square to a node is a lattice point (the node clamped into the
+/// square), so a distance transform of the lattice points on occupied squares gives exact
+/// distances at the nodes, with no search. None if no grid is there, or its cells are too coarse
+/// for either.
 fn aligned<'a>(
     world: &'a World,
     domain: &Bounds,
@@ -268,12 +270,99 @@ fn aligned<'a>(
         })
         .max_by_key(|c| c.width * c.height)?;
     let r = cells.resolution;
-    let h = r / (r / h - 1e-9).ceil();
-    let snap = |lo: f64, o: f64| o + ((lo - o) / h).floor() * h;
-    let d =
-        Bounds { min: [snap(domain.min[0], cells.origin[0]), snap(domain.min[1], cells.origin[1])], max: domain.max };
-    let nodes = ((d.max[0] - d.min[0]) / h).ceil() * ((d.max[1] - d.min[1]) / h).ceil();
-    (nodes <= max_nodes as f64).then_some((cells, d, h))
+    let fine = r / (r / h - 1e-9).ceil();
+    let coarse = r * (h / r - 1e-9).ceil();
+    [fine, coarse].into_iter().filter(|&s| s < 2.0 * h * (1.0 - 1e-9)).find_map(|h| {
+        let snap = |lo: f64, o: f64| o + ((lo - o) / h).floor() * h;
+        let d = Bounds {
+            min: [snap(domain.min[0], cells.origin[0]), snap(domain.min[1], cells.origin[1])],
+            max: domain.max,
+        };
+        let nodes = ((d.max[0] - d.min[0]) / h).ceil() * ((d.max[1] - d.min[1]) / h).ceil();
+        (nodes <= max_nodes as f64).then_some((cells, d, h))
+    })
+}
+
+/// The share of a grid whose cells are finer than the field's spacing (`h = m r`, m > 1): every
+/// node is a corner of the cells' lattice, and [`sampled_transform`] gives exact distances at the
+/// nodes while reading each cell once. A node on an occupied square (closed) is at 0 or inside,
+/// where it takes minus its distance to the nearest lattice point on a free square or the grid's
+/// edge (beyond which all is free).
+fn coarse_layer(
+    values: &mut [f32],
+    cells: &super::cells::Cells,
+    domain: &Bounds,
+    h: f64,
+    (nx, ny): (usize, usize),
+    cap: f64,
+) {
+    let r = cells.resolution;
+    let m = (h / r).round() as i64;
+    let (w, hgt) = (cells.width, cells.height);
+    let start = |lo: f64, o: f64| ((lo - o) / r).round() as i64;
+    let qa: Vec<i64> = (0..nx as i64).map(|i| start(domain.min[0], cells.origin[0]) + m * i).collect();
+    let qb: Vec<i64> = (0..ny as i64).map(|j| start(domain.min[1], cells.origin[1]) + m * j).collect();
+    // The cells of rows b - 1 and b (those touching corner row b), combined by `join` cell by cell
+    // (a row off the grid is all `off`), then a corner's two cells along the row the same way: the
+    // corner's four cells joined. Written as slice loops the compiler vectorises.
+    let mut band = vec![false; w];
+    let mut corners = |b: usize, off: bool, join: fn(bool, bool) -> bool, row: &mut [bool]| {
+        match (b.checked_sub(1).map(|j| cells.row(j)), (b < hgt).then(|| cells.row(b))) {
+            (Some(l), Some(u)) => band.iter_mut().zip(l.iter().zip(u)).for_each(|(o, (&l, &u))| *o = join(l, u)),
+            (Some(only), None) | (None, Some(only)) => band.iter_mut().zip(only).for_each(|(o, &c)| *o = join(c, off)),
+            (None, None) => band.fill(off),
+        }
+        row[0] = join(off, band[0]);
+        row[w] = join(band[w - 1], off);
+        row[1..w].iter_mut().zip(band.windows(2)).for_each(|(o, pair)| *o = join(pair[0], pair[1]));
+    };
+    // A corner is on an occupied square if one of its four cells is occupied.
+    let to_occupied = sampled_transform((w + 1, hgt + 1), |b, row| corners(b, false, |l, u| l || u, row), &qa, &qb);
+    let within = |q: i64, n: usize| q > 0 && q < n as i64;
+    let occupied = |a: i64, b: i64| cells.is_occupied(a as usize, b as usize);
+    let inside = |i: usize, j: usize| {
+        let (a, b) = (qa[i], qb[j]);
+        within(a, w)
+            && within(b, hgt)
+            && occupied(a - 1, b - 1)
+            && occupied(a, b - 1)
+            && occupied(a - 1, b)
+            && occupied(a, b)
+    };
+    // Minus the depth at the nodes inside (on an occupied square, so at 0 from one), through the
+    // columns that hold one.
+    let inside = |i: usize, j: usize| to_occupied[i * ny + j] == 0.0 && inside(i, j);
+    let deep: Vec<usize> = (0..nx).filter(|&i| (0..ny).any(|j| inside(i, j))).collect();
+    let depth = (!deep.is_empty()).then(|| {
+        let columns: Vec<i64> = deep.iter().map(|&i| qa[i]).collect();
+        // A corner is on a free square unless all four of its cells are occupied (off the grid is free).
+        sampled_transform(
+            (w + 1, hgt + 1),
+            |b, row| {
+                corners(b, false, |l, u| l && u, row);
+                row.iter_mut().for_each(|s| *s = !*s);
+            },
+            &columns,
+            &qb,
+        )
+    });
+    let mut deep_at = deep.iter().enumerate().peekable();
+    for (i, column) in values.chunks_exact_mut(ny).enumerate() {
+        let free = match deep_at.peek() {
+            Some(&(n, &d)) if d == i => {
+                deep_at.next();
+                depth.as_ref().map(|f| &f[n * ny..(n + 1) * ny])
+            }
+            _ => None,
+        };
+        for (j, v) in column.iter_mut().enumerate() {
+            let d = match free {
+                Some(f) if inside(i, j) => -(f[j] as f64) * r,
+                _ => to_occupied[i * ny + j] as f64 * r,
+            };
+            *v = v.min(d.min(cap) as f32);
+        }
+    }
 }
 
 /// The aligned grid's share of the field (see [`aligned`]): exact distances at every node, out of
@@ -374,8 +463,10 @@ fn sensed_window(
     cap: f64,
 ) {
     // The grid the field lies on takes the exact transform; the rest the bound and the band.
-    if let Some(cells) = lattice {
-        aligned_layer(values, cells, domain, h, (nx, ny), cap);
+    match lattice {
+        Some(cells) if h > 1.5 * cells.resolution => coarse_layer(values, cells, domain, h, (nx, ny), cap),
+        Some(cells) => aligned_layer(values, cells, domain, h, (nx, ny), cap),
+        None => {}
     }
     let sensed: Vec<&Obstacle> = world
         .obstacles
@@ -592,5 +683,54 @@ mod tests {
         }
         // Within the band only the interpolation's slack and its error remain (as for drawn shapes).
         assert!(worst_near < 2.0 * field.slack(), "near the obstacles the field gives away {worst_near} m");
+    }
+
+    /// A costmap finer than the field (0.05 m cells, nodes every third corner): the nodes hold the
+    /// exact signed distance everywhere, inside the blocks too, and the field stays a lower bound.
+    #[test]
+    fn a_field_coarser_than_its_grid_is_exact_at_the_nodes() {
+        use crate::world::GridData;
+        let (w, hgt) = (170, 130);
+        let data: Vec<i8> = (0..w * hgt)
+            .map(|k| {
+                let (i, j) = (k % w, k / w);
+                let block = (40..75).contains(&i) && (30..52).contains(&j);
+                if block || (k * 37) % 211 < 3 || (i + j) % 97 == 0 { 100 } else { 0 }
+            })
+            .collect();
+        let grid = Obstacle::new(ObstacleShape::OccupancyGrid {
+            origin: [-3.02, 1.01],
+            resolution: 0.05,
+            width: w,
+            height: hgt,
+            data: GridData(data),
+            occupied_threshold: 65,
+            unknown: Default::default(),
+        })
+        .unwrap();
+        let world = World::new(vec![grid], Some(Bounds { min: [-4.0, 0.0], max: [6.0, 8.5] }));
+        // 20,000 nodes: too few for the cells' own lattice (34,000), so every third corner.
+        let (cap, h_min, max_nodes) = (2.0, 0.12, 20_000);
+        let (domain, h, lattice) = ClearanceField::grid(&world, cap, h_min, max_nodes);
+        assert!(lattice.is_some() && (h - 0.15).abs() < 1e-12, "nodes every third corner, not {h}");
+        let field = ClearanceField::build(&world, cap, h_min, max_nodes);
+        let (mut inside, mut checked) = (0, 0);
+        for i in 0..field.nx {
+            for j in 0..field.ny {
+                let (x, y) = (domain.min[0] + i as f64 * h, domain.min[1] + j as f64 * h);
+                let exact = world.distance(x, y).min(cap);
+                let node = field.values[i * field.ny + j] as f64;
+                assert!((node - exact).abs() < 1e-4, "node ({x}, {y}) holds {node}, exact {exact}");
+                inside += usize::from(exact < 0.0);
+                checked += 1;
+            }
+        }
+        assert!(inside > 50 && checked > 3000, "{inside} of {checked} nodes inside");
+        for k in 0..20_000 {
+            let x = -4.5 + 11.0 * ((k as f64 * 0.618_033_988_75) % 1.0);
+            let y = -0.5 + 9.5 * ((k as f64 * 0.414_213_562_37) % 1.0);
+            let exact = world.distance(x, y).min(cap);
+            assert!(field.lower_bound(x, y) <= exact + 1e-9, "at ({x}, {y})");
+        }
     }
 }
