@@ -524,11 +524,20 @@ fn sensed_window(
     let to_obstacle = distance_transform(&seed, nx, ny);
     let to_free =
         inside.iter().any(|&i| i).then(|| distance_transform(&inside.iter().map(|i| !i).collect::<Vec<_>>(), nx, ny));
+    let band = EXACT_BAND * h;
+    // Points are many and each is a query's whole answer, so their exact distances come from a splat
+    // instead of a search per node: far enough that a node within the band finds its nearest point
+    // (no farther than its seed node's transform distance and h/sqrt 2), the same squared distances
+    // a search takes the least of.
+    let (points, others): (Vec<&Obstacle>, Vec<&Obstacle>) =
+        sensed.iter().partition(|o| matches!(o.sensed(), Some(Sensed::Points(_))));
+    let near = (!points.is_empty())
+        .then(|| squared_to_points(&points, domain, h, (nx, ny), band + h * std::f64::consts::FRAC_1_SQRT_2 + h));
     let exact = |k: usize| {
         let (x, y) = (domain.min[0] + (k / ny) as f64 * h, domain.min[1] + (k % ny) as f64 * h);
-        super::nearest(sensed.iter().copied(), x, y, f64::INFINITY)
+        let to_points = near.as_ref().map_or(f64::INFINITY, |n| n[k].sqrt());
+        super::nearest(others.iter().copied(), x, y, to_points)
     };
-    let band = EXACT_BAND * h;
     for (k, v) in values.iter_mut().enumerate() {
         let bound = if inside[k] {
             let d = to_free.as_ref().map_or(f64::INFINITY, |f| f[k] as f64 * h);
@@ -542,6 +551,35 @@ fn sensed_window(
         };
         *v = v.min(bound.min(cap) as f32);
     }
+}
+
+/// Squared distance (m^2) from each node of the `nx` x `ny` grid on `domain` to the nearest of the
+/// `points` obstacles' points within `reach` m of it; infinite where none is. A column at a time
+/// over each point's disc, in a loop the compiler vectorises.
+fn squared_to_points(points: &[&Obstacle], domain: &Bounds, h: f64, (nx, ny): (usize, usize), reach: f64) -> Vec<f64> {
+    let mut near = vec![f64::INFINITY; nx * ny];
+    let index = |v: f64, lo: f64, n: usize| nearest_node_below(v, lo, h, n);
+    for p in points.iter().filter_map(|o| match o.sensed() {
+        Some(Sensed::Points(p)) => Some(p),
+        _ => None,
+    }) {
+        for &[px, py] in p.iter() {
+            let (i0, i1) = (index(px - reach, domain.min[0], nx), index(px + reach + h, domain.min[0], nx));
+            for i in i0..=i1 {
+                let dx = domain.min[0] + i as f64 * h - px;
+                if dx.abs() > reach {
+                    continue;
+                }
+                let half = (reach * reach - dx * dx).sqrt();
+                let (j0, j1) = (index(py - half, domain.min[1], ny), index(py + half + h, domain.min[1], ny));
+                for (j, v) in near[i * ny + j0..=i * ny + j1].iter_mut().enumerate() {
+                    let dy = domain.min[1] + (j0 + j) as f64 * h - py;
+                    *v = v.min(dx * dx + dy * dy);
+                }
+            }
+        }
+    }
+    near
 }
 
 #[cfg(test)]
