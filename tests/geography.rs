@@ -129,6 +129,31 @@ async fn a_flight_given_in_degrees_keeps_out_of_the_zones_and_inside_the_fence()
     assert!((end[0] - 380.0).hypot(end[1] - 100.0) < 3.0 + 0.1, "ends at {end:?}");
 }
 
+/// A field's boundary as a surveyed fence gives it: 400 vertices, wavy, 600 m across. Its field is
+/// built from its edges, so the work is the perimeter's, not its box's times its vertex count
+/// (which was past the build cap); the flight keeps inside it and off the zones.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_fence_of_hundreds_of_vertices_is_flown_inside() {
+    let s = Server::default().await;
+    let fence: Vec<[f64; 2]> = (0..400)
+        .map(|k| {
+            let a = k as f64 / 400.0 * std::f64::consts::TAU;
+            let r = 300.0 + 12.0 * (9.0 * a).sin();
+            [200.0 + r * a.cos(), 70.0 + r * a.sin()]
+        })
+        .collect();
+    let mut request = request();
+    request["world"]["geojson"]["features"][0]["geometry"]["coordinates"] = json!([ring(&fence)]);
+    let (status, _, r) = post(&reqwest::Client::new(), &s.url("/v1/simulate"), &request).await;
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(r["outcome"], "reached", "{}", r["outcome"]);
+    for p in r["trajectory"].as_array().unwrap() {
+        let xy = [p["position"][0].as_f64().unwrap(), p["position"][1].as_f64().unwrap()];
+        assert!(contains(&fence, xy) && edge_distance(&fence, xy) >= 1.45, "{xy:?} at the fence");
+        assert!(!contains(&TRIANGLE, xy), "{xy:?} in the triangle");
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_hole_is_free_and_a_plan_answers_in_degrees_too() {
     let s = Server::default().await;

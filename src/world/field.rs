@@ -101,6 +101,12 @@ impl ClearanceField {
         let reach = cap + h;
         let index = |v: f64, lo: f64, n: usize| nearest_node_below(v, lo, h, n);
         for o in world.obstacles.iter().filter(|o| o.sensed().is_none()) {
+            if let super::ObstacleShape::Polygon { vertices, holes } = &o.shape {
+                let rings: Vec<&[[f64; 2]]> =
+                    std::iter::once(vertices.as_slice()).chain(holes.iter().map(Vec::as_slice)).collect();
+                super::rings::lower(&mut values, grid, &rings, reach);
+                continue;
+            }
             let b = o.aabb();
             let i0 = index(b.min[0] - reach - h, min[0], nx);
             let i1 = index(b.max[0] + reach + h, min[0], nx);
@@ -191,13 +197,26 @@ impl ClearanceField {
                     let a = o.aabb().expanded(cap + h);
                     let dx = (a.max[0].min(domain.max[0]) - a.min[0].max(domain.min[0])).max(0.0);
                     let dy = (a.max[1].min(domain.max[1]) - a.min[1].max(domain.min[1])).max(0.0);
-                    let edges = match &o.shape {
+                    let window = (dx / h + 1.0) * (dy / h + 1.0);
+                    match &o.shape {
+                        // `rings::lower`: each edge's pieces' boxes, a crossing per edge and column, the window once.
                         super::ObstacleShape::Polygon { vertices, holes } => {
-                            (vertices.len() + holes.iter().map(Vec::len).sum::<usize>()) as f64
+                            let reach = cap + h;
+                            let rings = std::iter::once(vertices).chain(holes);
+                            let (mut along, mut edges) = (0.0, 0.0);
+                            for r in rings {
+                                for k in 0..r.len() {
+                                    let (a, b) = (r[k], r[(k + 1) % r.len()]);
+                                    let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+                                    let pieces = (len / reach).ceil().max(1.0);
+                                    along += pieces * ((len / pieces + 2.0 * reach) / h + 1.0).powi(2);
+                                    edges += 1.0;
+                                }
+                            }
+                            along + (dx / h + 1.0) * edges + window
                         }
-                        _ => 1.0,
-                    };
-                    (dx / h + 1.0) * (dy / h + 1.0) * edges
+                        _ => window,
+                    }
                 })
                 .sum::<f64>()
     }

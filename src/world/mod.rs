@@ -13,6 +13,7 @@ mod navigation;
 pub mod outline;
 mod points;
 pub mod raycast;
+mod rings;
 mod shape;
 mod traffic;
 
