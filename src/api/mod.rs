@@ -444,10 +444,11 @@ fn traffic(world: &WorldSpec) -> Result<Traffic, ApiError> {
 /// Shortest plan deadline a request may give, s: the shortest `planner.dt`.
 pub const MIN_DEADLINE: f64 = 0.01;
 
-/// The clearance field's reach (m) for a wanted one: rounded up to 10 m, so that nearby settings
-/// share one map.
+/// The clearance field's reach (m) for a wanted one: rounded up to whole 2 m, so that nearby
+/// settings share one map. A new map's cost grows with the square of it (each drawn shape is
+/// splatted over the nodes within the reach), so it is no larger than that.
 fn field_reach(reach: f64) -> f64 {
-    (reach.max(10.0) / 10.0).ceil() * 10.0
+    (reach.max(2.0) / 2.0).ceil() * 2.0
 }
 
 /// Clearances are reported up to this many metres: a map with no obstacle and no bounds is this
