@@ -412,9 +412,7 @@ pub(crate) fn rings(path: &str, rings: &[&[[f64; 2]]]) -> Check {
 /// Whether holes `rings[1..]` lie inside outline `rings[0]`, apart from it and from each other;
 /// else the ring at fault and why.
 fn nested(rings: &[&[[f64; 2]]]) -> Result<(), (usize, String)> {
-    let edges =
-        |r: &[[f64; 2]]| -> Vec<([f64; 2], [f64; 2])> { (0..r.len()).map(|i| (r[i], r[(i + 1) % r.len()])).collect() };
-    let all: Vec<_> = rings.iter().map(|r| edges(r)).collect();
+    let all: Vec<Vec<_>> = rings.iter().map(|r| crate::world::outline::edges(r).collect()).collect();
     for k in 1..rings.len() {
         if !crate::world::outline::contains(rings[0], rings[k][0]) {
             return Err((k, "a hole lies inside its polygon's outline".into()));

@@ -288,7 +288,7 @@ fn vertices_to_edges_squared(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
     best
 }
 
-fn edges(poly: &[[f64; 2]]) -> impl Iterator<Item = ([f64; 2], [f64; 2])> + '_ {
+pub(crate) fn edges(poly: &[[f64; 2]]) -> impl Iterator<Item = ([f64; 2], [f64; 2])> + '_ {
     poly.iter().zip(poly.iter().cycle().skip(1)).map(|(a, b)| (*a, *b))
 }
 
@@ -308,7 +308,7 @@ pub fn contains(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
 }
 
 /// Squared distance from `p` to the segment ab.
-fn point_segment_squared(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+pub(crate) fn point_segment_squared(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = ux * ux + uy * uy;
     let t = if len2 > 0.0 { (((p[0] - a[0]) * ux + (p[1] - a[1]) * uy) / len2).clamp(0.0, 1.0) } else { 0.0 };

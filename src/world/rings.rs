@@ -7,20 +7,11 @@
 //! `i * ny + j`.
 
 use super::field::Grid;
+use super::outline::point_segment_squared;
 
-/// Squared distance (m^2) from `p` to the segment from `a` to `b`.
-fn to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-    let (px, py) = (p[0] - a[0], p[1] - a[1]);
-    let len2 = ex * ex + ey * ey;
-    let t = if len2 > 0.0 { ((px * ex + py * ey) / len2).clamp(0.0, 1.0) } else { 0.0 };
-    let (dx, dy) = (px - t * ex, py - t * ey);
-    dx * dx + dy * dy
-}
-
-/// Every edge of `rings` (each closed implicitly, last vertex to first).
+/// Every edge of `rings` (each closed, last vertex to first).
 fn edges<'a>(rings: &'a [&'a [[f64; 2]]]) -> impl Iterator<Item = ([f64; 2], [f64; 2])> + 'a {
-    rings.iter().flat_map(|r| (0..r.len()).map(move |k| (r[k], r[(k + 1) % r.len()])))
+    rings.iter().flat_map(|r| super::outline::edges(r))
 }
 
 /// Lowers the nodes of `grid` (values `values`) to the signed distance to the polygon whose outer
@@ -72,7 +63,7 @@ pub fn lower(values: &mut [f32], grid: Grid, rings: &[&[[f64; 2]]], reach: f64) 
                 let column = &mut near[(i - i0) * wy..(i - i0 + 1) * wy];
                 for j in pj0.max(j0)..=pj1.min(j1) {
                     let d = &mut column[j - j0];
-                    *d = d.min(to_segment(node(i, j), a, b));
+                    *d = d.min(point_segment_squared(node(i, j), a, b));
                 }
             }
         }
