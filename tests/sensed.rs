@@ -83,18 +83,23 @@ fn clearance(r: &Value, squares: &[(f64, f64)], points: &[[f64; 2]]) -> f64 {
     best
 }
 
+/// The flight reached, its footprint kept off `squares` as measured here, and the service's exact
+/// clearance, measured from the same squares, says no more than that.
+fn reached_clear_of(r: &Value, squares: &[(f64, f64)]) {
+    assert_eq!(r["outcome"], "reached", "{}", r["outcome"]);
+    let own = clearance(r, squares, &[]);
+    assert!(own > RADIUS, "the footprint came within {own} m of a cell's centre line");
+    let reported = r["min_clearance"].as_f64().unwrap();
+    assert!(reported > 0.0 && reported <= own - RADIUS + 1e-6, "reported {reported}, measured {}", own - RADIUS);
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_occupancy_grid_is_flown_through_its_gap_in_base64_or_as_an_array() {
     let s = Server::default().await;
     let (data, squares) = walled_grid();
     let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &flight(json!([grid(json!(base64(&data)))]))).await;
     assert_eq!(status, 200, "{r}");
-    assert_eq!(r["outcome"], "reached", "{}", r["outcome"]);
-    let own = clearance(&r, &squares, &[]);
-    assert!(own > RADIUS, "the footprint came within {own} m of a cell's centre line");
-    // The service's exact clearance is measured from the same squares.
-    let reported = r["min_clearance"].as_f64().unwrap();
-    assert!(reported > 0.0 && reported <= own - RADIUS + 1e-6, "reported {reported}, measured {}", own - RADIUS);
+    reached_clear_of(&r, &squares);
     // The wall is in the way: without it the flight is another one.
     let (_, _, free) = post(&client(), &s.url("/v1/simulate"), &flight(json!([]))).await;
     assert_ne!(free["trajectory"], r["trajectory"]);
@@ -119,11 +124,7 @@ async fn a_costmap_finer_than_the_field_is_flown_as_exactly() {
                        "data": base64(&data)}]);
     let (status, _, r) = post(&client(), &s.url("/v1/simulate"), &flight(fine)).await;
     assert_eq!(status, 200, "{r}");
-    assert_eq!(r["outcome"], "reached", "{}", r["outcome"]);
-    let own = clearance(&r, &squares, &[]);
-    assert!(own > RADIUS, "the footprint came within {own} m of a cell's centre line");
-    let reported = r["min_clearance"].as_f64().unwrap();
-    assert!(reported > 0.0 && reported <= own - RADIUS + 1e-6, "reported {reported}, measured {}", own - RADIUS);
+    reached_clear_of(&r, &squares);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
