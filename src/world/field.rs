@@ -202,16 +202,13 @@ impl ClearanceField {
                         // `rings::lower`: each edge's pieces' boxes, a crossing per edge and column, the window once.
                         super::ObstacleShape::Polygon { vertices, holes } => {
                             let reach = cap + h;
-                            let rings = std::iter::once(vertices).chain(holes);
                             let (mut along, mut edges) = (0.0, 0.0);
-                            for r in rings {
-                                for k in 0..r.len() {
-                                    let (a, b) = (r[k], r[(k + 1) % r.len()]);
-                                    let len = (b[0] - a[0]).hypot(b[1] - a[1]);
-                                    let pieces = (len / reach).ceil().max(1.0);
-                                    along += pieces * ((len / pieces + 2.0 * reach) / h + 1.0).powi(2);
-                                    edges += 1.0;
-                                }
+                            for (a, b) in std::iter::once(vertices).chain(holes).flat_map(|r| super::outline::edges(r))
+                            {
+                                let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+                                let pieces = (len / reach).ceil().max(1.0);
+                                along += pieces * ((len / pieces + 2.0 * reach) / h + 1.0).powi(2);
+                                edges += 1.0;
                             }
                             along + (dx / h + 1.0) * edges + window
                         }
