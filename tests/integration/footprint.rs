@@ -3,9 +3,7 @@
 //! itself, which its circumscribed circle cannot pass; clearances are measured from the polygon;
 //! bad outlines are refused by name.
 
-mod common;
-
-use common::{Server, post};
+use crate::common::{Server, post};
 use serde_json::{Value, json};
 
 /// The BARN robot's body: 0.508 x 0.430 m about its centre (circumscribed radius 0.333 m).

@@ -2,9 +2,7 @@
 //! against the spec's schemas, and so are the built-in scenario requests. The reply schemas refuse
 //! unknown properties, so a new reply field without a spec change fails here.
 
-mod common;
-
-use common::{Server, plan_request, post, scenario};
+use crate::common::{Server, plan_request, post, scenario};
 use serde_json::{Value, json};
 
 fn spec() -> Value {

@@ -2,9 +2,7 @@
 //! them: an occupancy grid (nav_msgs layout, base64 or an array), a range scan (LaserScan's fields)
 //! and a point set, mixed with drawn shapes; each flown through, each bad input refused by name.
 
-mod common;
-
-use common::{Server, post};
+use crate::common::{Server, post};
 use hybrid_dwa::api::Limits;
 use hybrid_dwa::server::Config;
 use serde_json::{Value, json};

@@ -2,9 +2,7 @@
 //! a real HTTP client, every route, every class of bad input, the caps, saturation, the token and a
 //! graceful shutdown.
 
-mod common;
-
-use common::{Server, plan_request, post, scenario};
+use crate::common::{Server, plan_request, post, scenario};
 use hybrid_dwa::api::Limits;
 use hybrid_dwa::server::Config;
 use serde_json::{Value, json};
@@ -736,7 +734,7 @@ async fn graceful_shutdown_finishes_the_request_in_flight() {
 /// The real binary: `hdwa serve` on port 0, a request in flight, SIGTERM, exit status 0.
 #[test]
 fn the_binary_exits_zero_on_sigterm_after_finishing_its_work() {
-    let (mut child, base) = common::spawn_hdwa(&["serve", "--http", "127.0.0.1:0", "--no-zenoh"]);
+    let (mut child, base) = crate::common::spawn_hdwa(&["serve", "--http", "127.0.0.1:0", "--no-zenoh"]);
     let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build().unwrap();
     rt.block_on(async {
         let c = client();

@@ -3,9 +3,7 @@
 //! The test converts with its own flat-earth formulas (WGS84 radii of curvature at the origin,
 //! good to centimetres over a few hundred metres), not the service's.
 
-mod common;
-
-use common::{Server, post};
+use crate::common::{Server, post};
 use serde_json::{Value, json};
 
 const ORIGIN: [f64; 2] = [-41.2865, 174.7762];
@@ -276,3 +274,4 @@ async fn a_station_may_speak_in_its_own_terms() {
     let (status, _, r) = post(&client, &s.url("/v1/simulate"), &json!({"vehicle": {"preset": "jet"}, "world": {}, "start": {"position": [0, 0]}, "goal": {"position": [50, 0]}})).await;
     assert_eq!((status, r["error"]["field"].as_str()), (400, Some("vehicle.preset")), "{r}");
 }
+

@@ -1,12 +1,10 @@
 //! The zenoh transport, hermetic: peers on 127.0.0.1 with explicit endpoints, multicast scouting off,
 //! the service in-process. Every wait is bounded, so a failure fails instead of hanging.
 
-mod common;
-
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use common::zenoh::*;
+use crate::common::zenoh::*;
 
 use hybrid_dwa::api::{Engine, SimulateRequest, StateSpec};
 use hybrid_dwa::server::Service;
@@ -349,7 +347,7 @@ async fn the_binary_serves_zenoh_beside_http() {
     let cfg = dir.join("zenoh.json5");
     std::fs::write(&cfg, "{ mode: 'peer', scouting: { multicast: { enabled: false } } }\n").unwrap();
     let listen = format!("tcp/127.0.0.1:{port}");
-    let (mut child, base) = common::spawn_hdwa(&[
+    let (mut child, base) = crate::common::spawn_hdwa(&[
         "serve",
         "--http",
         "127.0.0.1:0",

@@ -2,9 +2,7 @@
 //! moves at it from t = 0, the planner avoids it where it will be, and the simulator referees every
 //! flown segment against where it truly is (`struck` when it runs down a vehicle that could not flee).
 
-mod common;
-
-use common::{Server, post};
+use crate::common::{Server, post};
 use serde_json::{Value, json};
 
 fn client() -> reqwest::Client {

@@ -2,10 +2,8 @@
 //! side, each avoiding the others; the standard encounters of multi-agent avoidance (head-on, the
 //! antipodal swap of N vehicles on a circle, a crossing) flown over HTTP, and bad fleets named.
 
-mod common;
-
-use common::zenoh::{ask, client, free_port, instance, querier};
-use common::{Server, post};
+use crate::common::zenoh::{ask, client, free_port, instance, querier};
+use crate::common::{Server, post};
 use serde_json::{Value, json};
 use std::time::Duration;
 

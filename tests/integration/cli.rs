@@ -101,7 +101,7 @@ fn the_plan_summary_says_its_status_in_words() {
     assert!(status.success(), "{stderr}");
     let line = stderr.lines().last().unwrap_or("");
     assert!(line.starts_with("ok; command vx "), "{stderr}");
-    // A heavy vehicle 8 m short of a wall it needs 13 m to stop for (tests/http.rs): nothing admissible.
+    // A heavy vehicle 8 m short of a wall it needs 13 m to stop for (tests/integration/http.rs): nothing admissible.
     let unsafe_state = serde_json::json!({
         "vehicle": {"vx_max": 25, "vy_max": 3, "ax_max": 1.5, "ay_max": 1.0, "omega_max": 0.3, "omega_dot_max": 0.4,
                     "transition_speed": 12, "radius": 3.0},

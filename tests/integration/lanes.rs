@@ -3,17 +3,15 @@
 //! deadline is refused, not answered late; every answer says which state it answers and when it
 //! was computed.
 
-mod common;
-
 use std::time::Duration;
 
-use common::{Server, plan_request, post};
+use crate::common::{Server, plan_request, post};
 use hybrid_dwa::api::Limits;
 use hybrid_dwa::server::Config;
 use hybrid_dwa::server::pool::Source;
 use serde_json::{Value, json};
 
-/// A flight that takes minutes to compute (see tests/http.rs): 20 km on a fine turn-rate grid.
+/// A flight that takes minutes to compute (see tests/integration/http.rs): 20 km on a fine turn-rate grid.
 fn long_flight() -> Value {
     json!({
         "planner": {"turn_rate_resolution": 0.25f64.to_radians()},

@@ -2,9 +2,7 @@
 //! the reply gives each pass time, and the flight is `reached` at the last; a plan along a route
 //! names the waypoint it flies to; bad routes get a 400 naming the waypoint.
 
-mod common;
-
-use common::{Server, post};
+use crate::common::{Server, post};
 use serde_json::{Value, json};
 
 /// Four waypoints zigzagging north 150 m apart (a holonomic vehicle holds its heading and cannot

@@ -3,11 +3,9 @@
 //! ground station at once. Also: only JSON bodies are planned, and a queued job whose client left
 //! never runs.
 
-mod common;
-
 use std::time::{Duration, Instant};
 
-use common::{Server, plan_request, post};
+use crate::common::{Server, plan_request, post};
 use hybrid_dwa::api::Limits;
 use hybrid_dwa::server::Config;
 use serde_json::{Value, json};
@@ -166,7 +164,7 @@ async fn a_flight_a_million_metres_out_is_the_flight_at_home() {
     // Coordinates up to 1e6 m are accepted, so the geometry must keep its millimetre there too.
     let s = Server::default().await;
     let c = client();
-    let home = common::scenario("wall-before-target");
+    let home = crate::common::scenario("wall-before-target");
     let mut away = home.clone();
     shift(&mut away, 999_000.0);
     let (_, _, a) = post(&c, &s.url("/v1/simulate"), &home).await;

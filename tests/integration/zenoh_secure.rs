@@ -3,12 +3,10 @@
 //! ground stations as its clients. Certificates come from a CA made here; users, passwords and
 //! the port are the test's own.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use common::zenoh::*;
+use crate::common::zenoh::*;
 use hybrid_dwa::api::{Engine, StateSpec};
 use hybrid_dwa::server::zenoh::{self as hz, Settings};
 use hybrid_dwa::server::{Config, Service};

@@ -4,11 +4,9 @@
 //! refused, and every command says which version it was planned against; a stored world holds no
 //! moving obstacles.
 
-mod common;
-
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use common::zenoh::*;
+use crate::common::zenoh::*;
 use hybrid_dwa::server::zenoh::Settings;
 use serde_json::{Value, json};
 

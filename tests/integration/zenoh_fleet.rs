@@ -4,11 +4,9 @@
 //! exactly along the flown segments. The instances deconflict through the intents they announce on
 //! `<prefix>/vehicle/<id>/intent`; nothing in the states tells one vehicle about another.
 
-mod common;
-
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use common::zenoh::*;
+use crate::common::zenoh::*;
 use hybrid_dwa::api::Engine;
 use hybrid_dwa::api::{StateSpec, WorldSpec};
 use hybrid_dwa::planner::PlannerParams;

@@ -1,11 +1,9 @@
 //! Slow and idle HTTP clients: a half-sent head or a trickled body is cut off at the read timeout,
 //! and the connection cap holds further clients back until a place frees up.
 
-mod common;
-
 use std::time::Duration;
 
-use common::{Server, plan_request};
+use crate::common::{Server, plan_request};
 use hybrid_dwa::api::Limits;
 use hybrid_dwa::server::Config;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
