@@ -233,10 +233,11 @@ components:
       additionalProperties: false
       description: Vehicle limits (paper Table 1) and response constants. Every field is optional.
       properties:
-        preset: { enum: [quadrotor, helicopter, tiltrotor, vtol_fixed_wing], description: "Start from an airframe's defaults (docs/vehicle.md, \"Presets\"); every field given overrides them. Without transition_speed, a vx_max below 15 m/s lowers the transition speed to it." }
+        preset: { enum: [quadrotor, helicopter, tiltrotor, vtol_fixed_wing], description: "Start from an airframe's defaults (docs/vehicle.md, \"Presets\"); every field given overrides them; a quadrotor's per-axis limits follow a speed_max (or else a vx_max) given with it. Without transition_speed, a vx_max below 15 m/s lowers the transition speed to it." }
         vx_max: { type: number, exclusiveMinimum: 0, maximum: 1000, default: 30, description: "Maximum forward speed, m/s." }
         vx_min: { type: number, maximum: 0, default: 0, description: "Minimum forward speed, m/s; must be <= 0 (the safety check needs a vehicle that can stop)." }
         vy_max: { type: number, minimum: 0, maximum: 1000, default: 5, description: "Maximum lateral speed, m/s." }
+        speed_max: { type: number, exclusiveMinimum: 0, maximum: 1000, description: "Horizontal speed limit as a norm, m/s: sqrt(vx^2 + vy^2) stays at or below it, commanded and flown (a multicopter autopilot's horizontal velocity limit). Given, it caps the per-axis limits (vx_max, vy_max, -vx_min, transition_speed) left to the defaults or the preset. Not with model state_space. Left out: the per-axis limits alone (the quadrotor preset has 15)." }
         ax_max: { type: number, exclusiveMinimum: 0, default: 4, description: "Maximum forward acceleration, m/s^2.", maximum: 1000000 }
         ay_max: { type: number, exclusiveMinimum: 0, default: 4, description: "Maximum lateral acceleration, m/s^2.", maximum: 1000000 }
         omega_max: { type: number, exclusiveMinimum: 0, default: 0.3490658503988659, description: "Maximum turn rate, rad/s (20 deg/s).", maximum: 1000000 }

@@ -15,11 +15,14 @@ pub const NAMES: [&str; 4] = ["quadrotor", "helicopter", "tiltrotor", "vtol_fixe
 pub fn fields(name: &str) -> Option<Value> {
     let deg = f64::to_radians;
     Some(match name {
-        // Flies any way it points as fast forward as sideways and backward: the transition speed
-        // is its top speed, so the hybrid's fixed-wing regime never binds.
-        "quadrotor" => json!({"vx_max": 15.0, "vx_min": -15.0, "vy_max": 15.0, "ax_max": 5.0, "ay_max": 5.0,
+        // Flies any way it points as fast forward as sideways and backward, and no faster on a
+        // diagonal (its limit is a norm): the transition speed is its top speed, so the hybrid's
+        // fixed-wing regime never binds.
+        "quadrotor" => {
+            json!({"speed_max": 15.0, "vx_max": 15.0, "vx_min": -15.0, "vy_max": 15.0, "ax_max": 5.0, "ay_max": 5.0,
             "omega_max": deg(90.0), "omega_dot_max": deg(180.0), "bank_max": deg(35.0), "transition_speed": 15.0,
-            "radius": 0.5, "tau_x": 0.5, "tau_y": 0.5, "tau_omega": 0.2}),
+            "radius": 0.5, "tau_x": 0.5, "tau_y": 0.5, "tau_omega": 0.2})
+        }
         "helicopter" => json!({"vx_max": 40.0, "vx_min": -5.0, "vy_max": 8.0, "ax_max": 3.0, "ay_max": 3.0,
             "omega_max": deg(45.0), "omega_dot_max": deg(90.0), "bank_max": deg(30.0), "transition_speed": 15.0,
             "radius": 5.0, "tau_x": 1.5, "tau_y": 1.5, "tau_omega": 0.5}),
@@ -33,47 +36,64 @@ pub fn fields(name: &str) -> Option<Value> {
     })
 }
 
-/// Fills one `vehicle` object (given at `path`): its preset's fields under the ones it gives, and
-/// a transition speed left out lowered to a `vx_max` below it (a multicopter limited to 12 m/s
-/// is not refused because the default transition speed is 15).
+/// Fills one `vehicle` object (given at `path`): its preset's fields under the ones it gives; the
+/// per-axis limits it leaves out capped at a norm `speed_max` it gives; and a transition speed left
+/// out lowered to a `vx_max` below it (a multicopter limited to 12 m/s is not refused because the
+/// default transition speed is 15).
 pub fn fill(vehicle: &mut Map<String, Value>, path: &str) -> Result<(), ApiError> {
+    let given: Vec<String> = vehicle.keys().filter(|k| *k != "preset").cloned().collect();
+    let left = |k: &str| !given.iter().any(|g| g == k);
+    let number = |vehicle: &Map<String, Value>, k: &str| vehicle.get(k).and_then(Value::as_f64);
     if let Some(name) = vehicle.remove("preset") {
         let known = name.as_str().and_then(fields);
         let Some(Value::Object(base)) = known else {
             return Err(ApiError::invalid(format!("{path}.preset"), format!("is one of {}", NAMES.join(", "))));
         };
-        // A multicopter's speed limit is one number: its backward and sideways limits and its
-        // transition speed follow a vx_max the request gives, unless it gives them too.
+        // A multicopter's speed limit is one number, the norm: its per-axis limits and its
+        // transition speed follow a speed_max (or else a vx_max) the request gives.
         if name == "quadrotor"
-            && let Some(top) = vehicle.get("vx_max").and_then(Value::as_f64)
+            && let Some(top) = number(vehicle, "speed_max").or(number(vehicle, "vx_max"))
         {
-            for (k, v) in [("vx_min", -top), ("vy_max", top), ("transition_speed", top)] {
+            for (k, v) in
+                [("speed_max", top), ("vx_max", top), ("vx_min", -top), ("vy_max", top), ("transition_speed", top)]
+            {
                 vehicle.entry(k).or_insert(json!(v));
             }
         }
-        let given: Vec<String> = vehicle.keys().cloned().collect();
         for (k, v) in base {
             vehicle.entry(k).or_insert(v);
         }
-        let left = |k: &str| !given.iter().any(|g| g == k);
         // A backward limit or a transition speed left to the preset never exceeds the forward limit.
         if left("vx_min")
-            && let (Some(top), Some(back)) =
-                (vehicle.get("vx_max").and_then(Value::as_f64), vehicle.get("vx_min").and_then(Value::as_f64))
+            && let (Some(top), Some(back)) = (number(vehicle, "vx_max"), number(vehicle, "vx_min"))
             && back < -top
         {
             vehicle.insert("vx_min".into(), json!(-top));
         }
         if left("transition_speed")
-            && let (Some(top), Some(vc)) =
-                (vehicle.get("vx_max").and_then(Value::as_f64), vehicle.get("transition_speed").and_then(Value::as_f64))
+            && let (Some(top), Some(vc)) = (number(vehicle, "vx_max"), number(vehicle, "transition_speed"))
             && vc > top
         {
             vehicle.insert("transition_speed".into(), json!(top));
         }
     }
+    // A norm the request gives caps the per-axis limits it leaves to the defaults or the preset.
+    if !left("speed_max")
+        && let Some(top) = number(vehicle, "speed_max")
+        && top > 0.0
+    {
+        let d = Vehicle::default();
+        for (k, default) in [("vx_max", d.vx_max), ("vy_max", d.vy_max), ("transition_speed", d.transition_speed)] {
+            if left(k) && number(vehicle, k).unwrap_or(default) > top {
+                vehicle.insert(k.into(), json!(top));
+            }
+        }
+        if left("vx_min") && number(vehicle, "vx_min").unwrap_or(d.vx_min) < -top {
+            vehicle.insert("vx_min".into(), json!(-top));
+        }
+    }
     if !vehicle.contains_key("transition_speed")
-        && let Some(top) = vehicle.get("vx_max").and_then(Value::as_f64)
+        && let Some(top) = number(vehicle, "vx_max")
         && top < Vehicle::default().transition_speed
         && top > 0.0
     {
@@ -118,5 +138,32 @@ mod tests {
         let mut body = json!({"vehicle": {"vx_max": 12}});
         fill_body(&mut body).unwrap();
         assert_eq!(body["vehicle"]["transition_speed"], 12.0);
+    }
+
+    fn filled(vehicle: Value) -> Vehicle {
+        let mut body = json!({ "vehicle": vehicle });
+        fill_body(&mut body).unwrap();
+        serde_json::from_value(body["vehicle"].clone()).unwrap()
+    }
+
+    #[test]
+    fn a_norm_caps_the_limits_left_out_and_a_quadrotor_has_one_speed_limit() {
+        // The quadrotor's one number, given as either field: the per-axis limits follow it.
+        for key in ["speed_max", "vx_max"] {
+            let v = filled(json!({"preset": "quadrotor", key: 12.0}));
+            assert_eq!(
+                (v.speed_max, v.vx_max, v.vx_min, v.vy_max, v.transition_speed),
+                (Some(12.0), 12.0, -12.0, 12.0, 12.0)
+            );
+        }
+        assert_eq!(filled(json!({"preset": "quadrotor"})).speed_max, Some(15.0));
+        // Any vehicle: a norm caps the preset's and the defaults' per-axis limits, not the given ones.
+        let v = filled(json!({"preset": "helicopter", "speed_max": 10.0, "vy_max": 12.0}));
+        assert_eq!((v.vx_max, v.vx_min, v.vy_max, v.transition_speed), (10.0, -5.0, 12.0, 10.0));
+        let v = filled(json!({"speed_max": 8.0}));
+        assert_eq!((v.vx_max, v.vy_max, v.transition_speed), (8.0, 5.0, 8.0));
+        crate::api::validate::vehicle(&v).unwrap();
+        // Without a norm nothing changes: the paper's vehicle has none.
+        assert_eq!(filled(json!({})), Vehicle::default());
     }
 }

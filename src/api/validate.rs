@@ -64,6 +64,20 @@ pub fn vehicle(v: &Vehicle) -> Check {
         ));
     }
     non_negative("vehicle.vy_max", v.vy_max)?;
+    if let Some(top) = v.speed_max {
+        positive("vehicle.speed_max", top)?;
+        if top > MAX_SPEED {
+            return Err(ApiError::too_large("vehicle.speed_max", format!("must be at most {MAX_SPEED} m/s")));
+        }
+        // The state-space model's lateral speed follows its bank through the closed loop: scaled
+        // back to the norm, it would no longer be the state the loop holds.
+        if v.model == crate::vehicle::ResponseModel::StateSpace {
+            return Err(ApiError::invalid(
+                "vehicle.speed_max",
+                "is not built for model state_space: give vx_max and vy_max, or fly the lags",
+            ));
+        }
+    }
     positive("vehicle.ax_max", v.ax_max)?;
     positive("vehicle.ay_max", v.ay_max)?;
     positive("vehicle.omega_max", v.omega_max)?;

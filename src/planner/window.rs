@@ -1,5 +1,6 @@
 //! The search space of one planning cycle: V_s (velocity limits, Eq. 4) ∩ V_d (the dynamic window,
-//! Eq. 6), cut by the turn envelope (Eq. 13) and by the mode. The three planners differ only here.
+//! Eq. 6), cut by the turn envelope (Eq. 13), by a norm speed limit if the vehicle has one, and by
+//! the mode. The three planners differ only here.
 //! V_a (Eq. 5, admissibility) is checked on the rollouts, in `planner`.
 
 use serde::{Deserialize, Serialize};
@@ -96,7 +97,7 @@ pub fn candidates(
         } else {
             vec![]
         };
-        for &vy in &vys {
+        for &vy in vys.iter().filter(|&&vy| v.within_speed(vx, vy)) {
             if turning {
                 for omega in grid(om_lo.max(-limit), om_hi.min(limit), res.turn_rate) {
                     out.push(Velocity::new(vx, vy, omega));

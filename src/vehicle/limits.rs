@@ -16,6 +16,12 @@ pub struct Vehicle {
     pub vx_min: f64,
     /// Maximum lateral speed magnitude, m/s.
     pub vy_max: f64,
+    /// Horizontal speed limit as a norm, m/s: sqrt(vx^2 + vy^2) stays at or below it, commanded and
+    /// flown, as a multicopter autopilot limits its horizontal velocity (PX4's MPC_XY_VEL_MAX).
+    /// The per-axis limits still hold inside it. Left out: the per-axis limits alone, so that
+    /// `vx_max` forward and `vy_max` sideways together fly faster than either.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_max: Option<f64>,
     /// Maximum forward acceleration, m/s^2.
     pub ax_max: f64,
     /// Maximum lateral acceleration, m/s^2.
@@ -105,6 +111,12 @@ impl ResponseModel {
 }
 
 impl Vehicle {
+    /// Whether a body velocity lies inside the norm limit (always, without one).
+    #[inline]
+    pub fn within_speed(&self, vx: f64, vy: f64) -> bool {
+        self.speed_max.is_none_or(|s| vx * vx + vy * vy <= s * s)
+    }
+
     /// The lateral speed (m/s) below which the autopilot counts a side-step as done and may leave
     /// TRC: `LATERAL_SNAP_FRACTION` of vy_max, 0.1 m/s for the paper's vehicle (docs/vehicle.md,
     /// "The response model").
@@ -119,6 +131,7 @@ impl Default for Vehicle {
             vx_max: 30.0,
             vx_min: 0.0,
             vy_max: 5.0,
+            speed_max: None,
             ax_max: 4.0,
             ay_max: 4.0,
             omega_max: 20f64.to_radians(),

@@ -106,6 +106,7 @@ impl Response {
     /// Forward and lateral speed after one step toward `(vx_cmd, vy_cmd)`, with the TRC coupling.
     #[inline]
     pub fn translation_step(&self, vx: f64, vy: f64, vx_cmd: f64, vy_cmd: f64) -> (f64, f64) {
+        let (vx0, vy0) = (vx, vy);
         let v = &self.vehicle;
         let vc = v.transition_speed;
         let mut vx_cmd = vx_cmd.clamp(v.vx_min, v.vx_max);
@@ -122,7 +123,10 @@ impl Response {
         // 18.4 s at 15 m/s against the non-holonomic planner's 15.6 s at up to 25 m/s).
         let alpha_y = if leaving { 1.0 } else { self.alpha_y };
         let vy = lag(vy, vy_cmd, alpha_y, v.ay_max * self.dt, self.snap_y);
-        (vx, vy)
+        match v.speed_max {
+            Some(top) => within_norm(vx0, vy0, vx, vy, top),
+            None => (vx, vy),
+        }
     }
 
     /// Turn rate after one step toward `omega_cmd`, held inside the envelope at the new speed `vx`.
@@ -166,6 +170,20 @@ impl Response {
     pub fn advance(&self, x: f64, y: f64, cos: f64, sin: f64, vx: f64, vy: f64) -> (f64, f64) {
         (x + (vx * cos - vy * sin) * self.dt, y + (vx * sin + vy * cos) * self.dt)
     }
+}
+
+/// `(vx, vy)`, flown after `(vx0, vy0)`, scaled back along its direction to the norm limit `top`:
+/// the channels' lags move separately, so between two commands inside the norm (from sideways to
+/// forward, say) their sum can pass it. An aircraft already faster than `top` (a state given so)
+/// may not speed up, but is not stopped short either: its lags bring it inside.
+fn within_norm(vx0: f64, vy0: f64, vx: f64, vy: f64, top: f64) -> (f64, f64) {
+    let squared = vx * vx + vy * vy;
+    let limit = top.max(vx0.hypot(vy0));
+    if squared <= limit * limit {
+        return (vx, vy);
+    }
+    let k = limit / squared.sqrt();
+    (vx * k, vy * k)
 }
 
 /// One step of a rate-limited first-order lag from `v` toward `target`.
@@ -258,5 +276,43 @@ mod tests {
             let estimate = r.lateral_settling_time(vy);
             assert!((estimate - t).abs() <= 0.2 + 1e-9, "vy {vy}: stepped {t} s, estimated {estimate} s");
         }
+    }
+
+    #[test]
+    fn a_norm_limit_holds_between_commands_inside_it() {
+        // Sideways at the limit, then forward at it: the forward channel (10 m/s^2) fills in faster
+        // than the lateral one (1 m/s^2) dies out, so per axis the aircraft flies the diagonal faster.
+        let fast_x = Vehicle {
+            vx_min: -12.0,
+            vy_max: 12.0,
+            ax_max: 10.0,
+            ay_max: 1.0,
+            tau_x: 0.3,
+            tau_y: 2.0,
+            ..Vehicle::default()
+        };
+        let start = Pose::new(State { x: 0.0, y: 0.0, heading: 0.0, velocity: Velocity::new(0.0, 12.0, 0.0) });
+        let top = |vehicle: &Vehicle| {
+            let r = Response::new(vehicle, 0.1, EnvelopeReading::Coordinated);
+            let mut p = start;
+            let mut top: f64 = 0.0;
+            for _ in 0..100 {
+                p = r.step(&p, &Velocity::new(12.0, 0.0, 0.0));
+                top = top.max(p.state.velocity.vx.hypot(p.state.velocity.vy));
+            }
+            (top, p.state.velocity)
+        };
+        let (per_axis, _) = top(&fast_x);
+        assert!(per_axis > 14.0, "per axis the diagonal reaches {per_axis} m/s");
+        let (normed, end) = top(&Vehicle { speed_max: Some(12.0), ..fast_x.clone() });
+        assert!(normed <= 12.0 + 1e-9, "with the norm {normed} m/s");
+        assert_eq!((end.vx, end.vy), (12.0, 0.0), "and it still settles on the command");
+        // Given faster than the norm, it is not stopped short: it slows through its lags.
+        let r = Response::new(&Vehicle { speed_max: Some(12.0), ..fast_x }, 0.1, EnvelopeReading::Coordinated);
+        let p = r.step(
+            &Pose::new(State { velocity: Velocity::new(14.0, 0.0, 0.0), ..start.state }),
+            &Velocity::new(12.0, 0.0, 0.0),
+        );
+        assert!(p.state.velocity.vx > 13.0 && p.state.velocity.vx < 14.0, "{}", p.state.velocity.vx);
     }
 }

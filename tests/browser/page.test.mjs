@@ -820,6 +820,34 @@ describe('web page', { timeout: 600_000 }, () => {
     assert.equal((await exported()).vehicle.model, undefined);
   });
 
+  it('holds a norm speed limit typed in the vehicle panel', async () => {
+    const field = 'input[data-field="vehicle.speed_max"]';
+    assert.equal(await page.getAttribute(field, 'placeholder'), 'none (default)');
+    // Above the start's speed: a state given faster than the norm only slows down to it.
+    const v = (await exported()).start.velocity ?? [0, 0, 0];
+    const limit = Math.max(8, Math.ceil(Math.hypot(v[0], v[1])) + 2);
+    await page.fill(field, String(limit));
+    assert.equal((await exported()).vehicle.speed_max, limit);
+    for (const m of ['holonomic', 'nonholonomic']) await page.uncheck(`#mode-${m}`);
+    await page.check('#mode-hybrid');
+    const flown = page.waitForRequest((r) => r.url().endsWith('/v1/simulate'));
+    const replied = page.waitForResponse((r) => r.url().endsWith('/v1/simulate'), { timeout: FLY_TIMEOUT });
+    await page.click('#btn-fly');
+    assert.equal(JSON.parse((await flown).postData()).vehicle.speed_max, limit);
+    const res = await replied;
+    assert.equal(res.status(), 200, await res.text());
+    const reply = await res.json();
+    await page.waitForFunction(() => {
+      const c = document.querySelector('td[data-mode="hybrid"][data-field="outcome"]');
+      return c && !/flying/.test(c.textContent);
+    }, null, { timeout: 30_000, polling: 250 });
+    console.log(`hybrid, speed_max ${limit} m/s:`, reply.outcome, 'top speed', reply.stats.max_speed);
+    assert.ok(!['collided', 'error'].includes(reply.outcome), `outcome ${reply.outcome}`);
+    assert.ok(reply.stats.max_speed <= limit + 1e-9, `flew ${reply.stats.max_speed} m/s`);
+    await page.fill(field, '');
+    assert.equal((await exported()).vehicle.speed_max, undefined);
+  });
+
   it('flies with a lidar on the vehicle and plays back what it had seen', async () => {
     // The narrow passage, from the repository's scenario file, uploaded as a person would.
     const scenario = JSON.parse(fs.readFileSync(path.join(ROOT, 'web', 'scenarios', 'narrow-passage.json'), 'utf8'));

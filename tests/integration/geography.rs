@@ -275,3 +275,53 @@ async fn a_station_may_speak_in_its_own_terms() {
     assert_eq!((status, r["error"]["field"].as_str()), (400, Some("vehicle.preset")), "{r}");
 }
 
+/// A multicopter's speed limit is a norm: a quadrotor limited to 12 m/s flies a diagonal at 12 m/s,
+/// where per-axis limits of 12 let it fly 12 forward and 12 sideways at once, 17 m/s.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_speed_limit_is_a_norm_on_the_diagonal() {
+    let s = Server::default().await;
+    let client = reqwest::Client::new();
+    let per_axis = json!({"vx_max": 12, "vx_min": -12, "vy_max": 12, "ax_max": 5, "ay_max": 5, "transition_speed": 12,
+        "omega_max": 1.5, "omega_dot_max": 3.0, "radius": 0.5, "tau_x": 0.5, "tau_y": 0.5, "tau_omega": 0.2});
+    let mut normed = per_axis.clone();
+    normed["speed_max"] = json!(12);
+    let flights = [
+        (json!({"preset": "quadrotor", "vx_max": 12}), Some(12.0)),
+        (normed, Some(12.0)),
+        (json!({"speed_max": 9}), Some(9.0)),
+        (per_axis, None),
+    ];
+    for (vehicle, norm) in flights {
+        // Heading north, the goal north-east: the holonomic planner holds the heading and flies
+        // the diagonal on both axes.
+        for mode in ["holonomic", "hybrid"] {
+            let body = json!({"vehicle": vehicle, "planner": {"mode": mode}, "world": {}, "start": {"position": [0, 0]},
+                "goal": {"position": [300, 300]}, "max_time": 120});
+            let (status, _, r) = post(&client, &s.url("/v1/simulate"), &body).await;
+            assert_eq!((status, &r["outcome"]), (200, &json!("reached")), "{vehicle} {mode}: {r}");
+            let top = r["stats"]["max_speed"].as_f64().unwrap();
+            let fastest = r["trajectory"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| p["velocity"][0].as_f64().unwrap().hypot(p["velocity"][1].as_f64().unwrap()))
+                .fold(0.0, f64::max);
+            assert!((fastest - top).abs() < 1e-9, "{vehicle} {mode}: stats {top}, trajectory {fastest}");
+            match norm {
+                Some(limit) => assert!(top <= limit + 1e-9 && top > 0.9 * limit, "{vehicle} {mode}: {top} m/s"),
+                None if mode == "holonomic" => assert!(top > 15.0, "per axis the diagonal flew only {top} m/s"),
+                None => {}
+            }
+        }
+    }
+    for (vehicle, field) in [
+        (json!({"speed_max": 0}), "vehicle.speed_max"),
+        (json!({"speed_max": "fast"}), "vehicle.speed_max"),
+        (json!({"speed_max": 10, "model": "state_space"}), "vehicle.speed_max"),
+    ] {
+        let body =
+            json!({"vehicle": vehicle, "world": {}, "start": {"position": [0, 0]}, "goal": {"position": [50, 0]}});
+        let (status, _, r) = post(&client, &s.url("/v1/simulate"), &body).await;
+        assert_eq!((status, r["error"]["field"].as_str()), (400, Some(field)), "{vehicle}: {r}");
+    }
+}

@@ -15,6 +15,7 @@ export const VEHICLE_FIELDS = [
   F('vehicle.vx_max', 'Top forward speed vx max', 'm/s', 1, 30),
   F('vehicle.vx_min', 'Least forward speed vx min', 'm/s', 1, 0),
   F('vehicle.vy_max', 'Top lateral speed |vy| max', 'm/s', 1, 5),
+  X('vehicle.speed_max', 'Top speed |v| max, a norm', 'm/s', null),
   F('vehicle.ax_max', 'Forward acceleration ax max', 'm/s²', 1, 4),
   F('vehicle.ay_max', 'Lateral acceleration ay max', 'm/s²', 1, 4),
   F('vehicle.omega_max', 'Top turn rate ω max', '°/s', DEG, 20 * DEG, 1),
@@ -165,7 +166,8 @@ export class Settings {
       if (!f.options) {
         input.type = 'number';
         input.step = 'any';
-        input.placeholder = fmtShort(f.wire / f.factor, f.decimals);
+        // A setting with no default value (null) reads "none" when blank.
+        input.placeholder = f.wire === null ? 'none' : fmtShort(f.wire / f.factor, f.decimals);
       }
       input.name = f.path;
       input.dataset.field = f.path;
