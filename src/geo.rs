@@ -128,6 +128,39 @@ impl Tangent {
     }
 }
 
+/// From one local frame to another: a point of the plane at one origin to the point of the
+/// plane at another with the same latitude and longitude, and a heading to the same bearing.
+/// Between origins a few kilometres apart this is a shift and a turn by the meridians' convergence
+/// (about 0.01 degrees per kilometre east at mid latitudes), but it is computed exactly, through
+/// latitude and longitude.
+#[derive(Clone, Copy, Debug)]
+pub struct Reframe {
+    from: Tangent,
+    to: Tangent,
+}
+
+impl Reframe {
+    /// The map from the frame at `from` to the frame at `to`; `None` when there is nothing to map:
+    /// either frame unknown (taken to be the same), or the same origin.
+    pub fn between(from: Option<Origin>, to: Option<Origin>) -> Option<Reframe> {
+        match (from, to) {
+            (Some(f), Some(t)) if f != t => Some(Reframe { from: Tangent::new(f), to: Tangent::new(t) }),
+            _ => None,
+        }
+    }
+
+    pub fn point(&self, p: [f64; 2]) -> [f64; 2] {
+        let (lat, lon) = self.from.lat_lon(p);
+        self.to.local(lat, lon)
+    }
+
+    /// A position and heading (rad, 0 north, pi/2 east), the heading by a point 100 m ahead.
+    pub fn pose(&self, p: [f64; 2], heading: f64) -> ([f64; 2], f64) {
+        let (q, ahead) = (self.point(p), self.point([p[0] + 100.0 * heading.cos(), p[1] + 100.0 * heading.sin()]));
+        (q, (ahead[1] - q[1]).atan2(ahead[0] - q[0]))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -195,6 +228,32 @@ mod tests {
         let arc = (b - a).to_radians() / 6.0 * (m(a) + 4.0 * m(0.5 * (a + b)) + m(b));
         let [n, _] = t.local(b, 10.0);
         assert!(arc - n > 0.0 && arc - n < 5e-3, "arc {arc} plane {n}");
+    }
+
+    /// A point moved to another frame has the same latitude and longitude there, and a heading
+    /// keeps its bearing: the frames 2 km apart at 47 degrees north differ by a turn of about
+    /// 0.02 degrees.
+    #[test]
+    fn a_reframed_point_is_the_same_place() {
+        let (a, b) = (Origin { lat: 47.3977, lon: 8.5456, alt: 0.0 }, Origin { lat: 47.3905, lon: 8.5207, alt: 430.0 });
+        assert!(Reframe::between(Some(a), Some(a)).is_none() && Reframe::between(Some(a), None).is_none());
+        let r = Reframe::between(Some(a), Some(b)).unwrap();
+        let (ta, tb) = (Tangent::new(a), Tangent::new(b));
+        for p in [[0.0, 0.0], [250.0, -80.0], [-3_000.0, 1_500.0]] {
+            let q = r.point(p);
+            let ((la, lo), (lb, lob)) = (ta.lat_lon(p), tb.lat_lon(q));
+            assert!((la - lb).abs() < 1e-11 && (lo - lob).abs() < 1e-11, "{p:?} -> {q:?}");
+            let back = Reframe::between(Some(b), Some(a)).unwrap().point(q);
+            assert!((back[0] - p[0]).abs() < 1e-6 && (back[1] - p[1]).abs() < 1e-6);
+        }
+        // The origin of `a` lies about 800 m north and 1.9 km east of `b`'s.
+        let q = r.point([0.0, 0.0]);
+        assert!((q[0] - 800.0).abs() < 20.0 && (q[1] - 1_876.0).abs() < 20.0, "{q:?}");
+        // Due north at `a`, east of `b`, points toward the pole: in `b`'s plane that is north turned
+        // west by the meridians' convergence, (lon_a - lon_b) sin(lat).
+        let (_, h) = r.pose([0.0, 0.0], 0.0);
+        let convergence = (a.lon - b.lon).to_radians() * 47.394f64.to_radians().sin();
+        assert!((h + convergence).abs() < 2e-6 && h.abs() > 1e-4, "heading {h}, convergence {convergence}");
     }
 
     /// From pymap3d 3.2.0: `pymap3d.geodetic2ned(lat, lon, h, lat0, lon0, h0)` (WGS84).

@@ -19,7 +19,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use super::intents::Heard;
+use super::intents::{self, Heard};
 use super::zenoh::messages::{StateMessage, world_bytes};
 use crate::api::{ApiError, Code, StateSpec, WorldSpec};
 use crate::planner::PlannerParams;
@@ -358,12 +358,13 @@ impl Store {
     }
 
     /// The newest state of every vehicle that could come within `reach` m of `(x, y)` before it is
-    /// at rest (`intents::Heard`), for the plans of the others.
-    pub fn heard(&self, x: f64, y: f64, reach: f64) -> Vec<Heard> {
+    /// at rest (`intents::Heard`), in the frame at `frame`, for the plans of the others.
+    pub fn heard(&self, frame: Option<crate::geo::Origin>, x: f64, y: f64, reach: f64) -> Vec<Heard> {
         self.map
             .iter()
             .filter_map(|(id, e)| {
                 let (state, t) = e.latest?;
+                let state = intents::reframed(state, crate::geo::Reframe::between(e.origin, frame));
                 let stops_within =
                     braking_distance_bound(&e.vehicle, &state.velocity, e.planner.dt) + e.vehicle.reach();
                 let far = (state.position[0] - x).hypot(state.position[1] - y) > reach + stops_within;

@@ -9,6 +9,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use crate::common::zenoh::*;
 use hybrid_dwa::api::Engine;
 use hybrid_dwa::api::{StateSpec, WorldSpec};
+use hybrid_dwa::geo::{Origin, Tangent};
 use hybrid_dwa::planner::PlannerParams;
 use hybrid_dwa::rollout::Goal;
 use hybrid_dwa::server::zenoh::{self as hz, Settings, StateMessage, Transport, shard};
@@ -32,6 +33,24 @@ struct Aircraft {
     /// Its ground station publishes states (a quiet one sent its first and then nothing).
     streams: bool,
     arrived: Option<usize>,
+    /// Its station's local frame, when it is not the test's: the origin it sends, about which its
+    /// states and goal are given (the test flies every aircraft in the frame at [`COMMON`]).
+    frame: Option<Origin>,
+}
+
+/// The frame the test flies and referees in, when aircraft report in frames of their own.
+const COMMON: Origin = Origin { lat: 47.397742, lon: 8.545594, alt: 0.0 };
+
+/// A point and a heading of the frame at [`COMMON`] in the frame at `to`: through latitude and
+/// longitude, the heading by a point 100 m ahead.
+fn reframed(to: Origin, p: [f64; 2], heading: f64) -> ([f64; 2], f64) {
+    let (from, to) = (Tangent::new(COMMON), Tangent::new(to));
+    let at = |q: [f64; 2]| {
+        let (lat, lon) = from.lat_lon(q);
+        to.local(lat, lon)
+    };
+    let (q, ahead) = (at(p), at([p[0] + 100.0 * heading.cos(), p[1] + 100.0 * heading.sin()]));
+    (q, (ahead[1] - q[1]).atan2(ahead[0] - q[0]))
 }
 
 impl Aircraft {
@@ -46,19 +65,25 @@ impl Aircraft {
             planner,
             streams: true,
             arrived: None,
+            frame: None,
         }
     }
 
     fn message(&self, seq: u64, stamp: f64, world: &WorldSpec) -> String {
         let first = seq == 0;
+        let (mut state, mut goal) = (self.state, self.goal);
+        if let Some(o) = self.frame {
+            ([state.x, state.y], state.heading) = reframed(o, [state.x, state.y], state.heading);
+            goal.position = reframed(o, goal.position, 0.0).0;
+        }
         let m = StateMessage {
-            state: StateSpec::from(&self.state),
+            state: StateSpec::from(&state),
             seq: Some(seq),
             stamp: Some(stamp),
             context: None,
-            origin: None,
+            origin: if first { self.frame } else { None },
             route: None,
-            goal: first.then_some(self.goal),
+            goal: first.then_some(goal),
             world: first.then(|| world.clone()),
             sensed: None,
             grid_update: None,
@@ -222,6 +247,22 @@ async fn four_vehicles_on_two_instances_swap_sides_apart() {
         a.stream_stats(),
         b.stream_stats()
     );
+    close(c, a, b).await;
+}
+
+/// Two ground stations, each reporting its aircraft in a local frame of its own (origins 1.2 km
+/// and 2 km from the test's, as two vehicles' home positions would be), fly head-on over two
+/// instances: each instance must see the other aircraft where it is, not at its numbers in the
+/// wrong frame (there, more than a kilometre off, it would be left out and the two would meet).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn vehicles_reported_in_different_local_frames_pass_apart() {
+    let _alone = ONE_AT_A_TIME.lock().await;
+    let (a, b, c) = two_instances("zf4").await;
+    let mut fleet = antipodal(ids("uav", 1), 60.0);
+    fleet[0].frame = Some(Origin { lat: 47.4085, lon: 8.5456, alt: 0.0 });
+    fleet[1].frame = Some(Origin { lat: 47.3905, lon: 8.5207, alt: 430.0 });
+    let (closest, by) = fly(&c, "zf4", &mut fleet, &WorldSpec::default(), 400).await;
+    all_swapped("head-on in two local frames", &fleet, closest, &by, &a, &b);
     close(c, a, b).await;
 }
 

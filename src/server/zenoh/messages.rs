@@ -163,6 +163,10 @@ pub struct IntentMessage {
     pub radius: f64,
     /// Centre positions `[north, east]`, m, one per `dt` from `stamp`; at rest at the last.
     pub path: Vec<[f64; 2]>,
+    /// The origin of the local frame the path is in (the vehicle's context's). Left out: the frame
+    /// of whoever plans among it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<crate::geo::Origin>,
     /// The seq of the state this answers, when planned by an instance.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seq: Option<u64>,
@@ -174,6 +178,11 @@ pub struct IntentMessage {
 impl IntentMessage {
     /// The path it announces, checked (`server::intents::checked`), on the Unix clock.
     pub fn checked(&self) -> Result<Announced, ApiError> {
+        if let Some(o) = &self.origin {
+            crate::api::located::latitude("origin.lat", o.lat)?;
+            crate::api::located::longitude("origin.lon", o.lon)?;
+            crate::api::validate::finite("origin.alt", o.alt)?;
+        }
         intents::checked(self.stamp, self.dt, self.radius, &self.path)
     }
 }

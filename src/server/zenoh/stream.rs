@@ -345,7 +345,7 @@ impl Streams {
         }
         match msg.checked() {
             Ok(intent) => {
-                if self.file_intent(id, intent) {
+                if self.file_intent(id, intent, msg.origin) {
                     self.intents.fetch_add(1, Ordering::Relaxed);
                 }
             }
@@ -353,9 +353,10 @@ impl Streams {
         }
     }
 
-    /// File an intent on the board (newer than the one held) and wake the plans giving way.
-    fn file_intent(&self, id: &str, intent: Announced) -> bool {
-        let taken = self.board().file(id, intent, Instant::now());
+    /// File an intent (in the frame at `frame`) on the board, if newer than the one held, and wake
+    /// the plans giving way.
+    fn file_intent(&self, id: &str, intent: Announced, frame: Option<crate::geo::Origin>) -> bool {
+        let taken = self.board().file(id, intent, frame, Instant::now());
         if taken {
             self.filed.notify_waiters();
         }
@@ -369,19 +370,20 @@ impl Streams {
         let reach = intents::reach(&cx.vehicle, &cx.planner);
         let speed = state.velocity.vx.hypot(state.velocity.vy);
         let until = tokio::time::Instant::now() + Duration::from_secs_f64((GIVE_WAY_PERIODS * dt).min(1.0));
-        let cycle = intents::Cycle { me: id, vehicle: &cx.vehicle, x, y, t, dt, speed };
+        let frame = cx.origin;
+        let cycle = intents::Cycle { me: id, vehicle: &cx.vehicle, frame, x, y, t, dt, speed };
         let heard = loop {
             let filed = self.filed.notified();
-            let heard = self.store().heard(x, y, reach);
+            let heard = self.store().heard(frame, x, y, reach);
             if self.board().due(&cycle, &heard).is_empty() {
                 break heard;
             }
             if tokio::time::timeout_at(until, filed).await.is_err() {
                 self.gave_way_late.fetch_add(1, Ordering::Relaxed);
-                break self.store().heard(x, y, reach);
+                break self.store().heard(frame, x, y, reach);
             }
         };
-        self.board().others(id, &heard, x, y, reach)
+        self.board().others(id, frame, &heard, x, y, reach)
     }
 
     /// Plan `job`, publish, then plan the newest pending state, until none is pending.
@@ -443,8 +445,8 @@ impl Streams {
                         let intent = Announced::new(t, dt, path, radius);
                         // Filed and sent before the command, so that the others have it by the
                         // time the vehicle flies it.
-                        self.file_intent(&id, intent.clone());
-                        self.publish_intent(&id, intent, seq).await;
+                        self.file_intent(&id, intent.clone(), cx.origin);
+                        self.publish_intent(&id, intent, cx.origin, seq).await;
                         self.publish_command(&id, &reply, seq, cx.version).await;
                     }
                     Err(e) => self.publish_error(&id, &e, seq),
@@ -468,13 +470,14 @@ impl Streams {
         }
     }
 
-    async fn publish_intent(&self, id: &str, intent: Announced, seq: Option<u64>) {
+    async fn publish_intent(&self, id: &str, intent: Announced, origin: Option<crate::geo::Origin>, seq: Option<u64>) {
         let path = intent.points.iter().map(|&(x, y)| [x, y]).collect();
         let msg = IntentMessage {
             stamp: intent.t_start,
             dt: intent.dt,
             radius: intent.radius,
             path,
+            origin,
             seq,
             instance: Some(self.members.me().to_string()),
         };
