@@ -224,6 +224,12 @@ const flown = (n) => page.waitForFunction((k) => {
   return cells.length === k && cells.every((c) => !/flying/.test(c.textContent));
 }, n, { timeout: FLY_TIMEOUT, polling: 250 });
 
+/** Wait until the hybrid row of the results table has an outcome. */
+const hybridFlown = (timeout = 30_000) => page.waitForFunction(() => {
+  const c = document.querySelector('td[data-mode="hybrid"][data-field="outcome"]');
+  return c && !/flying/.test(c.textContent);
+}, null, { timeout, polling: 250 });
+
 const base64 = (cells) => Buffer.from(cells.buffer, cells.byteOffset, cells.byteLength).toString('base64');
 
 /**
@@ -676,10 +682,7 @@ describe('web page', { timeout: 600_000 }, () => {
     const flown = page.waitForRequest((r) => r.url().endsWith('/v1/simulate'));
     await page.click('#btn-fly');
     assert.deepEqual(JSON.parse((await flown).postData()).world.obstacles[i].velocity, [0, -4]);
-    await page.waitForFunction(() => {
-      const c = document.querySelector('td[data-mode="hybrid"][data-field="outcome"]');
-      return c && !/flying/.test(c.textContent);
-    }, null, { timeout: FLY_TIMEOUT, polling: 250 });
+    await hybridFlown(FLY_TIMEOUT);
     const outcome = (await page.textContent(outcomeCell('hybrid'))).trim();
     console.log('hybrid among a moving obstacle:', outcome);
     assert.ok(!['collided', 'error'].includes(outcome), `outcome ${outcome}`);
@@ -805,10 +808,7 @@ describe('web page', { timeout: 600_000 }, () => {
     const res = await replied;
     assert.equal(res.status(), 200, await res.text());
     const reply = await res.json();
-    await page.waitForFunction(() => {
-      const c = document.querySelector('td[data-mode="hybrid"][data-field="outcome"]');
-      return c && !/flying/.test(c.textContent);
-    }, null, { timeout: 30_000, polling: 250 });
+    await hybridFlown();
     const outcome = (await page.textContent(outcomeCell('hybrid'))).trim();
     console.log('hybrid, state-space model:', outcome, 'in', reply.time, 's');
     assert.equal(outcome, reply.outcome);
@@ -837,10 +837,7 @@ describe('web page', { timeout: 600_000 }, () => {
     const res = await replied;
     assert.equal(res.status(), 200, await res.text());
     const reply = await res.json();
-    await page.waitForFunction(() => {
-      const c = document.querySelector('td[data-mode="hybrid"][data-field="outcome"]');
-      return c && !/flying/.test(c.textContent);
-    }, null, { timeout: 30_000, polling: 250 });
+    await hybridFlown();
     console.log(`hybrid, speed_max ${limit} m/s:`, reply.outcome, 'top speed', reply.stats.max_speed);
     assert.ok(!['collided', 'error'].includes(reply.outcome), `outcome ${reply.outcome}`);
     assert.ok(reply.stats.max_speed <= limit + 1e-9, `flew ${reply.stats.max_speed} m/s`);
