@@ -111,10 +111,11 @@ impl ResponseModel {
 }
 
 impl Vehicle {
-    /// Whether a body velocity lies inside the norm limit (always, without one).
+    /// Whether a body velocity lies inside the norm limit (always, without one), measured as
+    /// replies measure a speed (`Velocity::speed`, a hypot), so that none reads above the limit.
     #[inline]
     pub fn within_speed(&self, vx: f64, vy: f64) -> bool {
-        self.speed_max.is_none_or(|s| vx * vx + vy * vy <= s * s)
+        self.speed_max.is_none_or(|s| vx.hypot(vy) <= s)
     }
 
     /// The lateral speed (m/s) below which the autopilot counts a side-step as done and may leave

@@ -177,12 +177,15 @@ impl Response {
 /// forward, say) their sum can pass it. An aircraft already faster than `top` (a state given so)
 /// may not speed up, but is not stopped short either: its lags bring it inside.
 fn within_norm(vx0: f64, vy0: f64, vx: f64, vy: f64, top: f64) -> (f64, f64) {
-    let squared = vx * vx + vy * vy;
-    let limit = top.max(vx0.hypot(vy0));
-    if squared <= limit * limit {
+    let (speed, limit) = (vx.hypot(vy), top.max(vx0.hypot(vy0)));
+    if speed <= limit {
         return (vx, vy);
     }
-    let k = limit / squared.sqrt();
+    // The scaled speed may round a unit above the limit (a reply read 12.000000000000002 at 12).
+    let mut k = limit / speed;
+    while (vx * k).hypot(vy * k) > limit {
+        k = k.next_down();
+    }
     (vx * k, vy * k)
 }
 
@@ -305,7 +308,7 @@ mod tests {
         let (per_axis, _) = top(&fast_x);
         assert!(per_axis > 14.0, "per axis the diagonal reaches {per_axis} m/s");
         let (normed, end) = top(&Vehicle { speed_max: Some(12.0), ..fast_x.clone() });
-        assert!(normed <= 12.0 + 1e-9, "with the norm {normed} m/s");
+        assert!(normed <= 12.0, "with the norm {normed} m/s");
         assert_eq!((end.vx, end.vy), (12.0, 0.0), "and it still settles on the command");
         // Given faster than the norm, it is not stopped short: it slows through its lags.
         let r = Response::new(&Vehicle { speed_max: Some(12.0), ..fast_x }, 0.1, EnvelopeReading::Coordinated);

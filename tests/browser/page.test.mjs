@@ -840,7 +840,7 @@ describe('web page', { timeout: 600_000 }, () => {
     await hybridFlown();
     console.log(`hybrid, speed_max ${limit} m/s:`, reply.outcome, 'top speed', reply.stats.max_speed);
     assert.ok(!['collided', 'error'].includes(reply.outcome), `outcome ${reply.outcome}`);
-    assert.ok(reply.stats.max_speed <= limit + 1e-9, `flew ${reply.stats.max_speed} m/s`);
+    assert.ok(reply.stats.max_speed <= limit, `flew ${reply.stats.max_speed} m/s`);
     await page.fill(field, '');
     assert.equal((await exported()).vehicle.speed_max, undefined);
   });

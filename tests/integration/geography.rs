@@ -308,7 +308,7 @@ async fn a_speed_limit_is_a_norm_on_the_diagonal() {
                 .fold(0.0, f64::max);
             assert!((fastest - top).abs() < 1e-9, "{vehicle} {mode}: stats {top}, trajectory {fastest}");
             match norm {
-                Some(limit) => assert!(top <= limit + 1e-9 && top > 0.9 * limit, "{vehicle} {mode}: {top} m/s"),
+                Some(limit) => assert!(top <= limit && top > 0.9 * limit, "{vehicle} {mode}: {top} m/s"),
                 None if mode == "holonomic" => assert!(top > 15.0, "per axis the diagonal flew only {top} m/s"),
                 None => {}
             }
