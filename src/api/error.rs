@@ -120,7 +120,7 @@ pub fn parse_about<T: serde::de::DeserializeOwned>(
 ) -> Result<T, ApiError> {
     let has = |key: &[u8]| bytes.windows(key.len()).any(|w| w == key);
     let (geography, route) = (super::located::mentions_geography(bytes), has(b"\"route\""));
-    let vehicle = has(b"\"preset\"") || (has(b"\"vx_max\"") && !has(b"\"transition_speed\""));
+    let vehicle = has(b"\"preset\"") || has(b"\"speed_max\"") || (has(b"\"vx_max\"") && !has(b"\"transition_speed\""));
     if (geography || route || vehicle)
         && let Ok(mut body) = serde_json::from_slice::<serde_json::Value>(bytes)
     {

@@ -165,5 +165,9 @@ mod tests {
         crate::api::validate::vehicle(&v).unwrap();
         // Without a norm nothing changes: the paper's vehicle has none.
         assert_eq!(filled(json!({})), Vehicle::default());
+        // The same through the edge's parse, which fills a body only when it names what to fill.
+        let body = br#"{"vehicle": {"speed_max": 8}, "world": {}, "start": {"position": [0, 0]}, "goal": {"position": [50, 0]}}"#;
+        let req: crate::api::SimulateRequest = crate::api::parse(body).unwrap();
+        assert_eq!((req.vehicle.speed_max, req.vehicle.vx_max, req.vehicle.transition_speed), (Some(8.0), 8.0, 8.0));
     }
 }
