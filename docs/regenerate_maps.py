@@ -4,6 +4,8 @@
 
   python3 docs/regenerate_maps.py bench   # runs `cargo bench --bench maps`, reads criterion's medians
   python3 docs/regenerate_maps.py bench-table   # the same table from criterion's last run
+  python3 docs/regenerate_maps.py cycles  # runs `cargo bench --bench cycles`: a flight's cycles, each on
+                                          # a new costmap (median, p90, p99, largest)
   python3 docs/regenerate_maps.py suite   # runs `hdwa suite --family barn` with the sensor on and off
                                           # (seeds 1, 2, 3; HDWA_SEEDS=1,7 picks others)
 
@@ -72,6 +74,17 @@ def bench_table():
     replace("bench", "\n".join(rows) + "\n")
 
 
+def cycles():
+    with tempfile.NamedTemporaryFile(suffix=".json") as out:
+        subprocess.run(["cargo", "bench", "--bench", "cycles", "--", "--json", out.name], cwd=ROOT, check=True)
+        rows = json.loads(pathlib.Path(out.name).read_text())
+    table = ["| cycles on a new costmap | cycles | median | p90 | p99 | largest |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        cells = " | ".join(f"{r[k]:.1f} ms" for k in ("median", "p90", "p99", "max"))
+        table.append(f"| {r['what']} | {r['n']} | {cells} |")
+    replace("cycles", "\n".join(table) + "\n")
+
+
 def suite():
     hdwa = os.environ.get("HDWA_BIN", str(ROOT / "target" / "debug" / "hdwa"))
     totals = {}
@@ -101,4 +114,4 @@ def suite():
 
 
 if __name__ == "__main__":
-    {"bench": bench, "bench-table": bench_table, "suite": suite}[sys.argv[1] if len(sys.argv) > 1 else sys.exit(__doc__)]()
+    {"bench": bench, "bench-table": bench_table, "cycles": cycles, "suite": suite}[sys.argv[1] if len(sys.argv) > 1 else sys.exit(__doc__)]()
