@@ -105,8 +105,12 @@ pub struct Cells {
     pub resolution: f64,
     pub width: usize,
     pub height: usize,
-    /// `occupied[j * width + i]`, as the wire data.
-    occupied: Vec<bool>,
+    /// Cell (i, j)'s occupancy: bit `i % 64` of word `j * words + i / 64`, each row starting on a
+    /// word of its own, so that a row is read 64 cells at a time (and a costmap of 4 million cells
+    /// holds half a megabyte).
+    occupied: Vec<u64>,
+    /// Words per row.
+    words: usize,
     /// Cell index box (i0, j0, i1, j1), inclusive, around the occupied cells; None if none is.
     occupied_box: Option<(usize, usize, usize, usize)>,
 }
@@ -123,12 +127,17 @@ impl Cells {
         threshold: i8,
         unknown: Unknown,
     ) -> Self {
-        let occupied: Vec<bool> =
-            data.iter().map(|&v| if v < 0 { unknown == Unknown::Obstacle } else { v >= threshold }).collect();
+        let words = width.div_ceil(64);
+        let mut occupied = vec![0u64; words * height];
         let mut b: Option<(usize, usize, usize, usize)> = None;
-        for j in 0..height {
-            let row = &occupied[j * width..(j + 1) * width];
-            let (Some(first), Some(last)) = (row.iter().position(|&o| o), row.iter().rposition(|&o| o)) else {
+        for (j, (row, out)) in data.chunks_exact(width).zip(occupied.chunks_exact_mut(words)).enumerate() {
+            for (cells, word) in row.chunks(64).zip(out.iter_mut()) {
+                *word = cells.iter().enumerate().fold(0u64, |w, (k, &v)| {
+                    let on = if v < 0 { unknown == Unknown::Obstacle } else { v >= threshold };
+                    w | (on as u64) << k
+                });
+            }
+            let (Some(first), Some(last)) = (first_set(out), last_set(out)) else {
                 continue;
             };
             b = Some(match b {
@@ -136,16 +145,17 @@ impl Cells {
                 Some((i0, j0, i1, _)) => (i0.min(first), j0, i1.max(last), j),
             });
         }
-        Cells { origin, resolution, width, height, occupied, occupied_box: b }
+        Cells { origin, resolution, width, height, occupied, words, occupied_box: b }
     }
 
     pub fn is_occupied(&self, i: usize, j: usize) -> bool {
-        self.occupied[j * self.width + i]
+        self.occupied[j * self.words + i / 64] >> (i % 64) & 1 == 1
     }
 
-    /// Row j's occupancy, `row(j)[i]` for cell (i, j).
-    pub fn row(&self, j: usize) -> &[bool] {
-        &self.occupied[j * self.width..(j + 1) * self.width]
+    /// Row j's occupancy as words: cell (i, j) is bit `i % 64` of word `i / 64`; bits past the
+    /// width are clear.
+    pub fn row_words(&self, j: usize) -> &[u64] {
+        &self.occupied[j * self.words..(j + 1) * self.words]
     }
 
     /// Box around the occupied cells, m, or None if there is none.
@@ -165,7 +175,10 @@ impl Cells {
 
     /// Every occupied cell's (i, j), row by row.
     pub fn occupied(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
-        self.occupied.iter().enumerate().filter(|(_, o)| **o).map(|(k, _)| (k % self.width, k / self.width))
+        self.occupied
+            .chunks_exact(self.words)
+            .enumerate()
+            .flat_map(|(j, row)| set_bits(row, 0, self.width).map(move |i| (i, j)))
     }
 
     /// Calls `f(i, j)` for each occupied cell that overlaps box `b`, row by row.
@@ -180,8 +193,7 @@ impl Cells {
             return;
         }
         for j in ja..=jb as usize {
-            let row = &self.occupied[j * self.width..(j + 1) * self.width];
-            for (i, _) in row.iter().enumerate().take(ib as usize + 1).skip(ia).filter(|(_, o)| **o) {
+            for i in set_bits(self.row_words(j), ia, ib as usize + 1) {
                 f(i, j);
             }
         }
@@ -244,6 +256,36 @@ impl Cells {
         }
         best
     }
+}
+
+/// The set bits of `row` (bit `i % 64` of word `i / 64` for index i) in `from..to`, ascending.
+pub(crate) fn set_bits(row: &[u64], from: usize, to: usize) -> impl Iterator<Item = usize> + '_ {
+    let mut k = from / 64;
+    let mut word = row.get(k).map_or(0, |w| w & (!0u64 << (from % 64)));
+    std::iter::from_fn(move || {
+        loop {
+            if word != 0 {
+                let i = k * 64 + word.trailing_zeros() as usize;
+                word &= word - 1;
+                return (i < to).then_some(i);
+            }
+            k += 1;
+            if k * 64 >= to || k >= row.len() {
+                return None;
+            }
+            word = row[k];
+        }
+    })
+}
+
+/// Index of the first set bit of `row`, if any.
+fn first_set(row: &[u64]) -> Option<usize> {
+    row.iter().position(|&w| w != 0).map(|k| k * 64 + row[k].trailing_zeros() as usize)
+}
+
+/// Index of the last set bit of `row`, if any.
+fn last_set(row: &[u64]) -> Option<usize> {
+    row.iter().rposition(|&w| w != 0).map(|k| k * 64 + 63 - row[k].leading_zeros() as usize)
 }
 
 #[cfg(test)]

@@ -319,21 +319,24 @@ fn coarse_layer(
     let qa: Vec<i64> = (0..nx as i64).map(|i| start(domain.min[0], cells.origin[0]) + m * i).collect();
     let qb: Vec<i64> = (0..ny as i64).map(|j| start(domain.min[1], cells.origin[1]) + m * j).collect();
     // The cells of rows b - 1 and b (those touching corner row b), combined by `join` cell by cell
-    // (a row off the grid is all `off`), then a corner's two cells along the row the same way: the
-    // corner's four cells joined. Written as slice loops the compiler vectorises.
-    let mut band = vec![false; w];
-    let mut corners = |b: usize, off: bool, join: fn(bool, bool) -> bool, row: &mut [bool]| {
-        match (b.checked_sub(1).map(|j| cells.row(j)), (b < hgt).then(|| cells.row(b))) {
+    // (a row off the grid is all free), then a corner's two cells along the row the same way (the
+    // cells off the grid's ends free too): the corner's four cells joined, 64 at a time.
+    let mut band = vec![0u64; w.div_ceil(64)];
+    let mut corners = |b: usize, join: fn(u64, u64) -> u64, row: &mut [u64]| {
+        match (b.checked_sub(1).map(|j| cells.row_words(j)), (b < hgt).then(|| cells.row_words(b))) {
             (Some(l), Some(u)) => band.iter_mut().zip(l.iter().zip(u)).for_each(|(o, (&l, &u))| *o = join(l, u)),
-            (Some(only), None) | (None, Some(only)) => band.iter_mut().zip(only).for_each(|(o, &c)| *o = join(c, off)),
-            (None, None) => band.fill(off),
+            (Some(only), None) | (None, Some(only)) => band.iter_mut().zip(only).for_each(|(o, &c)| *o = join(c, 0)),
+            (None, None) => band.fill(0),
         }
-        row[0] = join(off, band[0]);
-        row[w] = join(band[w - 1], off);
-        row[1..w].iter_mut().zip(band.windows(2)).for_each(|(o, pair)| *o = join(pair[0], pair[1]));
+        // Corner a joins cells a - 1 and a: the band, and the band moved up one bit.
+        for (k, out) in row.iter_mut().enumerate() {
+            let at = band.get(k).copied().unwrap_or(0);
+            let before = at << 1 | k.checked_sub(1).map_or(0, |k| band[k] >> 63);
+            *out = join(at, before);
+        }
     };
     // A corner is on an occupied square if one of its four cells is occupied.
-    let to_occupied = sampled_transform((w + 1, hgt + 1), |b, row| corners(b, false, |l, u| l || u, row), &qa, &qb);
+    let to_occupied = sampled_transform((w + 1, hgt + 1), |b, row| corners(b, |l, u| l | u, row), &qa, &qb);
     let within = |q: i64, n: usize| q > 0 && q < n as i64;
     let occupied = |a: i64, b: i64| cells.is_occupied(a as usize, b as usize);
     let inside = |i: usize, j: usize| {
@@ -345,38 +348,77 @@ fn coarse_layer(
             && occupied(a - 1, b)
             && occupied(a, b)
     };
-    // Minus the depth at the nodes inside (on an occupied square, so at 0 from one), through the
-    // columns that hold one.
+    // Minus the depth at the nodes inside (on an occupied square, so at 0 from one): the distance
+    // to the nearest lattice point on a free square (not all four of its cells occupied; the
+    // grid's edge is). Inside a costmap's small blobs that point is a few corners away, so a
+    // search in rings settles it; only the columns holding a node it cannot settle within
+    // `RINGS` take the transform, which gives the same distance.
+    const RINGS: i64 = 12;
     let inside = |i: usize, j: usize| to_occupied[i * ny + j] == 0.0 && inside(i, j);
-    let deep: Vec<usize> = (0..nx).filter(|&i| (0..ny).any(|j| inside(i, j))).collect();
-    let depth = (!deep.is_empty()).then(|| {
-        let columns: Vec<i64> = deep.iter().map(|&i| qa[i]).collect();
-        // A corner is on a free square unless all four of its cells are occupied (off the grid is free).
-        sampled_transform(
-            (w + 1, hgt + 1),
-            |b, row| {
-                corners(b, false, |l, u| l && u, row);
-                row.iter_mut().for_each(|s| *s = !*s);
-            },
-            &columns,
-            &qb,
-        )
-    });
-    let mut deep_at = deep.iter().enumerate().peekable();
-    for (i, column) in values.chunks_exact_mut(ny).enumerate() {
-        let free = match deep_at.peek() {
-            Some(&(n, &d)) if d == i => {
-                deep_at.next();
-                depth.as_ref().map(|f| &f[n * ny..(n + 1) * ny])
+    let free_corner = |a: i64, b: i64| {
+        a <= 0
+            || b <= 0
+            || a >= w as i64
+            || b >= hgt as i64
+            || !(occupied(a - 1, b - 1) && occupied(a, b - 1) && occupied(a - 1, b) && occupied(a, b))
+    };
+    let on_lattice = |a: i64, b: i64| a >= 0 && b >= 0 && a <= w as i64 && b <= hgt as i64;
+    // Squared depth (corners) of an inside node, if the rings settle it.
+    let searched = |i: usize, j: usize| {
+        let (a, b) = (qa[i], qb[j]);
+        let mut best = i64::MAX;
+        for k in 1..=RINGS {
+            if k * k >= best {
+                return Some(best);
             }
-            _ => None,
-        };
+            for (c, d) in super::ring((a, b), k) {
+                if on_lattice(c, d) && free_corner(c, d) {
+                    best = best.min((c - a).pow(2) + (d - b).pow(2));
+                }
+            }
+        }
+        (best <= (RINGS + 1).pow(2)).then_some(best)
+    };
+    let mut unsettled = Vec::new();
+    for (i, column) in values.chunks_exact_mut(ny).enumerate() {
+        let mut settled = true;
         for (j, v) in column.iter_mut().enumerate() {
-            let d = match free {
-                Some(f) if inside(i, j) => -(f[j] as f64) * r,
-                _ => to_occupied[i * ny + j] as f64 * r,
+            let d = if inside(i, j) {
+                let found = searched(i, j);
+                settled &= found.is_some();
+                // As the transform would give it (f32 corners), so that either way is the same.
+                -(found.map_or(0.0, |sq| (sq as f64).sqrt() as f32 as f64)) * r
+            } else {
+                to_occupied[i * ny + j] as f64 * r
             };
             *v = v.min(d.min(cap) as f32);
+        }
+        if !settled {
+            unsettled.push(i);
+        }
+    }
+    if unsettled.is_empty() {
+        return;
+    }
+    let columns: Vec<i64> = unsettled.iter().map(|&i| qa[i]).collect();
+    // A corner is on a free square unless all four of its cells are occupied (off the grid is free).
+    let far = sampled_transform(
+        (w + 1, hgt + 1),
+        |b, row| {
+            corners(b, |l, u| l & u, row);
+            row.iter_mut().for_each(|s| *s = !*s);
+            // Only the lattice's w + 1 corners of the row: the bits past them stay clear.
+            if (w + 1) % 64 != 0 {
+                *row.last_mut().expect("a corner at least") &= (1u64 << ((w + 1) % 64)) - 1;
+            }
+        },
+        &columns,
+        &qb,
+    );
+    for (n, &i) in unsettled.iter().enumerate() {
+        for j in (0..ny).filter(|&j| inside(i, j)) {
+            let v = &mut values[i * ny + j];
+            *v = v.min((-(far[n * ny + j] as f64) * r).min(cap) as f32);
         }
     }
 }
@@ -740,7 +782,9 @@ mod tests {
     }
 
     /// A costmap finer than the field (0.05 m cells, nodes every third corner): the nodes hold the
-    /// exact signed distance everywhere, inside the blocks too, and the field stays a lower bound.
+    /// exact signed distance everywhere, inside the blocks too (a small one, whose depths the ring
+    /// search settles, and a large one, whose deep columns take the transform), and the field
+    /// stays a lower bound.
     #[test]
     fn a_field_coarser_than_its_grid_is_exact_at_the_nodes() {
         use crate::world::GridData;
@@ -748,7 +792,8 @@ mod tests {
         let data: Vec<i8> = (0..w * hgt)
             .map(|k| {
                 let (i, j) = (k % w, k / w);
-                let block = (40..75).contains(&i) && (30..52).contains(&j);
+                let block = (30..100).contains(&i) && (20..80).contains(&j)
+                    || (120..140).contains(&i) && (90..105).contains(&j);
                 if block || (k * 37) % 211 < 3 || (i + j) % 97 == 0 { 100 } else { 0 }
             })
             .collect();
