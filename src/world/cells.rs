@@ -130,7 +130,9 @@ impl Cells {
         let words = width.div_ceil(64);
         let mut occupied = vec![0u64; words * height];
         let mut b: Option<(usize, usize, usize, usize)> = None;
-        for (j, (row, out)) in data.chunks_exact(width).zip(occupied.chunks_exact_mut(words)).enumerate() {
+        // A grid of no width has no rows to read (and chunks of zero would panic).
+        for (j, (row, out)) in data.chunks_exact(width.max(1)).zip(occupied.chunks_exact_mut(words.max(1))).enumerate()
+        {
             for (cells, word) in row.chunks(64).zip(out.iter_mut()) {
                 *word = cells.iter().enumerate().fold(0u64, |w, (k, &v)| {
                     let on = if v < 0 { unknown == Unknown::Obstacle } else { v >= threshold };
@@ -176,7 +178,7 @@ impl Cells {
     /// Every occupied cell's (i, j), row by row.
     pub fn occupied(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
         self.occupied
-            .chunks_exact(self.words)
+            .chunks_exact(self.words.max(1))
             .enumerate()
             .flat_map(|(j, row)| set_bits(row, 0, self.width).map(move |i| (i, j)))
     }
@@ -335,6 +337,15 @@ mod tests {
                 let (a, b) = (c.signed_distance(x, y), brute(&c, x, y));
                 assert!((a - b).abs() < 1e-12, "({x}, {y}): {a} vs {b}");
             }
+        }
+    }
+
+    #[test]
+    fn a_grid_of_no_width_or_height_is_empty() {
+        for (w, h) in [(0, 3), (3, 0), (0, 0)] {
+            let c = Cells::new([0.0, 0.0], 0.5, w, h, &[], 65, Unknown::Obstacle);
+            assert!(c.aabb().is_none() && c.occupied().next().is_none(), "{w} x {h}");
+            assert!(c.signed_distance(0.2, 0.2).is_infinite());
         }
     }
 
