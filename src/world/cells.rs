@@ -8,6 +8,7 @@
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use super::Bounds;
+use super::edt::{next_set, prev_set};
 
 /// A grid's cell values, int8 as nav_msgs has them: 0-100 occupancy, -1 unknown. On the wire the
 /// base64 of the bytes (two's complement, so -1 is 0xFF) or a JSON array of ints; written as base64.
@@ -139,9 +140,10 @@ impl Cells {
                     w | (on as u64) << k
                 });
             }
-            let (Some(first), Some(last)) = (first_set(out), last_set(out)) else {
+            let (Some(first), Some(last)) = (next_set(out, 0), prev_set(out, width as i64 - 1)) else {
                 continue;
             };
+            let (first, last) = (first as usize, last as usize);
             b = Some(match b {
                 None => (first, j, last, j),
                 Some((i0, j0, i1, _)) => (i0.min(first), j0, i1.max(last), j),
@@ -278,16 +280,6 @@ pub(crate) fn set_bits(row: &[u64], from: usize, to: usize) -> impl Iterator<Ite
             word = row[k];
         }
     })
-}
-
-/// Index of the first set bit of `row`, if any.
-fn first_set(row: &[u64]) -> Option<usize> {
-    row.iter().position(|&w| w != 0).map(|k| k * 64 + row[k].trailing_zeros() as usize)
-}
-
-/// Index of the last set bit of `row`, if any.
-fn last_set(row: &[u64]) -> Option<usize> {
-    row.iter().rposition(|&w| w != 0).map(|k| k * 64 + 63 - row[k].leading_zeros() as usize)
 }
 
 #[cfg(test)]

@@ -126,7 +126,7 @@ pub fn sampled_transform(
 }
 
 /// The index of the first set bit of `row` (bit `a % 64` of word `a / 64`) at or above `from`.
-fn next_set(row: &[u64], from: i64) -> Option<i64> {
+pub(crate) fn next_set(row: &[u64], from: i64) -> Option<i64> {
     let from = from.max(0) as usize;
     let mut k = from / 64;
     let mut word = *row.get(k)? & (!0u64 << (from % 64));
@@ -140,8 +140,8 @@ fn next_set(row: &[u64], from: i64) -> Option<i64> {
 }
 
 /// The index of the last set bit of `row` at or below `upto`.
-fn prev_set(row: &[u64], upto: i64) -> Option<i64> {
-    if upto < 0 {
+pub(crate) fn prev_set(row: &[u64], upto: i64) -> Option<i64> {
+    if upto < 0 || row.is_empty() {
         return None;
     }
     let upto = (upto as usize).min(row.len() * 64 - 1);
