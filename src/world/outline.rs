@@ -159,34 +159,49 @@ fn obstacle_distance(o: &Obstacle, poly: &[[f64; 2]], aabb: &Bounds, best: f64) 
             // the first whose bound passes the best so far ends the search: among a costmap's
             // cells only the few at the front are measured edge to edge.
             let c = [(aabb.min[0] + aabb.max[0]) / 2.0, (aabb.min[1] + aabb.max[1]) / 2.0];
-            let rho = poly.iter().map(|p| (p[0] - c[0]).hypot(p[1] - c[1])).fold(0.0, f64::max);
+            let rho = poly.iter().map(|p| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).fold(0.0, f64::max).sqrt();
             let mut lines = [([0.0; 2], [0.0; 2]); STACK_VERTICES];
             let sides = convex_sides(poly, &mut lines);
+            let lines = &lines[..sides];
             let half_diagonal = h * std::f64::consts::FRAC_1_SQRT_2;
-            let mut near: Vec<(f64, [f64; 2])> = Vec::new();
-            cells.each_occupied_within(&aabb.expanded(best), |i, j| {
-                let [x0, y0] = cells.corner(i, j);
-                let round = Bounds { min: [x0, y0], max: [x0 + h, y0 + h] }.outside_distance(c[0], c[1]) - rho;
-                let q = [x0 + h / 2.0, y0 + h / 2.0];
-                let mut across = f64::NEG_INFINITY;
-                for (a, n) in &lines[..sides] {
-                    across = across.max(n[0] * (q[0] - a[0]) + n[1] * (q[1] - a[1]));
+            NEAR.with_borrow_mut(|near| {
+                near.clear();
+                cells.each_occupied_within(&aabb.expanded(best), |i, j| {
+                    let [x0, y0] = cells.corner(i, j);
+                    let q = [x0 + h / 2.0, y0 + h / 2.0];
+                    let mut across = f64::NEG_INFINITY;
+                    for (a, n) in lines {
+                        across = across.max(n[0] * (q[0] - a[0]) + n[1] * (q[1] - a[1]));
+                    }
+                    // The lines' bound first: it turns most squares away without a square root.
+                    if across - half_diagonal >= best {
+                        return;
+                    }
+                    let round = Bounds { min: [x0, y0], max: [x0 + h, y0 + h] }.outside_distance(c[0], c[1]) - rho;
+                    let bound = round.max(across - half_diagonal);
+                    if bound < best {
+                        near.push((bound, [x0, y0]));
+                    }
+                });
+                // Nearest bound first, picked one at a time: the search nearly always ends after
+                // a few squares, so sorting them all would cost more than it saves.
+                let mut best = best;
+                while best > 0.0 {
+                    let Some(k) = (0..near.len()).min_by(|&a, &b| near[a].0.total_cmp(&near[b].0)) else { break };
+                    let (bound, [x0, y0]) = near.swap_remove(k);
+                    if bound >= best {
+                        break;
+                    }
+                    let square = Bounds { min: [x0, y0], max: [x0 + h, y0 + h] };
+                    let d = if sides > 0 {
+                        convex_square_distance(poly, lines, aabb, &square)
+                    } else {
+                        polygons_distance(poly, &[[x0, y0], [x0 + h, y0], [x0 + h, y0 + h], [x0, y0 + h]])
+                    };
+                    best = best.min(d);
                 }
-                let bound = round.max(across - half_diagonal);
-                if bound < best {
-                    near.push((bound, [x0, y0]));
-                }
-            });
-            near.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-            let mut best = best;
-            for (bound, [x0, y0]) in near {
-                if bound >= best || best <= 0.0 {
-                    break;
-                }
-                let square = [[x0, y0], [x0 + h, y0], [x0 + h, y0 + h], [x0, y0 + h]];
-                best = best.min(polygons_distance(poly, &square));
-            }
-            best
+                best
+            })
         }
         Some(Sensed::Points(points)) => {
             let mut best = best;
@@ -204,6 +219,38 @@ fn obstacle_distance(o: &Obstacle, poly: &[[f64; 2]], aabb: &Bounds, best: f64) 
             })
         }
     }
+}
+
+thread_local! {
+    /// The squares a costmap query is still to measure, with their bounds: reused, since the
+    /// rollouts ask at every step near contact.
+    static NEAR: std::cell::RefCell<Vec<(f64, [f64; 2])>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Distance between a convex polygon (its edges' `lines` from [`convex_sides`], box `aabb`) and an
+/// axis-aligned `square`, 0 if they touch or overlap. Two convex shapes are apart exactly when a
+/// side of one has all of the other beyond it (the separating axis theorem: here the polygon's
+/// edges' normals and the square's axes); apart, the nearest pair has a vertex of one at one end,
+/// and a vertex's distance to a box takes no edge loop.
+fn convex_square_distance(poly: &[[f64; 2]], lines: &[([f64; 2], [f64; 2])], aabb: &Bounds, square: &Bounds) -> f64 {
+    let h = square.max[0] - square.min[0];
+    let centre = [square.min[0] + h / 2.0, square.min[1] + h / 2.0];
+    let apart = boxes_apart(aabb, square) > 0.0
+        || lines.iter().any(|(a, n)| {
+            // The square's nearest point along the normal: its centre less its half-width's reach.
+            n[0] * (centre[0] - a[0]) + n[1] * (centre[1] - a[1]) - 0.5 * h * (n[0].abs() + n[1].abs()) > 0.0
+        });
+    if !apart {
+        return 0.0;
+    }
+    let mut best = f64::INFINITY;
+    for p in poly {
+        let dx = (square.min[0] - p[0]).max(p[0] - square.max[0]).max(0.0);
+        let dy = (square.min[1] - p[1]).max(p[1] - square.max[1]).max(0.0);
+        best = best.min(dx * dx + dy * dy);
+    }
+    let corners = [square.min, [square.max[0], square.min[1]], square.max, [square.min[0], square.max[1]]];
+    best.min(vertices_to_edges_squared(&corners, poly)).sqrt()
 }
 
 /// For a convex `poly` with at most `STACK_VERTICES` vertices, each edge's start and outward unit
@@ -470,9 +517,76 @@ mod tests {
         assert!(apart >= 20, "only {apart} of the 60 placements apart");
     }
 
+    proptest::proptest! {
+        /// The convex shortcut (separating axes, then vertices to a box) is the general polygon
+        /// distance, for a rotated convex outline against a square anywhere near it, apart,
+        /// touching or overlapping.
+        #[test]
+        fn a_convex_outline_and_a_square_measure_as_two_polygons(
+            x in -0.8f64..0.8, y in -0.8f64..0.8, heading in -3.2f64..3.2, side in 0.01f64..0.3,
+            skew in 0.0f64..0.2,
+        ) {
+            let outline = Outline::new(vec![[0.3 + skew, 0.0], [0.1, -0.2], [-0.25, -0.15], [-0.25, 0.2], [0.1, 0.22]]);
+            let mut placed = Vec::new();
+            outline.place(0.0, 0.0, heading, &mut placed);
+            let mut lines = [([0.0; 2], [0.0; 2]); STACK_VERTICES];
+            let sides = convex_sides(&placed, &mut lines);
+            proptest::prop_assert_eq!(sides, placed.len());
+            let aabb = placed.iter().map(|p| Bounds { min: *p, max: *p }).reduce(|a, b| a.union(&b)).unwrap();
+            let square = Bounds { min: [x, y], max: [x + side, y + side] };
+            let fast = convex_square_distance(&placed, &lines[..sides], &aabb, &square);
+            let general = polygons_distance(&placed, &[[x, y], [x + side, y], [x + side, y + side], [x, y + side]]);
+            proptest::prop_assert!((fast - general).abs() < 1e-12, "fast {} general {}", fast, general);
+        }
+    }
+
     #[test]
     fn an_obstacle_inside_the_outline_is_contact() {
         let world = World::new(vec![Obstacle::new(ObstacleShape::Points { points: vec![[0.1, 0.05]] }).unwrap()], None);
         assert_eq!(world.outline_distance(&rect_robot(), 0.0, 0.0, 0.3, 1.0), 0.0);
+    }
+
+    /// Against the brute force over every occupied square: the bounds that skip squares and the
+    /// nearest-first order never change the answer, for the BARN rectangle anywhere on a random
+    /// costmap, at any cap.
+    #[test]
+    fn a_costmaps_distance_is_its_nearest_squares_measured_one_by_one() {
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (w, hgt, res) = (90usize, 80usize, 0.05);
+        let data: Vec<i8> = (0..w * hgt).map(|_| if rnd() < 0.2 { 100 } else { 0 }).collect();
+        let shape = ObstacleShape::OccupancyGrid {
+            origin: [-2.0, -1.5],
+            resolution: res,
+            width: w,
+            height: hgt,
+            data: GridData(data.clone()),
+            occupied_threshold: 65,
+            unknown: Unknown::Free,
+        };
+        let world = World::new(vec![Obstacle::new(shape).unwrap()], None);
+        let robot = rect_robot();
+        let mut placed = Vec::new();
+        for _ in 0..1000 {
+            let (x, y, h, cap) = (-2.5 + 5.5 * rnd(), -2.0 + 5.0 * rnd(), 7.0 * rnd(), 0.4 * rnd());
+            robot.place(x, y, h, &mut placed);
+            let got = world.polygon_distance(&placed, cap);
+            let mut want = cap;
+            for j in 0..hgt {
+                for i in 0..w {
+                    if data[j * w + i] == 100 {
+                        let (x0, y0) = (-2.0 + i as f64 * res, -1.5 + j as f64 * res);
+                        want = want.min(polygons_distance(
+                            &placed,
+                            &[[x0, y0], [x0 + res, y0], [x0 + res, y0 + res], [x0, y0 + res]],
+                        ));
+                    }
+                }
+            }
+            assert!((got - want.max(0.0)).abs() < 1e-9, "({x}, {y}, {h}) cap {cap}: got {got} want {want}");
+        }
     }
 }
