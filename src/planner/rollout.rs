@@ -580,6 +580,11 @@ impl RolloutSetup<'_> {
             return d;
         }
         let cap = keep_out + band - outline.reach();
+        // Where the discs that cover the outline are each that far from everything, the exact
+        // measure could only answer `cap`: it is skipped.
+        if outline.cover_clearance(self.field, x, y, heading) >= cap {
+            return d.max(outline.reach() + cap);
+        }
         d.max(outline.reach() + world.outline_distance(outline, x, y, heading, cap))
     }
 

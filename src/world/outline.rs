@@ -22,6 +22,9 @@ pub struct Outline {
     body: Vec<[f64; 2]>,
     reach: f64,
     inner: f64,
+    /// Two discs (body-frame centre, radius) whose union holds the outline: its two halves across
+    /// its longer side, each in the disc about its box's centre through its farthest point.
+    cover: [([f64; 2], f64); 2],
 }
 
 impl From<Vec<[f64; 2]>> for Outline {
@@ -41,7 +44,18 @@ impl Outline {
     pub fn new(body: Vec<[f64; 2]>) -> Self {
         let reach = body.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max);
         let inner = if body.len() >= 3 { point_distance(&body, [0.0, 0.0]).abs() } else { 0.0 };
-        Outline { body, reach, inner }
+        let cover = halves_cover(&body);
+        Outline { body, reach, inner, cover }
+    }
+
+    /// A lower bound (m) of the outline's distance to what `field` bounds, placed at `(x, y,
+    /// heading)`: the nearest of its two covering discs by the field's lower bound at their centres.
+    pub fn cover_clearance(&self, field: &super::ClearanceField, x: f64, y: f64, heading: f64) -> f64 {
+        let (s, c) = heading.sin_cos();
+        self.cover
+            .iter()
+            .map(|([bx, by], r)| field.lower_bound(x + bx * c - by * s, y + bx * s + by * c) - r)
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// The vertices, body frame.
@@ -81,6 +95,41 @@ impl Outline {
             *o = [x + bx * c - by * s, y + bx * s + by * c];
         }
     }
+}
+
+/// Two discs that hold a polygon (body frame) between them: it is cut across its longer side at
+/// its box's middle, and each half lies in the disc about the half's box centre through the
+/// farthest of its points. The farthest point of a polygon's part within a slab is one of its
+/// vertices in the slab or a crossing of an edge with the slab's sides, so those are all it reads.
+fn halves_cover(body: &[[f64; 2]]) -> [([f64; 2], f64); 2] {
+    let (lo, hi) = body.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
+        ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+    });
+    if body.is_empty() {
+        return [([0.0; 2], 0.0); 2];
+    }
+    // Along axis `a` (0: x, 1: y), cut at the middle.
+    let a = if hi[0] - lo[0] >= hi[1] - lo[1] { 0 } else { 1 };
+    let mid = 0.5 * (lo[a] + hi[a]);
+    let half = |from: f64, to: f64| -> ([f64; 2], f64) {
+        let mut points: Vec<[f64; 2]> = body.iter().copied().filter(|p| (from..=to).contains(&p[a])).collect();
+        for (p, q) in edges(body) {
+            for cut in [from, to] {
+                if (p[a] - cut) * (q[a] - cut) < 0.0 {
+                    let t = (cut - p[a]) / (q[a] - p[a]);
+                    points.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
+                }
+            }
+        }
+        let (plo, phi) = points.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
+            ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+        });
+        let centre = [0.5 * (plo[0] + phi[0]), 0.5 * (plo[1] + phi[1])];
+        let r = points.iter().map(|p| (p[0] - centre[0]).hypot(p[1] - centre[1])).fold(0.0, f64::max);
+        // A hair more, so that rounding never leaves a vertex outside.
+        (centre, r * (1.0 + 1e-12) + 1e-12)
+    };
+    [half(lo[a], mid), half(mid, hi[a])]
 }
 
 impl World {
@@ -537,6 +586,32 @@ mod tests {
             let fast = convex_square_distance(&placed, &lines[..sides], &aabb, &square);
             let general = polygons_distance(&placed, &[[x, y], [x + side, y], [x + side, y + side], [x, y + side]]);
             proptest::prop_assert!((fast - general).abs() < 1e-12, "fast {} general {}", fast, general);
+        }
+    }
+
+    /// Every point of an outline, convex or not, long or wide, lies in one of its two covering
+    /// discs, and each disc is smaller than the reach's.
+    #[test]
+    fn two_discs_hold_the_outline() {
+        let notch = vec![[0.6, -0.3], [0.6, 0.3], [-0.1, 0.3], [0.2, 0.0], [-0.1, -0.3], [-0.4, -0.3], [-0.4, 0.25]];
+        let wide = vec![[0.1, -0.5], [0.1, 0.5], [-0.1, 0.5], [-0.1, -0.5]];
+        for body in [rect_robot().vertices().to_vec(), notch, wide] {
+            let o = Outline::new(body.clone());
+            assert!(o.cover.iter().all(|(_, r)| *r < o.reach()), "{:?}", o.cover);
+            let inside = |p: [f64; 2]| o.cover.iter().any(|(c, r)| (p[0] - c[0]).hypot(p[1] - c[1]) <= *r);
+            for (a, b) in edges(&body) {
+                for k in 0..=200 {
+                    let t = k as f64 / 200.0;
+                    let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+                    assert!(inside(p), "{p:?} of {body:?} outside {:?}", o.cover);
+                }
+            }
+            for i in 0..=40 {
+                for j in 0..=40 {
+                    let p = [-0.6 + 1.2 * i as f64 / 40.0, -0.6 + 1.2 * j as f64 / 40.0];
+                    assert!(!contains(&body, p) || inside(p), "{p:?} of {body:?} outside {:?}", o.cover);
+                }
+            }
         }
     }
 
