@@ -1,5 +1,5 @@
 //! Soak: the real `hdwa serve` under mixed HTTP and zenoh load for `HDWA_SOAK_SECS` seconds (60 by
-//! default; `.ci/run` runs 180), every loop closed (each client waits for its answer before the
+//! default; `.ci/run` runs 120), every loop closed (each client waits for its answer before the
 //! next request). Asserted: every answer is the expected one, and neither the server's resident
 //! memory nor the p99 latency of /v1/plan grows from the early part of the run to the late part.
 //!
