@@ -51,7 +51,11 @@ pub struct ClearanceField {
     inv_h: f64,
     nx: usize,
     ny: usize,
-    values: Vec<f32>,
+    /// The nodes' values, column by column (x major): shared between the fields of one map's
+    /// drawn share and every sensed map laid on it, which differ only in `overlay`.
+    values: std::sync::Arc<Vec<f32>>,
+    /// Where sensed obstacles lowered a shared `values`: that window's own nodes.
+    overlay: Option<Overlay>,
     slack: f64,
     cap: f64,
     /// Where the grid ends: outside it, bounds (if any) decide, else the obstacles' extent.
@@ -59,6 +63,25 @@ pub struct ClearanceField {
     extent: Option<Bounds>,
     /// The world it was built from, where exact answers near contact need it (a vehicle's outline).
     world: Option<std::sync::Arc<World>>,
+}
+
+/// A window of a field's nodes, from node (i0, j0), `wx` x `wy` nodes, that hold their own values:
+/// a sensed map's share on top of the drawn share's nodes, which it leaves as they are.
+#[derive(Clone, Debug)]
+struct Overlay {
+    i0: usize,
+    j0: usize,
+    wx: usize,
+    wy: usize,
+    values: Vec<f32>,
+}
+
+impl Overlay {
+    /// Is node (i, j) in the window?
+    #[inline]
+    fn holds(&self, i: usize, j: usize) -> bool {
+        i.wrapping_sub(self.i0) < self.wx && j.wrapping_sub(self.j0) < self.wy
+    }
 }
 
 impl ClearanceField {
@@ -128,7 +151,8 @@ impl ClearanceField {
             inv_h: 1.0 / h,
             nx,
             ny,
-            values,
+            values: std::sync::Arc::new(values),
+            overlay: None,
             // The nodes' distances are stored in f32 (about 1e-5 m at the reach's magnitudes; the
             // geometry itself is f64); 1 mm covers it.
             slack: h * std::f64::consts::FRAC_1_SQRT_2 + 1e-3,
@@ -148,9 +172,37 @@ impl ClearanceField {
         if Grid::over(&domain, h) != self.nodes() {
             return None;
         }
-        sensed_layer(&mut self.values, world, lattice, &domain, h, (self.nx, self.ny), self.cap);
+        let (nx, ny, cap) = (self.nx, self.ny, self.cap);
+        self.flatten();
+        if let Some(values) = std::sync::Arc::get_mut(&mut self.values) {
+            sensed_layer(values, world, lattice, &domain, h, (nx, ny), cap);
+        } else {
+            // Shared with the drawn share's field (the map cache holds it): the sensed obstacles'
+            // window gets nodes of its own, and the rest is not copied.
+            self.overlay = sensed_overlay(&self.values, world, lattice, &domain, h, (nx, ny), cap);
+        }
         self.extent = world.extent().copied();
         Some(self)
+    }
+
+    /// Writes the overlay into the nodes (copying them if they are shared).
+    fn flatten(&mut self) {
+        if let Some(w) = self.overlay.take() {
+            let values = std::sync::Arc::make_mut(&mut self.values);
+            for (a, column) in w.values.chunks_exact(w.wy).enumerate() {
+                let k = (w.i0 + a) * self.ny + w.j0;
+                values[k..k + w.wy].copy_from_slice(column);
+            }
+        }
+    }
+
+    /// The value at node (i, j).
+    #[inline]
+    fn node(&self, i: usize, j: usize) -> f32 {
+        match &self.overlay {
+            Some(w) if w.holds(i, j) => w.values[(i - w.i0) * w.wy + (j - w.j0)],
+            _ => self.values[i * self.ny + j],
+        }
     }
 
     /// Where this field's nodes lie.
@@ -225,7 +277,7 @@ impl ClearanceField {
     }
 
     pub fn bytes(&self) -> usize {
-        self.values.len() * std::mem::size_of::<f32>()
+        (self.values.len() + self.overlay.as_ref().map_or(0, |w| w.values.len())) * std::mem::size_of::<f32>()
     }
 
     /// A lower bound (m) of the signed distance from `(x, y)` to the nearest obstacle or bound.
@@ -237,18 +289,30 @@ impl ClearanceField {
             let (i, j) = (gx as usize, gy as usize);
             if i + 1 < self.nx && j + 1 < self.ny {
                 let (fx, fy) = (gx - i as f64, gy - j as f64);
-                let k = i * self.ny + j;
-                let cell = &self.values[k..k + self.ny + 2];
-                let v00 = cell[0] as f64;
-                let v01 = cell[1] as f64;
-                let v10 = cell[self.ny] as f64;
-                let v11 = cell[self.ny + 1] as f64;
+                let [v00, v01, v10, v11] = self.cell(i, j).map(f64::from);
                 let v0 = v00 + (v01 - v00) * fy;
                 let v1 = v10 + (v11 - v10) * fy;
                 return v0 + (v1 - v0) * fx - self.slack;
             }
         }
         self.outside(x, y)
+    }
+
+    /// The values at the corners of cell (i, j): nodes (i, j), (i, j + 1), (i + 1, j), (i + 1, j + 1).
+    #[inline]
+    fn cell(&self, i: usize, j: usize) -> [f32; 4] {
+        let (values, k, stride) = match &self.overlay {
+            None => (self.values.as_slice(), i * self.ny + j, self.ny),
+            Some(w) if w.holds(i, j) && w.holds(i + 1, j + 1) => {
+                (w.values.as_slice(), (i - w.i0) * w.wy + (j - w.j0), w.wy)
+            }
+            Some(w) if w.holds(i, j) || w.holds(i + 1, j + 1) || w.holds(i + 1, j) || w.holds(i, j + 1) => {
+                return [self.node(i, j), self.node(i, j + 1), self.node(i + 1, j), self.node(i + 1, j + 1)];
+            }
+            Some(_) => (self.values.as_slice(), i * self.ny + j, self.ny),
+        };
+        let c = &values[k..k + stride + 2];
+        [c[0], c[1], c[stride], c[stride + 1]]
     }
 
     #[cold]
@@ -472,6 +536,37 @@ fn aligned_layer(
     }
 }
 
+/// The window of nodes within the cap (and two nodes) of the sensed obstacles, as node ranges
+/// (i0, i1, j0, j1), inclusive: beyond it no value can drop. None without sensed obstacles.
+fn sensed_reach(world: &World, domain: &Bounds, h: f64, (nx, ny): (usize, usize), cap: f64) -> Option<[usize; 4]> {
+    let reach = world.obstacles.iter().filter(|o| o.sensed().is_some()).map(|o| o.aabb()).reduce(|a, b| a.union(&b))?;
+    let reach = reach.expanded(cap + 2.0 * h);
+    let index = |v: f64, lo: f64, n: usize| nearest_node_below(v, lo, h, n);
+    let (i0, i1) = (index(reach.min[0], domain.min[0], nx), index(reach.max[0] + h, domain.min[0], nx));
+    let (j0, j1) = (index(reach.min[1], domain.min[1], ny), index(reach.max[1] + h, domain.min[1], ny));
+    Some([i0, i1, j0, j1])
+}
+
+/// The sensed obstacles' share of a field whose nodes are `values` (see [`sensed_window`]): the
+/// window [`sensed_reach`] gives, with its nodes' new values.
+fn sensed_overlay(
+    values: &[f32],
+    world: &World,
+    lattice: Option<&super::cells::Cells>,
+    domain: &Bounds,
+    h: f64,
+    (nx, ny): (usize, usize),
+    cap: f64,
+) -> Option<Overlay> {
+    let [i0, i1, j0, j1] = sensed_reach(world, domain, h, (nx, ny), cap)?;
+    let (wx, wy) = (i1 - i0 + 1, j1 - j0 + 1);
+    let mut window: Vec<f32> = (i0..=i1).flat_map(|i| values[i * ny + j0..=i * ny + j1].iter().copied()).collect();
+    let min = [domain.min[0] + i0 as f64 * h, domain.min[1] + j0 as f64 * h];
+    let local = Bounds { min, max: [min[0] + (wx - 1) as f64 * h, min[1] + (wy - 1) as f64 * h] };
+    sensed_window(&mut window, world, lattice, &local, h, (wx, wy), cap);
+    Some(Overlay { i0, j0, wx, wy, values: window })
+}
+
 /// Adds the sensed obstacles to `values` (see [`sensed_window`]), visiting only the window of
 /// nodes within the cap (and two nodes) of them: beyond it no value can drop.
 fn sensed_layer(
@@ -483,15 +578,7 @@ fn sensed_layer(
     (nx, ny): (usize, usize),
     cap: f64,
 ) {
-    let Some(reach) =
-        world.obstacles.iter().filter(|o| o.sensed().is_some()).map(|o| o.aabb()).reduce(|a, b| a.union(&b))
-    else {
-        return;
-    };
-    let reach = reach.expanded(cap + 2.0 * h);
-    let index = |v: f64, lo: f64, n: usize| nearest_node_below(v, lo, h, n);
-    let (i0, i1) = (index(reach.min[0], domain.min[0], nx), index(reach.max[0] + h, domain.min[0], nx));
-    let (j0, j1) = (index(reach.min[1], domain.min[1], ny), index(reach.max[1] + h, domain.min[1], ny));
+    let Some([i0, i1, j0, j1]) = sensed_reach(world, domain, h, (nx, ny), cap) else { return };
     if (i0, j0, i1, j1) == (0, 0, nx - 1, ny - 1) {
         return sensed_window(values, world, lattice, domain, h, (nx, ny), cap);
     }
@@ -689,9 +776,10 @@ mod tests {
         let grid = ClearanceField::layout(&world, cap, h, 1_000_000);
         let drawn = ClearanceField::drawn(&drawn_world, grid, cap);
         let field = drawn.clone().with_sensed(&world, h, 1_000_000).expect("the same nodes");
-        assert_eq!(field.values.len(), ClearanceField::build(&world, cap, h, 1_000_000).values.len());
+        assert_eq!(field.nodes(), ClearanceField::build(&world, cap, h, 1_000_000).nodes());
         let (mut changed, mut far_changed) = (0, 0);
-        for (k, (a, b)) in field.values.iter().zip(&drawn.values).enumerate() {
+        let nodes = |f: &ClearanceField| (0..f.nx * f.ny).map(|k| f.node(k / f.ny, k % f.ny)).collect::<Vec<_>>();
+        for (k, (a, b)) in nodes(&field).iter().zip(&nodes(&drawn)).enumerate() {
             let (x, y) = (grid.min[0] + (k / grid.ny) as f64 * h, grid.min[1] + (k % grid.ny) as f64 * h);
             if a != b {
                 changed += 1;
@@ -704,6 +792,15 @@ mod tests {
             }
         }
         assert!(changed > 1000 && far_changed == 0, "{changed} nodes changed, {far_changed} beyond the cap");
+        // The drawn field shared (as the map cache shares it), the sensed share lies in a window of
+        // its own; it reads as the field built whole does, bit for bit, wherever it is asked.
+        let whole = ClearanceField::build(&world, cap, h, 1_000_000);
+        assert!(field.overlay.is_some() && whole.overlay.is_none());
+        assert!(field.bytes() < drawn.bytes() + drawn.bytes() / 10, "the window is a corner's");
+        for k in 0..200_000 {
+            let (x, y) = (-101.0 + (k % 449) as f64 * 0.4507, -101.0 + (k / 449) as f64 * 0.4501);
+            assert_eq!(field.lower_bound(x, y).to_bits(), whole.lower_bound(x, y).to_bits(), "at ({x}, {y})");
+        }
         // Another fence lays the nodes elsewhere: no layering onto this field.
         let moved = World::new(world.obstacles.clone(), Some(Bounds { min: [-90.0, -100.0], max: [100.0, 100.0] }));
         assert!(drawn.with_sensed(&moved, h, 1_000_000).is_none());
@@ -818,7 +915,7 @@ mod tests {
             for j in 0..field.ny {
                 let (x, y) = (domain.min[0] + i as f64 * h, domain.min[1] + j as f64 * h);
                 let exact = world.distance(x, y).min(cap);
-                let node = field.values[i * field.ny + j] as f64;
+                let node = field.node(i, j) as f64;
                 assert!((node - exact).abs() < 1e-4, "node ({x}, {y}) holds {node}, exact {exact}");
                 inside += usize::from(exact < 0.0);
                 checked += 1;
