@@ -82,6 +82,14 @@ impl Overlay {
     fn holds(&self, i: usize, j: usize) -> bool {
         i.wrapping_sub(self.i0) < self.wx && j.wrapping_sub(self.j0) < self.wy
     }
+
+    /// Writes the window's nodes into a field's `values`, `ny` nodes a column.
+    fn write_into(&self, values: &mut [f32], ny: usize) {
+        for (a, column) in self.values.chunks_exact(self.wy).enumerate() {
+            let k = (self.i0 + a) * ny + self.j0;
+            values[k..k + self.wy].copy_from_slice(column);
+        }
+    }
 }
 
 impl ClearanceField {
@@ -188,11 +196,8 @@ impl ClearanceField {
     /// Writes the overlay into the nodes (copying them if they are shared).
     fn flatten(&mut self) {
         if let Some(w) = self.overlay.take() {
-            let values = std::sync::Arc::make_mut(&mut self.values);
-            for (a, column) in w.values.chunks_exact(w.wy).enumerate() {
-                let k = (w.i0 + a) * self.ny + w.j0;
-                values[k..k + w.wy].copy_from_slice(column);
-            }
+            let ny = self.ny;
+            w.write_into(std::sync::Arc::make_mut(&mut self.values).as_mut_slice(), ny);
         }
     }
 
@@ -578,17 +583,16 @@ fn sensed_layer(
     (nx, ny): (usize, usize),
     cap: f64,
 ) {
-    let Some([i0, i1, j0, j1]) = sensed_reach(world, domain, h, (nx, ny), cap) else { return };
-    if (i0, j0, i1, j1) == (0, 0, nx - 1, ny - 1) {
-        return sensed_window(values, world, lattice, domain, h, (nx, ny), cap);
-    }
-    let (wx, wy) = (i1 - i0 + 1, j1 - j0 + 1);
-    let mut window: Vec<f32> = (i0..=i1).flat_map(|i| values[i * ny + j0..=i * ny + j1].iter().copied()).collect();
-    let min = [domain.min[0] + i0 as f64 * h, domain.min[1] + j0 as f64 * h];
-    let local = Bounds { min, max: [min[0] + (wx - 1) as f64 * h, min[1] + (wy - 1) as f64 * h] };
-    sensed_window(&mut window, world, lattice, &local, h, (wx, wy), cap);
-    for (a, column) in window.chunks_exact(wy).enumerate() {
-        values[(i0 + a) * ny + j0..=(i0 + a) * ny + j1].copy_from_slice(column);
+    match sensed_reach(world, domain, h, (nx, ny), cap) {
+        None => {}
+        Some(whole) if whole == [0, nx - 1, 0, ny - 1] => {
+            sensed_window(values, world, lattice, domain, h, (nx, ny), cap)
+        }
+        Some(_) => {
+            if let Some(w) = sensed_overlay(values, world, lattice, domain, h, (nx, ny), cap) {
+                w.write_into(values, ny);
+            }
+        }
     }
 }
 
