@@ -81,10 +81,8 @@ impl Swept {
 
     /// Marks the cells that overlap `poly` (world frame): where an outline stood, refereed clear.
     fn polygon(&mut self, poly: &[[f64; 2]]) {
-        let (lo, hi) = poly.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
-            ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
-        });
-        for (i, j) in self.cells_in(lo, hi) {
+        let Some(b) = Bounds::around(poly) else { return };
+        for (i, j) in self.cells_in(b.min, b.max) {
             let [x, y] = [self.origin[0] + i as f64 * self.side, self.origin[1] + j as f64 * self.side];
             let square = [[x, y], [x + self.side, y], [x + self.side, y + self.side], [x, y + self.side]];
             if outline::polygons_distance(&square, poly) <= 0.0 {

@@ -187,7 +187,8 @@ impl ClearanceField {
         } else {
             // Shared with the drawn share's field (the map cache holds it): the sensed obstacles'
             // window gets nodes of its own, and the rest is not copied.
-            self.overlay = sensed_overlay(&self.values, world, lattice, &domain, h, (nx, ny), cap);
+            self.overlay = sensed_reach(world, &domain, h, (nx, ny), cap)
+                .map(|window| sensed_overlay(&self.values, window, world, lattice, &domain, h, ny, cap));
         }
         self.extent = world.extent().copied();
         Some(self)
@@ -553,23 +554,24 @@ fn sensed_reach(world: &World, domain: &Bounds, h: f64, (nx, ny): (usize, usize)
 }
 
 /// The sensed obstacles' share of a field whose nodes are `values` (see [`sensed_window`]): the
-/// window [`sensed_reach`] gives, with its nodes' new values.
+/// window `[i0, i1, j0, j1]` ([`sensed_reach`]), with its nodes' new values.
+#[allow(clippy::too_many_arguments)]
 fn sensed_overlay(
     values: &[f32],
+    [i0, i1, j0, j1]: [usize; 4],
     world: &World,
     lattice: Option<&super::cells::Cells>,
     domain: &Bounds,
     h: f64,
-    (nx, ny): (usize, usize),
+    ny: usize,
     cap: f64,
-) -> Option<Overlay> {
-    let [i0, i1, j0, j1] = sensed_reach(world, domain, h, (nx, ny), cap)?;
+) -> Overlay {
     let (wx, wy) = (i1 - i0 + 1, j1 - j0 + 1);
     let mut window: Vec<f32> = (i0..=i1).flat_map(|i| values[i * ny + j0..=i * ny + j1].iter().copied()).collect();
     let min = [domain.min[0] + i0 as f64 * h, domain.min[1] + j0 as f64 * h];
     let local = Bounds { min, max: [min[0] + (wx - 1) as f64 * h, min[1] + (wy - 1) as f64 * h] };
     sensed_window(&mut window, world, lattice, &local, h, (wx, wy), cap);
-    Some(Overlay { i0, j0, wx, wy, values: window })
+    Overlay { i0, j0, wx, wy, values: window }
 }
 
 /// Adds the sensed obstacles to `values` (see [`sensed_window`]), visiting only the window of
@@ -588,11 +590,7 @@ fn sensed_layer(
         Some(whole) if whole == [0, nx - 1, 0, ny - 1] => {
             sensed_window(values, world, lattice, domain, h, (nx, ny), cap)
         }
-        Some(_) => {
-            if let Some(w) = sensed_overlay(values, world, lattice, domain, h, (nx, ny), cap) {
-                w.write_into(values, ny);
-            }
-        }
+        Some(window) => sensed_overlay(values, window, world, lattice, domain, h, ny, cap).write_into(values, ny),
     }
 }
 

@@ -102,12 +102,7 @@ impl Outline {
 /// farthest of its points. The farthest point of a polygon's part within a slab is one of its
 /// vertices in the slab or a crossing of an edge with the slab's sides, so those are all it reads.
 fn halves_cover(body: &[[f64; 2]]) -> [([f64; 2], f64); 2] {
-    let (lo, hi) = body.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
-        ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
-    });
-    if body.is_empty() {
-        return [([0.0; 2], 0.0); 2];
-    }
+    let Some(Bounds { min: lo, max: hi }) = Bounds::around(body) else { return [([0.0; 2], 0.0); 2] };
     // Along axis `a` (0: x, 1: y), cut at the middle.
     let a = if hi[0] - lo[0] >= hi[1] - lo[1] { 0 } else { 1 };
     let mid = 0.5 * (lo[a] + hi[a]);
@@ -121,9 +116,8 @@ fn halves_cover(body: &[[f64; 2]]) -> [([f64; 2], f64); 2] {
                 }
             }
         }
-        let (plo, phi) = points.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
-            ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
-        });
+        let Bounds { min: plo, max: phi } =
+            Bounds::around(&points).expect("a slab of the box holds a vertex or a crossing");
         let centre = [0.5 * (plo[0] + phi[0]), 0.5 * (plo[1] + phi[1])];
         let r = points.iter().map(|p| (p[0] - centre[0]).hypot(p[1] - centre[1])).fold(0.0, f64::max);
         // A hair more, so that rounding never leaves a vertex outside.
@@ -167,11 +161,7 @@ impl World {
 
     /// [`outline_distance`](Self::outline_distance) for a polygon already in the world frame.
     pub fn polygon_distance(&self, poly: &[[f64; 2]], cap: f64) -> f64 {
-        let aabb = poly
-            .iter()
-            .map(|p| Bounds { min: *p, max: *p })
-            .reduce(|a, b| a.union(&b))
-            .expect("an outline has vertices");
+        let aabb = Bounds::around(poly).expect("an outline has vertices");
         let mut best = cap;
         if let Some(b) = &self.bounds {
             // The bounds' inside is convex: the polygon leaves it first at a vertex.
@@ -581,7 +571,7 @@ mod tests {
             let mut lines = [([0.0; 2], [0.0; 2]); STACK_VERTICES];
             let sides = convex_sides(&placed, &mut lines);
             proptest::prop_assert_eq!(sides, placed.len());
-            let aabb = placed.iter().map(|p| Bounds { min: *p, max: *p }).reduce(|a, b| a.union(&b)).unwrap();
+            let aabb = Bounds::around(&placed).unwrap();
             let square = Bounds { min: [x, y], max: [x + side, y + side] };
             let fast = convex_square_distance(&placed, &lines[..sides], &aabb, &square);
             let general = polygons_distance(&placed, &[[x, y], [x + side, y], [x + side, y + side], [x, y + side]]);

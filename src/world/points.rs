@@ -21,7 +21,7 @@ const PER_BUCKET: f64 = 2.0;
 
 impl Points {
     pub fn new(points: Vec<[f64; 2]>) -> Self {
-        let aabb = points.iter().map(|p| Bounds { min: *p, max: *p }).reduce(|a, b| a.union(&b));
+        let aabb = Bounds::around(&points);
         let Some(b) = aabb else {
             return Points { points, start: vec![0, 0], origin: [0.0, 0.0], side: 1.0, nbx: 1, nby: 1, aabb };
         };

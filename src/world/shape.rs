@@ -95,6 +95,11 @@ pub struct Bounds {
 }
 
 impl Bounds {
+    /// The smallest box that holds `points`; None if there are none.
+    pub fn around<'a>(points: impl IntoIterator<Item = &'a [f64; 2]>) -> Option<Bounds> {
+        points.into_iter().map(|p| Bounds { min: *p, max: *p }).reduce(|a, b| a.union(&b))
+    }
+
     pub fn union(&self, o: &Bounds) -> Bounds {
         Bounds {
             min: [self.min[0].min(o.min[0]), self.min[1].min(o.min[1])],
